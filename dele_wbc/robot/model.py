@@ -169,6 +169,18 @@ class RobotModel:
             chassis_body=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, self.base_body),
         )
 
+    def mujoco_indices_joints_only(self, model) -> np.ndarray:
+        """qpos addresses of the controlled joints in a model that may lack actuators."""
+        import mujoco
+
+        out = []
+        for name in self.joint_names:
+            j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+            if j < 0:
+                raise RobotDescriptionError(f"joint {name!r} of {self.name} is not in this MuJoCo model")
+            out.append(model.jnt_qposadr[j])
+        return np.array(out, dtype=int)
+
     def pinocchio_indices(self, model) -> np.ndarray:
         """idx_q in a pinocchio ``model`` of each controlled joint."""
         out = []

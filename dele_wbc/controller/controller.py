@@ -1,0 +1,144 @@
+"""``WholeBodyController``: an action chunk to joint waypoints, one QP per waypoint.
+
+For each step k of a chunk the controller converts the chunk to EE targets from
+the chunk-start anchor (measured EE poses and chassis frame, fixed for the
+chunk), then solves the backend's QP up to ``max_iterations`` times, each solve
+with ``dt = 1 / (action_rate * max_iterations)``, so that the per-waypoint joint
+motion never exceeds ``velocity_limit / action_rate`` however many solves it
+takes. It stops early when both arms are within tolerance. The result is a
+``Plan``: waypoints, residuals and flags. A target that is unreachable or a QP
+that is infeasible never raises: the waypoint holds the best feasible
+configuration and carries a flag. Wrong inputs (a state of the wrong size, a
+state from another robot, something that is not an ``ActionChunk``) are
+programming errors and raise ``ControllerError`` at once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..actions import ActionChunk, ChunkAnchor
+from ..errors import ConfigError, ControllerError
+from ..plan import Plan
+from ..robot import RobotModel
+from ..state import RobotState
+from .backend import Backend, pose_errors
+from .config import BACKENDS, ControllerConfig
+
+
+def base_pose(robot: RobotModel, q: np.ndarray) -> np.ndarray:
+    """World pose (4, 4) of the chassis frame from the planar joints x, y, yaw."""
+    x, y, yaw = q[robot.group_index("chassis")]
+    c, s = np.cos(yaw), np.sin(yaw)
+    T = np.eye(4)
+    T[:2, :2] = [[c, -s], [s, c]]
+    T[:2, 3] = [x, y]
+    return T
+
+
+def make_backend(robot: RobotModel, name: str, config: ControllerConfig) -> Backend:
+    if name == "mink":
+        from .mink_backend import MinkBackend
+
+        return MinkBackend(robot, config)
+    if name == "placo":
+        from .placo_backend import PlacoBackend
+
+        return PlacoBackend(robot, config)
+    raise ConfigError(f"unknown controller backend {name!r}; choose one of {BACKENDS}")
+
+
+class WholeBodyController:
+    """Plans whole-body joint waypoints for action chunks; see the module docstring."""
+
+    def __init__(self, robot: RobotModel, backend: str = "mink", config: ControllerConfig | None = None):
+        if not isinstance(robot, RobotModel):
+            raise ControllerError(f"robot must be a RobotModel from load_robot(), got {type(robot).__name__}")
+        if config is None:
+            config = ControllerConfig()
+        if not isinstance(config, ControllerConfig):
+            raise ConfigError(f"config must be a ControllerConfig, got {type(config).__name__}")
+        self.robot = robot
+        self.config = config
+        self.backend_name = backend
+        self.backend = make_backend(robot, backend, config)
+
+    # ------------------------------------------------------------------ helpers
+
+    def _check_state(self, state: RobotState) -> np.ndarray:
+        if not isinstance(state, RobotState):
+            raise ControllerError(f"state must be a RobotState, got {type(state).__name__}")
+        if state.robot is not None and state.robot != self.robot.name:
+            raise ControllerError(
+                f"this controller was built for {self.robot.name!r}, the state comes from {state.robot!r}"
+            )
+        q = np.asarray(state.q, dtype=float)
+        if q.shape != (self.robot.nq,):
+            raise ControllerError(
+                f"state.q has shape {q.shape}, expected ({self.robot.nq},): the controlled joints "
+                f"{self.robot.joint_names[0]} .. {self.robot.joint_names[-1]}"
+            )
+        if not np.all(np.isfinite(q)):
+            raise ControllerError("state.q holds non-finite values")
+        return q
+
+    def ee_poses(self, q: np.ndarray) -> np.ndarray:
+        """(2, 4, 4) world poses of both tool frames at configuration ``q``."""
+        self.backend.reset(np.asarray(q, dtype=float))
+        return self.backend.ee_poses()
+
+    def anchor(self, state: RobotState) -> ChunkAnchor:
+        """The chunk-start anchor: measured EE poses and the chassis frame."""
+        q = self._check_state(state)
+        return ChunkAnchor(ee_poses=self.ee_poses(q), base_pose=base_pose(self.robot, q))
+
+    # ------------------------------------------------------------------ planning
+
+    def plan(self, chunk: ActionChunk, state: RobotState) -> Plan:
+        """Joint waypoints that realise ``chunk`` from ``state``."""
+        if not isinstance(chunk, ActionChunk):
+            raise ControllerError(
+                f"chunk must be an ActionChunk (use ActionChunk.from_array), got {type(chunk).__name__}"
+            )
+        q_start = self._check_state(state)
+        targets = chunk.to_targets(self.anchor(state))
+        return self.plan_targets(targets, q_start, chunk.gripper)
+
+    def plan_targets(self, targets: np.ndarray, q_start: np.ndarray, gripper: np.ndarray) -> Plan:
+        """Joint waypoints through world-frame EE ``targets`` (H, 2, 4, 4) from ``q_start``."""
+        cfg = self.config
+        limits = self.robot.limits
+        H = targets.shape[0]
+        n_iter = cfg.max_iterations
+        dt = 1.0 / (cfg.action_rate * n_iter)
+        q = np.asarray(q_start, dtype=float)
+        waypoints = np.empty((H + 1, self.robot.nq))
+        waypoints[0] = q
+        pos_err = np.zeros((H, 2))
+        rot_err = np.zeros((H, 2))
+        reached = np.zeros(H, dtype=bool)
+        joint_limited = np.zeros(H, dtype=bool)
+        collision_limited = np.zeros(H, dtype=bool)
+        infeasible = np.zeros(H, dtype=bool)
+        # plan from inside the limits: a measured q may sit a hair outside them
+        self.backend.reset(np.clip(q, limits.lower, limits.upper))
+        for k in range(H):
+            for _ in range(n_iter):
+                result = self.backend.step(targets[k], dt)
+                joint_limited[k] |= result.joint_limited
+                collision_limited[k] |= result.collision_limited
+                if result.infeasible:
+                    infeasible[k] = True
+                    break
+                dp, dr = pose_errors(self.backend.ee_poses(), targets[k])
+                if np.all(dp < cfg.position_tolerance) and np.all(dr < cfg.orientation_tolerance):
+                    break
+            dp, dr = pose_errors(self.backend.ee_poses(), targets[k])
+            pos_err[k], rot_err[k] = dp, dr
+            reached[k] = bool(np.all(dp < cfg.position_tolerance) and np.all(dr < cfg.orientation_tolerance))
+            waypoints[k + 1] = self.backend.q
+        return Plan(
+            joint_names=self.robot.joint_names, q=waypoints, gripper=np.asarray(gripper, dtype=np.int8),
+            position_error=pos_err, rotation_error=rot_err, reached=reached,
+            joint_limited=joint_limited, collision_limited=collision_limited, infeasible=infeasible,
+        )

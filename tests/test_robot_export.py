@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dele_wbc.robot.export import rpy_to_matrix, rpy_to_quat, to_mjcf, to_urdf
+from dele_wbc.robot.export import rpy_to_matrix, rpy_to_quat, to_collision_pairs_json, to_mjcf, to_urdf
 
 
 def test_committed_files_match_a_fresh_export(robot):
@@ -14,6 +14,8 @@ def test_committed_files_match_a_fresh_export(robot):
     assert robot.urdf_path.read_text() == to_urdf(robot.description), (
         "astribot_s1.urdf is stale: run `python -m dele_wbc.robot.export astribot_s1`"
     )
+    pairs = robot.urdf_path.parent / "collisions.json"
+    assert pairs.read_text() == to_collision_pairs_json(robot.description), "collisions.json is stale"
 
 
 def test_rpy_quaternion_matches_matrix():

@@ -45,6 +45,19 @@ def posture_costs(robot: RobotModel, config: ControllerConfig) -> np.ndarray:
     return cost
 
 
+def collision_limit(robot: RobotModel, config: ControllerConfig, model: mujoco.MjModel):
+    """mink's collision limit over the self-collision and environment pairs, or None."""
+    pairs = list(robot.collision_pairs) if config.collision_avoidance else []
+    pairs += list(config.environment_pairs)
+    if not pairs:
+        return None
+    return mink.CollisionAvoidanceLimit(
+        model, pairs,
+        minimum_distance_from_collisions=config.collision_margin,
+        collision_detection_distance=config.collision_detection,
+    )
+
+
 class MinkBackend:
     """Whole-body IK with mink tasks and limits; see the module docstring."""
 
@@ -80,16 +93,7 @@ class MinkBackend:
             mink.ConfigurationLimit(self.model),
             mink.VelocityLimit(self.model, dict(zip(robot.joint_names, robot.limits.velocity))),
         ]
-        pairs = list(robot.collision_pairs) if config.collision_avoidance else []
-        pairs += list(config.environment_pairs)
-        self.collision_limit = (
-            mink.CollisionAvoidanceLimit(
-                self.model, pairs,
-                minimum_distance_from_collisions=config.collision_margin,
-                collision_detection_distance=config.collision_detection,
-            )
-            if pairs else None
-        )
+        self.collision_limit = collision_limit(robot, config, self.model)
         self._lower = np.where(np.isfinite(robot.limits.lower), robot.limits.lower, -np.inf)
         self._upper = np.where(np.isfinite(robot.limits.upper), robot.limits.upper, np.inf)
         self._ee_sites = [self.model.site(s).id for s in robot.ee_sites]

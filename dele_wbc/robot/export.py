@@ -14,7 +14,8 @@ Where the formats differ:
 - Only the MJCF carries actuators, cameras, sites, contact exclusions, the gripper
   mirror equality and gravity compensation.
 
-Run ``python -m dele_wbc.robot.export <robot>`` to regenerate the files.
+Run ``python -m dele_wbc.robot.export <robot>`` to regenerate the files (and
+placo's ``collisions.json``, the self-collision link pairs).
 """
 
 from __future__ import annotations
@@ -325,13 +326,36 @@ def to_urdf(desc: Description) -> str:
     return header + ET.tostring(root, encoding="unicode") + "\n"
 
 
-def export(desc: Description, directory: Path) -> tuple[Path, Path]:
-    """Write ``<name>.xml`` and ``<name>.urdf`` into ``directory``; return their paths."""
+def to_collision_pairs_json(desc: Description) -> str:
+    """placo's ``collisions.json``: the link pairs that self-collision avoidance watches.
+
+    A pair of links is listed when their groups form one of ``[collision] pairs``
+    (a gripper counts as its arm) and they are more than ``exclude_within_links``
+    joints apart.
+    """
+    import json
+
+    excluded = {frozenset(p) for p in excluded_body_pairs(desc)}
+    groups = {frozenset((a, b)) for a, b in desc.collision_pairs}
+    bodies = [b for b in desc.bodies if b.geoms]
+    pairs = []
+    for i, a in enumerate(bodies):
+        for b in bodies[i + 1:]:
+            ga, gb = (x.group.replace("gripper_", "arm_") for x in (a, b))
+            if frozenset((ga, gb)) in groups and frozenset((a.name, b.name)) not in excluded:
+                pairs.append([a.name, b.name])
+    return json.dumps(pairs, indent=1) + "\n"
+
+
+def export(desc: Description, directory: Path) -> tuple[Path, Path, Path]:
+    """Write ``<name>.xml``, ``<name>.urdf`` and placo's ``collisions.json``; return their paths."""
     mjcf = Path(directory) / f"{desc.name}.xml"
     urdf = Path(directory) / f"{desc.name}.urdf"
+    pairs = Path(directory) / "collisions.json"
     mjcf.write_text(to_mjcf(desc))
     urdf.write_text(to_urdf(desc))
-    return mjcf, urdf
+    pairs.write_text(to_collision_pairs_json(desc))
+    return mjcf, urdf, pairs
 
 
 def main(argv: list[str]) -> int:

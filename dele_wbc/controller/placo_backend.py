@@ -1,0 +1,124 @@
+"""placo backend: the same whole-body QP on the project's URDF (pinocchio underneath).
+
+Task weights are mink's costs squared (placo weighs squared residuals, mink the
+residuals), so both backends minimise the same objective:
+
+    min_dq  sum_arms w_ee ||J_ee dq - e_ee||^2 + sum_groups w_g ||q + dq - q_home||_g^2
+            + w_base ||dq_base||^2 + mu ||dq||^2
+    s.t.    joint position limits, |dq| <= v_max dt, and placo's self-collision
+            constraint d_ij + J_d dq >= margin for the link pairs in collisions.json.
+
+placo's robot has a floating base; it is masked, the planar chassis joints carry
+the base motion as in the MJCF.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import placo
+
+from ..robot import RobotModel
+from .backend import StepResult
+from .config import ControllerConfig
+
+
+class PlacoBackend:
+    """Whole-body IK with placo's KinematicsSolver; see the module docstring."""
+
+    name = "placo"
+
+    def __init__(self, robot: RobotModel, config: ControllerConfig):
+        self.robot = robot
+        self.config = config
+        flags = 0 if config.collision_avoidance else placo.Flags.ignore_collisions
+        self.wrapper = placo.RobotWrapper(str(robot.urdf_path), flags)
+        self._qidx = np.array([self.wrapper.get_joint_offset(n) for n in robot.joint_names])
+        self.solver = placo.KinematicsSolver(self.wrapper)
+        self.solver.mask_fbase(True)
+        self.solver.enable_joint_limits(True)
+        self.solver.enable_velocity_limits(True)
+        for name, vmax in zip(robot.joint_names, robot.limits.velocity):
+            self.wrapper.set_velocity_limit(name, float(vmax))
+        self.frame_tasks = []
+        for side, frame in zip(("left", "right"), robot.ee_bodies):
+            task = self.solver.add_frame_task(frame, np.eye(4))
+            task.configure(f"ee_{side}", "soft", config.position_cost**2, config.orientation_cost**2)
+            self.frame_tasks.append(task)
+        for group, cost in config.posture_cost.items():
+            if cost <= 0:
+                continue
+            task = self.solver.add_joints_task()
+            task.set_joints({n: float(v) for n, v in zip(robot.joint_names, robot.home) if n in robot.groups[group]})
+            task.configure(f"posture_{group}", "soft", cost**2)
+        reg = self.solver.add_regularization_task(max(config.damping, 1e-9))
+        for name in robot.groups["chassis"]:
+            reg.set_joint_weight(name, config.damping + config.chassis_damping**2)
+        self.collision = None
+        if config.collision_avoidance:
+            self.collision = self.solver.add_avoid_self_collisions_constraint()
+            self.collision.self_collisions_margin = config.collision_margin
+            self.collision.self_collisions_trigger = config.collision_detection
+            self.collision.configure("self_collisions", "hard")
+            # placo does not report active constraints; the flag comes from the same
+            # pairs measured on the MJCF (mink's broadphase makes that cheap)
+            from .mink_backend import collision_limit, controller_model
+
+            import mink
+
+            self._mj = mink.Configuration(controller_model(robot))
+            self._mj_qidx = robot.mujoco_indices_joints_only(self._mj.model)
+            self._mj_limit = collision_limit(robot, config, self._mj.model)
+        self._lower = robot.limits.lower
+        self._upper = robot.limits.upper
+        self._vmax = robot.limits.velocity
+
+    def reset(self, q: np.ndarray) -> None:
+        state_q = self.wrapper.state.q
+        state_q[self._qidx] = q
+        self.wrapper.state.q = state_q
+        self.wrapper.update_kinematics()
+
+    @property
+    def q(self) -> np.ndarray:
+        return self.wrapper.state.q[self._qidx].copy()
+
+    def _near_collision(self, q: np.ndarray) -> bool:
+        """True when a collision pair is within 1 mm of the margin (d_i = h_i dt / gain + d_min)."""
+        full = np.zeros(self._mj.model.nq)
+        full[self._mj_qidx] = q
+        self._mj.update(full)
+        _, h = self._mj_limit.compute_qp_inequalities(self._mj, 1.0)
+        if h is None or not len(h):
+            return False
+        distance = h / self._mj_limit.gain + self.config.collision_margin
+        return bool(np.min(distance) < self.config.collision_margin + 1e-3)
+
+    def ee_poses(self) -> np.ndarray:
+        return np.stack([self.wrapper.get_T_world_frame(f) for f in self.robot.ee_bodies])
+
+    def step(self, targets: np.ndarray, dt: float) -> StepResult:
+        for task, target in zip(self.frame_tasks, targets):
+            task.T_world_frame = target
+        self.solver.dt = dt
+        q_before = self.q
+        try:
+            self.solver.solve(True)
+        except RuntimeError:  # placo raises QPError (a RuntimeError) when infeasible
+            self.reset(q_before)
+            return StepResult(joint_limited=False, collision_limited=False, infeasible=True)
+        self.wrapper.update_kinematics()
+        q = self.q
+        if not np.all(np.isfinite(q)):
+            self.reset(q_before)
+            return StepResult(joint_limited=False, collision_limited=False, infeasible=True)
+        dq = q - q_before
+        at_limit = (q <= self._lower + 1e-6) | (q >= self._upper - 1e-6)
+        at_speed = np.abs(dq) >= 0.999 * self._vmax * dt
+        collision_limited = False
+        if self.collision is not None:
+            collision_limited = self._near_collision(q)
+        return StepResult(
+            joint_limited=bool(np.any(at_limit | at_speed)),
+            collision_limited=collision_limited,
+            infeasible=False,
+        )

@@ -1,0 +1,1 @@
+"""MuJoCo task scenes the stack is evaluated on (the door first)."""

@@ -1,0 +1,195 @@
+"""Read the door's state and its contacts from MuJoCo data.
+
+Ids are resolved once per model (:func:`door_ids`) so that :func:`door_state`
+costs a few array reads in the control loop. Both read ``mjData`` as the last
+``mj_forward``/``mj_step`` left it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Collection
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from ...errors import DeleWbcError
+from .config import LATCH_ENGAGEMENT
+
+# Beyond this door angle [rad] the bolt can no longer be behind the keeper: the
+# keeper is blocked by contact at about 0.07 degrees, and its far face is passed
+# at about 0.9 degrees for any width in range.
+LATCHED_MAX_DOOR_ANGLE = 0.01
+
+
+class DoorModelError(DeleWbcError, LookupError):
+    """A model lacks an element of the door scene (it was not built with ``add_door``)."""
+
+
+@dataclass(frozen=True)
+class DoorIds:
+    """Addresses of the door's joints, bodies and site in one compiled model."""
+
+    hinge_qpos: int
+    hinge_dof: int
+    lever_qpos: int
+    lever_dof: int
+    bolt_qpos: int
+    bolt_dof: int
+    leaf_body: int
+    lever_body: int
+    handle_site: int
+
+
+@dataclass(frozen=True)
+class DoorState:
+    """The door's state at one instant.
+
+    Attributes:
+        door_angle: hinge angle [rad]; 0 closed, positive open (away from the robot).
+        door_velocity: hinge angular velocity [rad/s].
+        lever_angle: lever angle [rad]; 0 at rest, positive turned down (releasing).
+        lever_velocity: lever angular velocity [rad/s].
+        bolt_position: bolt retraction [m]; 0 fully out, positive retracted.
+        latched: the bolt is still behind the keeper:
+            ``bolt_position < LATCH_ENGAGEMENT and door_angle < LATCHED_MAX_DOOR_ANGLE``.
+        handle_pose: 4x4 world pose of ``door_handle_site`` (x along the grip
+            towards its free end, z the door normal towards the robot).
+    """
+
+    door_angle: float
+    door_velocity: float
+    lever_angle: float
+    lever_velocity: float
+    bolt_position: float
+    latched: bool
+    handle_pose: np.ndarray
+
+
+@dataclass(frozen=True)
+class Contact:
+    """One active contact between two geoms, oriented ``first`` -> ``second``.
+
+    Attributes:
+        geom1, geom2: geom names (``"<body name>#<geom id>"`` for an unnamed geom);
+            ``geom1`` is from the first set passed to :func:`contacts_with`.
+        geom1_id, geom2_id: geom ids.
+        normal_force: normal force magnitude [N] (``mj_contactForce``, component 0).
+        pos: contact point in world [m].
+    """
+
+    geom1: str
+    geom2: str
+    geom1_id: int
+    geom2_id: int
+    normal_force: float
+    pos: np.ndarray
+
+
+def door_ids(model: mujoco.MjModel) -> DoorIds:
+    """Resolve the door's ids in ``model`` once.
+
+    Raises:
+        DoorModelError: a door joint, body or site is missing.
+    """
+
+    def find(kind: mujoco.mjtObj, name: str) -> int:
+        i = mujoco.mj_name2id(model, kind, name)
+        if i < 0:
+            raise DoorModelError(f"the model has no {kind.name[6:].lower()} {name!r}")
+        return i
+
+    hinge, lever, bolt = (
+        find(mujoco.mjtObj.mjOBJ_JOINT, n)
+        for n in ("door_hinge", "door_lever_hinge", "door_bolt_slide")
+    )
+    return DoorIds(
+        hinge_qpos=int(model.jnt_qposadr[hinge]),
+        hinge_dof=int(model.jnt_dofadr[hinge]),
+        lever_qpos=int(model.jnt_qposadr[lever]),
+        lever_dof=int(model.jnt_dofadr[lever]),
+        bolt_qpos=int(model.jnt_qposadr[bolt]),
+        bolt_dof=int(model.jnt_dofadr[bolt]),
+        leaf_body=find(mujoco.mjtObj.mjOBJ_BODY, "door_leaf"),
+        lever_body=find(mujoco.mjtObj.mjOBJ_BODY, "door_lever"),
+        handle_site=find(mujoco.mjtObj.mjOBJ_SITE, "door_handle_site"),
+    )
+
+
+def door_state(model: mujoco.MjModel, data: mujoco.MjData, ids: DoorIds | None = None) -> DoorState:
+    """The door's state in ``data``; pass ``ids`` from :func:`door_ids` in a loop."""
+    ids = door_ids(model) if ids is None else ids
+    door_angle = float(data.qpos[ids.hinge_qpos])
+    bolt = float(data.qpos[ids.bolt_qpos])
+    pose = np.eye(4)
+    pose[:3, :3] = data.site_xmat[ids.handle_site].reshape(3, 3)
+    pose[:3, 3] = data.site_xpos[ids.handle_site]
+    return DoorState(
+        door_angle=door_angle,
+        door_velocity=float(data.qvel[ids.hinge_dof]),
+        lever_angle=float(data.qpos[ids.lever_qpos]),
+        lever_velocity=float(data.qvel[ids.lever_dof]),
+        bolt_position=bolt,
+        latched=bool(bolt < LATCH_ENGAGEMENT and door_angle < LATCHED_MAX_DOOR_ANGLE),
+        handle_pose=pose,
+    )
+
+
+def geoms_with_prefix(model: mujoco.MjModel, prefix: str) -> frozenset[int]:
+    """Ids of the geoms whose own name or whose body's name starts with ``prefix``.
+
+    The geom name counts too because static geoms may sit in the world body
+    (``fusestatic``) and robot MJCFs often leave geoms unnamed.
+    """
+    return frozenset(
+        g
+        for g in range(model.ngeom)
+        if model.geom(g).name.startswith(prefix)
+        or model.body(model.geom_bodyid[g]).name.startswith(prefix)
+    )
+
+
+def contacts_with(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    first: str | Collection[int],
+    second: str | Collection[int],
+) -> list[Contact]:
+    """Active contacts between a geom of ``first`` and a geom of ``second``.
+
+    Each side is a name prefix (see :func:`geoms_with_prefix`; e.g. ``"astribot_"``
+    for the robot, ``"door_"`` for the door) or a collection of geom ids. In a
+    control loop pass precomputed id sets: a prefix is resolved on every call.
+    Contacts the solver ignores (excluded, or only within the margin) are left out.
+    """
+    a = geoms_with_prefix(model, first) if isinstance(first, str) else frozenset(first)
+    b = geoms_with_prefix(model, second) if isinstance(second, str) else frozenset(second)
+    found: list[Contact] = []
+    wrench = np.zeros(6)
+    for i in range(data.ncon):
+        c = data.contact[i]
+        if c.efc_address < 0 or c.exclude != 0:
+            continue
+        g1, g2 = int(c.geom[0]), int(c.geom[1])
+        if g1 in a and g2 in b:
+            pass
+        elif g2 in a and g1 in b:
+            g1, g2 = g2, g1
+        else:
+            continue
+        mujoco.mj_contactForce(model, data, i, wrench)
+        found.append(
+            Contact(
+                geom1=_geom_name(model, g1),
+                geom2=_geom_name(model, g2),
+                geom1_id=g1,
+                geom2_id=g2,
+                normal_force=abs(float(wrench[0])),
+                pos=np.array(c.pos),
+            )
+        )
+    return found
+
+
+def _geom_name(model: mujoco.MjModel, g: int) -> str:
+    return model.geom(g).name or f"{model.body(model.geom_bodyid[g]).name}#{g}"

@@ -134,7 +134,7 @@ def _mjcf_geom(parent: ET.Element, geom: GeomSpec, rgba: str) -> None:
 def to_mjcf(desc: Description) -> str:
     """The MJCF text of ``desc`` (robot only: no floor, no lights)."""
     root = ET.Element("mujoco", {"model": desc.name})
-    ET.SubElement(root, "compiler", {"angle": "radian", "autolimits": "true", "inertiafromgeom": "false"})
+    ET.SubElement(root, "compiler", {"angle": "radian", "autolimits": "true"})
     ET.SubElement(root, "option", {
         "timestep": "0.002", "integrator": "implicitfast", "cone": "elliptic", "impratio": "10",
     })

@@ -1,0 +1,232 @@
+"""A scripted whole-body door expert that speaks the policy's chunk interface.
+
+It reads the privileged door state (``info``: door and lever angles, the door's
+geometry) and the measured EE poses, chooses goal poses for both hands, and
+emits a 60-step ``ActionChunk`` (incremental deltas in the chunk-start chassis
+frame, made with ``chunk_from_poses``) that moves towards them at a bounded
+speed. The environment runs it through the same controller and retimer as a
+learned policy and executes ``n_exec`` steps before asking again (receding
+horizon). Phases, right hand (the left hand stays tucked against the body):
+
+1. reach: to 12 cm in front of the lever grip, tool along the door normal,
+   fingers closing vertically; 2. approach: onto the grip; 3. grasp: close;
+4. turn: rotate about the lever's pivot until the latch is released;
+5. push: swing the door about its hinge while holding the lever turned, to
+   ``release_door_angle``; 6. release and retreat; 7. reposition: fingertips
+   onto the leaf's face ``push_radius`` from the hinge; 8. push: swing the door
+   to ``open_angle``; 9. hold it there (the task's success needs 3 s beyond 45
+   degrees).
+
+Every door-following target leads the measured door angle by at most
+``lead_angle``, so a door that does not move (still latched, jammed) never
+builds up force. When the door's reach leaves the arm's workspace, the
+whole-body QP moves the chassis: the expert never commands the base directly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation, Slerp
+
+from ..actions import ActionChunk, chunk_from_poses
+from ..tasks.door.config import LEVER_RANGE, DoorConfig
+from ..tasks.door.scene import GRASP_OFFSET, LATCH_EDGE_Y, LEAF_THICKNESS
+
+PHASES = ("reach", "approach", "grasp", "turn", "push", "release", "retreat", "reposition",
+          "push_leaf", "hold")
+
+
+@dataclass(frozen=True)
+class DoorExpertConfig:
+    """Speeds, offsets and angles of the scripted door opening."""
+
+    horizon: int = 60
+    action_rate: float = 30.0
+    speed: float = 0.25  # hand speed [m/s]
+    angular_speed: float = 0.8  # hand rotation speed [rad/s]
+    pregrasp_distance: float = 0.12
+    grasp_time: float = 0.5  # closed gripper dwell before turning [s]
+    lever_goal: float = LEVER_RANGE[1]
+    release_door_angle: float = 0.22  # let go of the lever here [rad]
+    push_radius: float = 0.32  # push point distance from the hinge [m]
+    fingertip_standoff: float = 0.035  # tool site to the leaf face while pushing [m]
+    push_depth: float = 0.02  # how far the push target sits inside the face [m]
+    open_angle: float = 0.95  # door angle to hold [rad] (45 deg = 0.785)
+    lead_angle: float = 0.15  # door-following targets lead the door by this [rad]
+    reach_tolerance: float = 0.012
+    tuck_offset: tuple[float, float, float] = (-0.22, 0.04, -0.12)  # left hand, base frame [m]
+
+
+def _rot_z(angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _about(point: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """The rigid motion that rotates by R about an axis through ``point``."""
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = point - R @ point
+    return T
+
+
+def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
+    return Rotation.from_rotvec(np.asarray(axis) / np.linalg.norm(axis) * angle).as_matrix()
+
+
+def _base_pose(q: np.ndarray) -> np.ndarray:
+    x, y, yaw = q[:3]
+    T = np.eye(4)
+    T[:3, :3] = _rot_z(yaw)
+    T[:2, 3] = [x, y]
+    return T
+
+
+def path_towards(start: np.ndarray, goal: np.ndarray, steps: int, rate: float, speed: float,
+                 angular_speed: float) -> np.ndarray:
+    """(steps, 4, 4) poses from ``start`` towards ``goal``, at most ``speed`` and
+    ``angular_speed``, then resting on ``goal``."""
+    dp = goal[:3, 3] - start[:3, 3]
+    rots = Rotation.from_matrix(np.stack([start[:3, :3], goal[:3, :3]]))
+    angle = (rots[1] * rots[0].inv()).magnitude()
+    duration = max(np.linalg.norm(dp) / speed, angle / angular_speed, 1e-9)
+    s = np.clip(np.arange(1, steps + 1) / rate / duration, 0.0, 1.0)
+    # smooth start and stop (cubic ease), so the retimer sees a smooth path
+    s = s * s * (3.0 - 2.0 * s)
+    out = np.tile(np.eye(4), (steps, 1, 1))
+    out[:, :3, 3] = start[:3, 3] + s[:, None] * dp
+    out[:, :3, :3] = Slerp([0.0, 1.0], rots)(s).as_matrix()
+    return out
+
+
+class DoorExpert:
+    """Scripted door opening; ``act(obs, info)`` returns the next ActionChunk."""
+
+    name = "door_expert"
+    privileged = True
+
+    def __init__(self, config: DoorExpertConfig | None = None):
+        self.config = config or DoorExpertConfig()
+        self.reset()
+
+    def reset(self, seed: int | None = None) -> None:
+        self.phase = "reach"
+        self.phase_start = 0.0
+        self._tuck = None
+        self._hold_goal = None
+
+    # ------------------------------------------------------------------ geometry
+
+    def _geometry(self, door_config: DoorConfig):
+        hinge = np.array([door_config.wall_x + LEAF_THICKNESS, LATCH_EDGE_Y + door_config.door_width, 0.0])
+        return hinge
+
+    def _grasp_pose(self, handle_pose_closed: np.ndarray, x_sign: float) -> np.ndarray:
+        """Tool site on the grip, tool axis into the door (+x), fingers closing vertically."""
+        T = np.eye(4)
+        x = np.array([0.0, 0.0, x_sign])
+        y = np.array([-1.0, 0.0, 0.0])
+        T[:3, :3] = np.column_stack([x, y, np.cross(x, y)])
+        T[:3, 3] = handle_pose_closed[:3, 3]
+        return T
+
+    def _door_motion(self, hinge: np.ndarray, angle: float) -> np.ndarray:
+        return _about(np.array([hinge[0], hinge[1], 0.0]), _rot_z(angle))
+
+    # ------------------------------------------------------------------ policy
+
+    def act(self, obs: dict, info: dict) -> ActionChunk:
+        cfg = self.config
+        t = float(info["sim_time"])
+        door = info["door"]
+        dcfg = info["door_config"]
+        ee = np.asarray(obs["ee_poses"])
+        base = _base_pose(np.asarray(obs["q"]))
+        hinge = self._geometry(dcfg)
+        if self._tuck is None:
+            left_in_base = np.linalg.inv(base) @ ee[0]
+            left_in_base[:3, 3] += cfg.tuck_offset
+            self._tuck = left_in_base
+            # the handle at rest (door and lever closed), from the first observation
+            self._handle0 = np.array(door.handle_pose)
+            self._x_sign = float(np.sign(ee[1][2, 0]) or 1.0)
+            self._grasp0 = self._grasp_pose(self._handle0, self._x_sign)
+            pivot = self._handle0[:3, 3] - GRASP_OFFSET * self._handle0[:3, 0]
+            self._pivot, self._lever_axis = pivot, self._handle0[:3, 2]
+        grasp0 = self._grasp0
+        lever_turn = _about(self._pivot, _axis_angle(self._lever_axis, cfg.lever_goal))
+        right_goal, grip = self._right_goal(t, door, ee, hinge, grasp0, lever_turn)
+        left_goal = base @ self._tuck
+        H = cfg.horizon
+        poses = np.empty((H + 1, 2, 4, 4))
+        poses[0] = ee
+        poses[1:, 0] = path_towards(ee[0], left_goal, H, cfg.action_rate, cfg.speed, cfg.angular_speed)
+        poses[1:, 1] = path_towards(ee[1], right_goal, H, cfg.action_rate, cfg.speed, cfg.angular_speed)
+        gripper = np.tile(np.array([0, grip], dtype=np.int8), (H, 1))
+        return chunk_from_poses(poses, base, gripper)
+
+    def _enter(self, phase: str, t: float) -> None:
+        self.phase, self.phase_start = phase, t
+
+    def _right_goal(self, t, door, ee, hinge, grasp0, lever_turn):
+        cfg = self.config
+        hand = ee[1]
+
+        def near(goal, tol=cfg.reach_tolerance):
+            return np.linalg.norm(hand[:3, 3] - goal[:3, 3]) < tol
+
+        pregrasp = grasp0.copy()
+        pregrasp[0, 3] -= cfg.pregrasp_distance
+        if self.phase == "reach":
+            if near(pregrasp, 0.02):
+                self._enter("approach", t)
+            return pregrasp, 0
+        if self.phase == "approach":
+            if near(grasp0, 0.006):
+                self._enter("grasp", t)
+            return grasp0, 0
+        if self.phase == "grasp":
+            if t - self.phase_start >= cfg.grasp_time:
+                self._enter("turn", t)
+            return grasp0, 1
+        if self.phase == "turn":
+            if not door.latched and door.lever_angle > 0.5 * cfg.lever_goal:
+                self._enter("push", t)
+            return lever_turn @ grasp0, 1
+        if self.phase == "push":
+            if door.door_angle >= cfg.release_door_angle:
+                self._enter("release", t)
+                self._hold_goal = hand.copy()
+            phi = min(door.door_angle + cfg.lead_angle, cfg.release_door_angle + 0.05)
+            return self._door_motion(hinge, phi) @ lever_turn @ grasp0, 1
+        if self.phase == "release":
+            if t - self.phase_start >= 0.4:
+                self._enter("retreat", t)
+                self._hold_goal = hand.copy()
+                self._hold_goal[0, 3] -= 0.10
+            return self._hold_goal, 0
+        if self.phase == "retreat":
+            if near(self._hold_goal, 0.02):
+                self._enter("reposition", t)
+            return self._hold_goal, 0
+        push_phi = door.door_angle
+        if self.phase == "reposition":
+            goal = self._push_pose(hinge, push_phi, grasp0, cfg.fingertip_standoff)
+            if near(goal, 0.015):
+                self._enter("push_leaf", t)
+            return goal, 0
+        phi = min(door.door_angle + cfg.lead_angle, cfg.open_angle)
+        if self.phase == "push_leaf" and door.door_angle >= cfg.open_angle - 0.05:
+            self._enter("hold", t)
+        return self._push_pose(hinge, phi, grasp0, cfg.fingertip_standoff - cfg.push_depth), 0
+
+    def _push_pose(self, hinge, phi, grasp0, standoff):
+        """Tool site ``standoff`` off the leaf's robot-side face, ``push_radius`` from the hinge."""
+        cfg = self.config
+        closed_face = np.array([hinge[0] - LEAF_THICKNESS, hinge[1] - cfg.push_radius, grasp0[2, 3]])
+        normal = np.array([-1.0, 0.0, 0.0])
+        T = grasp0.copy()
+        T[:3, 3] = closed_face + standoff * normal
+        return self._door_motion(hinge, phi) @ T

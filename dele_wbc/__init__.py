@@ -1,4 +1,15 @@
-"""dele_wbc: whole-body execution of chunked end-effector policies on the Astribot S1."""
+"""dele_wbc: whole-body execution of chunked end-effector policies on the Astribot S1.
+
+The pipeline, one module each: ``actions`` (ActionChunk) -> ``controller``
+(WholeBodyController, a QP per waypoint) -> ``retiming`` (TOPP-RA) ->
+``execution`` (RobotInterface, MuJoCo) -> ``tasks`` (make_env, the door) ->
+``eval`` (the paper's protocol). ``experts`` holds scripted policies.
+"""
+
+import os
+
+# headless rendering on the CPU (Mesa llvmpipe), before anything imports mujoco
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 from .errors import (
     ActionError,
@@ -10,10 +21,35 @@ from .errors import (
     UnknownRobotError,
     UnknownTaskError,
 )
+from .actions import ActionChunk, ActionSpec, ChunkAnchor, DeltaMode, chunk_from_poses
+from .controller import ControllerConfig, WholeBodyController
+from .execution import ExecutionLog, MujocoRobot, RobotInterface, execute
 from .limits import JointLimits
 from .plan import Plan
+from .retiming import RetimingConfig, Trajectory, retime
+from .robot import RobotModel, load_robot
+from .state import RobotState
+from .tasks import make_env
 
 __all__ = [
+    "ActionChunk",
+    "ActionSpec",
+    "ChunkAnchor",
+    "ControllerConfig",
+    "DeltaMode",
+    "ExecutionLog",
+    "MujocoRobot",
+    "RetimingConfig",
+    "RobotInterface",
+    "RobotModel",
+    "RobotState",
+    "Trajectory",
+    "WholeBodyController",
+    "chunk_from_poses",
+    "execute",
+    "load_robot",
+    "make_env",
+    "retime",
     "ActionError",
     "ConfigError",
     "ControllerError",

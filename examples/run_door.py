@@ -1,0 +1,101 @@
+"""Open the door: run the door task with a policy and report the paper's metrics.
+
+    python examples/run_door.py                       # the scripted expert, 20 trials
+    python examples/run_door.py --trials 3 --video door.mp4 --json door.json
+
+Each trial runs the chunk interface end to end: the policy emits 60-step action
+chunks, the whole-body controller turns them into joint waypoints, TOPP-RA
+retimes them, and MuJoCo executes ``--n-exec`` steps before the policy is asked
+again. It prints each trial's highest stage, success and time, then a summary
+table (Prog., Succ., stage reach, latency), and optionally writes the JSON
+record (LeRobot eval_info.json fields) and mp4 videos (head view beside an
+overview camera).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from dele_wbc.eval import evaluate  # noqa: E402
+from dele_wbc.experts import DoorExpert  # noqa: E402
+from dele_wbc.tasks import make_env  # noqa: E402
+
+POLICIES = ("expert",)
+
+
+def make_policy(name: str):
+    if name == "expert":
+        return DoorExpert()
+    raise SystemExit(f"unknown policy {name!r}; available: {', '.join(POLICIES)} "
+                     "(no trained DELE-w0.5 checkpoint meets the door target yet)")
+
+
+def run_viewer(args) -> None:
+    """One trial in MuJoCo's passive viewer (needs a display)."""
+    if not os.environ.get("DISPLAY"):
+        print("--viewer needs a display (DISPLAY is not set); running headless instead", file=sys.stderr)
+        return
+    import mujoco.viewer
+
+    env = make_env("door", image_size=None, n_exec=args.n_exec, backend=args.backend)
+    policy = make_policy(args.policy)
+    obs, info = env.reset(seed=args.seed)
+    policy.reset(args.seed)
+    with mujoco.viewer.launch_passive(env.model, env.data) as viewer:
+        done = False
+        while viewer.is_running() and not done:
+            obs, _, terminated, truncated, info = env.step(policy.act(obs, info))
+            viewer.sync()
+            done = terminated or truncated
+    print(f"viewer trial: stage {info['stage']}, success {info['success']}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--policy", default="expert", choices=POLICIES, help="policy to run (default: expert)")
+    parser.add_argument("--trials", type=int, default=20, help="number of trials (default: 20, the paper's)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the first trial; trial i uses seed + i")
+    parser.add_argument("--video", type=Path, help="write trial 0's mp4 here (trial i>0: <stem>_<i>.mp4)")
+    parser.add_argument("--viewer", action="store_true", help="watch one trial in MuJoCo's viewer first")
+    parser.add_argument("--json", type=Path, help="write the evaluation record (eval_info.json fields)")
+    parser.add_argument("--n-exec", type=int, default=15,
+                        help="action steps executed per chunk before re-planning (default: 15)")
+    parser.add_argument("--backend", default="mink", choices=("mink", "placo"), help="controller backend")
+    parser.add_argument("--image-size", type=int, default=96, help="policy camera resolution (square)")
+    args = parser.parse_args(argv)
+
+    if args.viewer:
+        run_viewer(args)
+    policy = make_policy(args.policy)
+    video_dir = Path(tempfile.mkdtemp(prefix="dele_wbc_video_")) if args.video else None
+    result = evaluate(
+        policy,
+        lambda seed: make_env("door", seed=seed, n_exec=args.n_exec, backend=args.backend,
+                              image_size=(args.image_size, args.image_size)),
+        n_trials=args.trials, start_seed=args.seed, task="door", video_dir=video_dir,
+    )
+    print(result.table())
+    if args.json:
+        result.write_json(args.json)
+        print(f"wrote {args.json}")
+    if video_dir is not None:
+        args.video.parent.mkdir(parents=True, exist_ok=True)
+        for i in range(args.trials):
+            src = video_dir / f"eval_episode_{i}.mp4"
+            if src.exists():
+                dst = args.video if i == 0 else args.video.with_name(f"{args.video.stem}_{i}{args.video.suffix}")
+                shutil.move(str(src), dst)
+                print(f"wrote {dst}")
+        shutil.rmtree(video_dir, ignore_errors=True)
+    return 0 if result.n_success == result.n_trials else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

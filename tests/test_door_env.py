@@ -1,0 +1,81 @@
+"""The door environment: API, determinism, faults held safely, the expert's first stages."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dele_wbc.errors import ConfigError, UnknownTaskError
+from dele_wbc.experts import DoorExpert
+from dele_wbc.tasks import make_env
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = make_env("door", image_size=(32, 32), n_exec=15)
+    yield e
+    e.close()
+
+
+def test_unknown_task_and_bad_overrides_raise(env):
+    with pytest.raises(UnknownTaskError, match="unknown task 'window'"):
+        make_env("window")
+    with pytest.raises(ConfigError, match="handle_height"):
+        make_env("door", handle_height=3.0)
+    with pytest.raises(ConfigError):
+        make_env("door", not_a_parameter=1.0)
+    with pytest.raises(ConfigError, match="n_exec"):
+        make_env("door", n_exec=0)
+
+
+def test_observation_has_images_state_and_instruction(env):
+    obs, info = env.reset(seed=3)
+    assert set(obs["images"]) == {"head", "left_wrist", "right_wrist"}
+    for image in obs["images"].values():
+        assert image.shape == (32, 32, 3) and image.dtype == np.uint8
+        assert image.std() > 0, "a camera rendered a blank image"
+    assert obs["q"].shape == (23,) and obs["ee_poses"].shape == (2, 4, 4)
+    assert obs["instruction"] == "open the door"
+    assert info["stage"] == 0 and not info["success"] and info["door"].latched
+
+
+def test_seeded_reset_is_deterministic(env):
+    obs_a, info_a = env.reset(seed=5)
+    obs_b, info_b = env.reset(seed=5)
+    assert np.array_equal(obs_a["q"], obs_b["q"])
+    assert info_a["door_config"] == info_b["door_config"]
+    obs_c, info_c = env.reset(seed=6)
+    assert info_a["door_config"] != info_c["door_config"]
+    # the same seed gives the same expert outcome
+    outcomes = []
+    for _ in range(2):
+        obs, info = env.reset(seed=5)
+        expert = DoorExpert()
+        for _ in range(4):
+            obs, _, _, _, info = env.step(expert.act(obs, info))
+        outcomes.append((info["stage"], obs["q"].copy(), info["door"].door_angle))
+    assert outcomes[0][0] == outcomes[1][0]
+    assert np.allclose(outcomes[0][1], outcomes[1][1], atol=1e-9)
+
+
+def test_bad_chunk_holds_and_says_so(env):
+    obs, info = env.reset(seed=0)
+    q0 = obs["q"].copy()
+    bad = np.full((60, 14), np.nan)
+    obs, reward, terminated, truncated, info = env.step(bad)
+    assert info["fault"].startswith("rejected chunk, holding:")
+    assert not terminated and reward == 0.0
+    assert np.allclose(obs["q"], q0, atol=2e-3), "the robot held its posture"
+    obs, _, _, _, info = env.step(np.zeros((60, 7)))  # wrong shape
+    assert info["fault"] is not None
+
+
+def test_expert_reaches_stable_grasp_within_a_short_budget(env):
+    obs, info = env.reset(seed=1)
+    expert = DoorExpert()
+    for _ in range(16):
+        obs, _, terminated, truncated, info = env.step(expert.act(obs, info))
+        if info["stage"] >= 2 or terminated or truncated:
+            break
+    assert not info["unsafe"], info["unsafe_reason"]
+    assert info["stage"] >= 2, f"stage {info['stage']} after {info['sim_time']:.1f} s, phase {expert.phase}"

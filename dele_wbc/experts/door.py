@@ -50,6 +50,8 @@ class DoorExpertConfig:
     grasp_time: float = 0.5  # closed gripper dwell before turning [s]
     lever_goal: float = LEVER_RANGE[1]
     release_door_angle: float = 0.22  # let go of the lever here [rad]
+    release_time: float = 0.4  # open-gripper dwell before retreating [s]
+    retreat_distance: float = 0.10  # back off the lever along -x [m]
     push_radius: float = 0.32  # push point distance from the hinge [m]
     fingertip_standoff: float = 0.035  # tool site to the leaf face while pushing [m]
     push_depth: float = 0.02  # how far the push target sits inside the face [m]
@@ -202,10 +204,10 @@ class DoorExpert:
             phi = min(door.door_angle + cfg.lead_angle, cfg.release_door_angle + 0.05)
             return self._door_motion(hinge, phi) @ lever_turn @ grasp0, 1
         if self.phase == "release":
-            if t - self.phase_start >= 0.4:
+            if t - self.phase_start >= cfg.release_time:
                 self._enter("retreat", t)
                 self._hold_goal = hand.copy()
-                self._hold_goal[0, 3] -= 0.10
+                self._hold_goal[0, 3] -= cfg.retreat_distance
             return self._hold_goal, 0
         if self.phase == "retreat":
             if near(self._hold_goal, 0.02):

@@ -123,17 +123,19 @@ class WholeBodyController:
         # plan from inside the limits: a measured q may sit a hair outside them
         self.backend.reset(np.clip(q, limits.lower, limits.upper))
         for k in range(H):
+            dp = dr = None
             for _ in range(n_iter):
                 result = self.backend.step(targets[k], dt)
                 joint_limited[k] |= result.joint_limited
                 collision_limited[k] |= result.collision_limited
-                if result.infeasible:
+                if result.infeasible:  # the configuration is unchanged
                     infeasible[k] = True
                     break
                 dp, dr = pose_errors(self.backend.ee_poses(), targets[k])
                 if np.all(dp < cfg.position_tolerance) and np.all(dr < cfg.orientation_tolerance):
                     break
-            dp, dr = pose_errors(self.backend.ee_poses(), targets[k])
+            if dp is None:  # no feasible solve: the errors of the configuration held
+                dp, dr = pose_errors(self.backend.ee_poses(), targets[k])
             pos_err[k], rot_err[k] = dp, dr
             reached[k] = bool(np.all(dp < cfg.position_tolerance) and np.all(dr < cfg.orientation_tolerance))
             waypoints[k + 1] = self.backend.q

@@ -8,6 +8,15 @@ Per solve (mink's differential IK, DESIGN section 6):
             |dq_i| <= v_max,i * dt                    (VelocityLimit)
             d_ij + n_ij^T (J_i - J_j) dq >= d_min     (CollisionAvoidanceLimit, per pair)
 
+The collision rows bound the displacement: a pair at distance d > d_min may
+close by at most ``gain (d - d_min)`` per solve. (mink divides that bound by
+``dt``, a velocity, while its QP variable is the displacement ``dq``; with this
+controller's dt of about 11 ms that let a pair close 76 (d - d_min) per solve,
+so the rows are computed with dt = 1.) The rows linearise the distance at one
+witness point pair, which misses rotations that bring another corner closer
+(two boxes face to face); ``CollisionGuard`` checks every step against the true
+distances and shortens a step that would cross the margin.
+
 The controller's model is the robot MJCF with the finger joints removed
 (fingers welded open: the gripper is commanded directly, never by the QP, and an
 open hand is the conservative shape for collision avoidance).
@@ -19,6 +28,7 @@ import mink
 import mujoco
 import numpy as np
 import qpsolvers
+from mink.limits.collision_avoidance_limit import compute_contact_normal_jacobian
 
 from ..robot import RobotModel
 from .backend import StepResult
@@ -58,6 +68,81 @@ def collision_limit(robot: RobotModel, config: ControllerConfig, model: mujoco.M
     )
 
 
+def collision_rows(limit: mink.CollisionAvoidanceLimit, configuration: mink.Configuration):
+    """mink's collision rows at dt = 1, and the pair distances they come from.
+
+    ``G, h`` equal ``limit.compute_qp_inequalities(configuration, 1.0)`` (a test holds
+    them to it); ``distance`` is each pair's ``mj_geomDistance``, capped at the
+    detection distance (pairs the broadphase skips get the cap).
+    """
+    model, data = limit.model, configuration.data
+    n = limit.max_num_contacts
+    h = np.full(n, np.inf)
+    G = np.zeros((n, model.nv))
+    distmax = limit.collision_detection_distance
+    distance = np.full(n, distmax)
+    min_dist, gain = limit.minimum_distance_from_collisions, limit.gain
+    relaxation = limit.bound_relaxation
+    fromto, normal, jac1, jac2 = limit._fromto, limit._normal, limit._jac1, limit._jac2
+    if limit.broadphase and n >= limit.broadphase_min_pairs:
+        indices = limit._broadphase_survivors(data)
+    else:
+        indices = range(n)
+    for idx in indices:
+        g1, g2 = limit.geom_id_pairs[idx]
+        dist = mujoco.mj_geomDistance(model, data, g1, g2, distmax, fromto)
+        if abs(dist - distmax) < 1e-12:
+            continue
+        distance[idx] = dist
+        row = compute_contact_normal_jacobian(model, data, g1, g2, fromto, normal, jac1, jac2)
+        h[idx] = gain * (dist - min_dist) + relaxation if dist > min_dist else relaxation
+        G[idx] = (-1.0 if dist >= 0 else 1.0) * row
+    return G, h, distance
+
+
+class CollisionGuard:
+    """A step's true pair distances (``mj_geomDistance``) against the collision margin.
+
+    A step is allowed when no pair ends below ``min(its distance before, margin -
+    tolerance)``: a pair may not cross the margin by more than ``tolerance``, and a
+    pair already beyond that (a start state in contact) may not get closer. The mink
+    backend takes the distances from ``collision_rows``; ``distances`` measures them
+    for a backend without mink rows (placo), capped at ``margin + 0.01`` m, after a
+    bounding-sphere test that skips the pairs beyond that.
+    """
+
+    def __init__(self, model: mujoco.MjModel, geom_pairs, margin: float, tolerance: float = 1e-3):
+        pairs = np.asarray(list(geom_pairs), dtype=int).reshape(-1, 2)
+        self.model = model
+        self.g1, self.g2 = pairs[:, 0].copy(), pairs[:, 1].copy()
+        self._pairs = [(int(a), int(b)) for a, b in pairs]
+        rbound = model.geom_rbound
+        self._rsum = rbound[self.g1] + rbound[self.g2]
+        self._unbounded = (rbound[self.g1] <= 0) | (rbound[self.g2] <= 0)  # planes, height fields
+        self.margin = margin
+        self.tolerance = tolerance
+        self.reach = margin + 0.01
+        self._fromto = np.empty(6)
+
+    def distances(self, data: mujoco.MjData) -> np.ndarray:
+        """Per-pair distance [m] at ``data``'s kinematics, capped at ``reach``."""
+        out = np.full(len(self._pairs), self.reach)
+        diff = data.geom_xpos[self.g1] - data.geom_xpos[self.g2]
+        bound = self._rsum + self.reach
+        near = (np.einsum("ij,ij->i", diff, diff) <= bound * bound) | self._unbounded
+        for i in np.flatnonzero(near):
+            g1, g2 = self._pairs[i]
+            out[i] = mujoco.mj_geomDistance(self.model, data, g1, g2, self.reach, self._fromto)
+        return out
+
+    def allows(self, before: np.ndarray, after: np.ndarray) -> bool:
+        return bool(np.all(after >= np.minimum(before, self.margin - self.tolerance)))
+
+
+# fractions of a rejected step tried in turn; 0 holds the configuration
+BACKTRACK = (0.5, 0.25, 0.0)
+
+
 class MinkBackend:
     """Whole-body IK with mink tasks and limits; see the module docstring."""
 
@@ -94,6 +179,12 @@ class MinkBackend:
             mink.VelocityLimit(self.model, dict(zip(robot.joint_names, robot.limits.velocity))),
         ]
         self.collision_limit = collision_limit(robot, config, self.model)
+        self.guard = None
+        if self.collision_limit is not None:
+            pairs = self.collision_limit.geom_id_pairs
+            self.guard = CollisionGuard(self.model, pairs, config.collision_margin)
+        self._rows = None  # collision_rows at the current configuration, computed when needed
+        self._targets = None  # the frame tasks' current targets
         self._lower = np.where(np.isfinite(robot.limits.lower), robot.limits.lower, -np.inf)
         self._upper = np.where(np.isfinite(robot.limits.upper), robot.limits.upper, np.inf)
         self._ee_sites = [self.model.site(s).id for s in robot.ee_sites]
@@ -102,6 +193,7 @@ class MinkBackend:
         full = np.zeros(self.model.nq)
         full[self._qidx] = q
         self.configuration.update(full)
+        self._rows = None
 
     @property
     def q(self) -> np.ndarray:
@@ -116,9 +208,16 @@ class MinkBackend:
             out[a, 3, 3] = 1.0
         return out
 
+    def _collision_rows(self):
+        if self._rows is None:
+            self._rows = collision_rows(self.collision_limit, self.configuration)
+        return self._rows
+
     def step(self, targets: np.ndarray, dt: float) -> StepResult:
-        for task, target in zip(self.frame_tasks, targets):
-            task.set_target(mink.SE3.from_matrix(target))
+        if self._targets is None or not np.array_equal(targets, self._targets):
+            for task, target in zip(self.frame_tasks, targets, strict=True):
+                task.set_target(mink.SE3.from_matrix(target))
+            self._targets = np.array(targets, dtype=float)
         problem = mink.build_ik(self.configuration, self.tasks, dt, self.config.damping, limits=[])
         G_parts, h_parts = [], []
         for limit in self.limits:
@@ -128,8 +227,8 @@ class MinkBackend:
                 h_parts.append(h)
         n_joint_rows = sum(len(h) for h in h_parts)
         if self.collision_limit is not None:
-            G, h = self.collision_limit.compute_qp_inequalities(self.configuration, dt)
-            if G is not None and len(h):
+            G, h, before = self._collision_rows()  # rows at dt = 1, see the module docstring
+            if len(h):
                 G_parts.append(G)
                 h_parts.append(h)
         problem.G, problem.h = np.vstack(G_parts), np.concatenate(h_parts)
@@ -139,9 +238,28 @@ class MinkBackend:
         dq = result.x
         slack = problem.h - problem.G @ dq
         active = slack < 1e-6 * np.maximum(1.0, np.abs(problem.h))
-        self.configuration.integrate_inplace(dq / dt, dt)
+        collision_limited = bool(np.any(active[n_joint_rows:]))
+        if self.guard is None:
+            self.configuration.integrate_inplace(dq / dt, dt)
+        else:
+            q_before = self.configuration.q.copy()
+            rows_before = self._rows
+            self.configuration.integrate_inplace(dq / dt, dt)
+            rows = collision_rows(self.collision_limit, self.configuration)
+            if not self.guard.allows(before, rows[2]):
+                collision_limited = True
+                for fraction in BACKTRACK:
+                    self.configuration.update(q_before)
+                    if fraction == 0.0:
+                        rows = rows_before
+                        break
+                    self.configuration.integrate_inplace(fraction * dq / dt, dt)
+                    rows = collision_rows(self.collision_limit, self.configuration)
+                    if self.guard.allows(before, rows[2]):
+                        break
+            self._rows = rows
         return StepResult(
             joint_limited=bool(np.any(active[:n_joint_rows])),
-            collision_limited=bool(np.any(active[n_joint_rows:])),
+            collision_limited=collision_limited,
             infeasible=False,
         )

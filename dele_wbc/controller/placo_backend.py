@@ -14,6 +14,7 @@ the base motion as in the MJCF.
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import placo
 
@@ -54,20 +55,24 @@ class PlacoBackend:
         for name in robot.groups["chassis"]:
             reg.set_joint_weight(name, config.damping + config.chassis_damping**2)
         self.collision = None
+        self.guard = None
         if config.collision_avoidance:
             self.collision = self.solver.add_avoid_self_collisions_constraint()
             self.collision.self_collisions_margin = config.collision_margin
             self.collision.self_collisions_trigger = config.collision_detection
             self.collision.configure("self_collisions", "hard")
-            # placo does not report active constraints; the flag comes from the same
-            # pairs measured on the MJCF (mink's broadphase makes that cheap)
-            from .mink_backend import collision_limit, controller_model
+            # placo does not report active constraints, and its constraint, like mink's,
+            # linearises each pair at one witness point: the same pairs are measured on
+            # the MJCF after each solve, for the flag and for the guard (see mink_backend)
+            from .mink_backend import BACKTRACK, CollisionGuard, collision_limit, controller_model
 
-            import mink
-
-            self._mj = mink.Configuration(controller_model(robot))
-            self._mj_qidx = robot.mujoco_indices_joints_only(self._mj.model)
-            self._mj_limit = collision_limit(robot, config, self._mj.model)
+            model = controller_model(robot)
+            self._mj_data = mujoco.MjData(model)
+            self._mj_qidx = robot.mujoco_indices_joints_only(model)
+            pairs = collision_limit(robot, config, model).geom_id_pairs
+            self.guard = CollisionGuard(model, pairs, config.collision_margin)
+            self._backtrack = BACKTRACK
+        self._distances = None
         self._lower = robot.limits.lower
         self._upper = robot.limits.upper
         self._vmax = robot.limits.velocity
@@ -77,21 +82,19 @@ class PlacoBackend:
         state_q[self._qidx] = q
         self.wrapper.state.q = state_q
         self.wrapper.update_kinematics()
+        if self.guard is not None:
+            self._distances = self._measure(q)
 
     @property
     def q(self) -> np.ndarray:
         return self.wrapper.state.q[self._qidx].copy()
 
-    def _near_collision(self, q: np.ndarray) -> bool:
-        """True when a collision pair is within 1 mm of the margin (d_i = h_i dt / gain + d_min)."""
-        full = np.zeros(self._mj.model.nq)
-        full[self._mj_qidx] = q
-        self._mj.update(full)
-        _, h = self._mj_limit.compute_qp_inequalities(self._mj, 1.0)
-        if h is None or not len(h):
-            return False
-        distance = h / self._mj_limit.gain + self.config.collision_margin
-        return bool(np.min(distance) < self.config.collision_margin + 1e-3)
+    def _measure(self, q: np.ndarray) -> np.ndarray:
+        """The guard's pair distances at ``q``, on the MJCF."""
+        data = self._mj_data
+        data.qpos[self._mj_qidx] = q
+        mujoco.mj_kinematics(self.guard.model, data)
+        return self.guard.distances(data)
 
     def ee_poses(self) -> np.ndarray:
         return np.stack([self.wrapper.get_T_world_frame(f) for f in self.robot.ee_bodies])
@@ -115,8 +118,23 @@ class PlacoBackend:
         at_limit = (q <= self._lower + 1e-6) | (q >= self._upper - 1e-6)
         at_speed = np.abs(dq) >= 0.999 * self._vmax * dt
         collision_limited = False
-        if self.collision is not None:
-            collision_limited = self._near_collision(q)
+        if self.guard is not None:
+            after = self._measure(q)
+            if not self.guard.allows(self._distances, after):
+                collision_limited = True
+                for fraction in self._backtrack:
+                    if fraction == 0.0:
+                        after = self._distances
+                        self.reset(q_before)
+                        break
+                    after = self._measure(q_before + fraction * dq)
+                    if self.guard.allows(self._distances, after):
+                        self.reset(q_before + fraction * dq)
+                        break
+            # a pair within 1 mm of the margin counts as limited
+            near = np.min(after, initial=np.inf) < self.config.collision_margin + 1e-3
+            collision_limited |= bool(near)
+            self._distances = after
         return StepResult(
             joint_limited=bool(np.any(at_limit | at_speed)),
             collision_limited=collision_limited,

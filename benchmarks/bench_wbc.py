@@ -21,28 +21,38 @@ c. the same with the placo backend.
 d. ``retime(plan, robot.limits, 30.0)`` on the plans of b.
 e. end to end with the default backend: ``ActionChunk.from_array`` + plan + retime.
 
-Each stage is warmed up on 3 chunks first; the stages are interleaved (all five on
-chunk i, then chunk i + 1) so that they share the machine's load. The last line printed is
+BLAS runs on one thread unless ``OPENBLAS_NUM_THREADS`` (or OMP/MKL) is set by the
+caller (see the note at the imports). Each stage is warmed up on 3 chunks first; the
+stages are interleaved (all five on chunk i, then chunk i + 1) so that they share the
+machine's load. The last line printed is
 ``chunk_to_trajectory_ms median=X p90=Y mink_overhead=Z placo_speedup=W`` with
 ``mink_overhead = median(b) / median(a)`` and ``placo_speedup = median(b) / median(c)``.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import time
-from pathlib import Path
+import os
 
-import mink
-import numpy as np
+# One BLAS thread unless the caller says otherwise: every matrix here is tiny (23 dof),
+# and on the 2-core machine OpenBLAS's threads made the mink loop and the retiming
+# 2x and 5x slower whenever another process was busy. Must precede importing numpy.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-from dele_wbc.actions import ActionChunk, ChunkAnchor
-from dele_wbc.controller import ControllerConfig, WholeBodyController, base_pose
-from dele_wbc.controller.mink_backend import controller_model, posture_costs
-from dele_wbc.retiming import retime
-from dele_wbc.robot import load_robot
-from dele_wbc.state import RobotState
+import argparse  # noqa: E402
+import json  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import mink  # noqa: E402
+import numpy as np  # noqa: E402
+
+from dele_wbc.actions import ActionChunk, ChunkAnchor  # noqa: E402
+from dele_wbc.controller import ControllerConfig, WholeBodyController, base_pose  # noqa: E402
+from dele_wbc.controller.mink_backend import controller_model, posture_costs  # noqa: E402
+from dele_wbc.retiming import retime  # noqa: E402
+from dele_wbc.robot import load_robot  # noqa: E402
+from dele_wbc.state import RobotState  # noqa: E402
 
 HORIZON = 60
 MAX_TRANSLATION = 0.005  # m per step and component
@@ -195,7 +205,8 @@ def main() -> None:
     reached_mink = np.mean([p.all_reached for p in plans])
     reached_placo = np.mean([p.all_reached for p in placo_plans])
     raw_gap = max(float(np.max(np.abs(q - p.q))) for q, p in zip(raw_q, plans, strict=True))
-    print(f"{args.n} chunks of {HORIZON} steps, seed {args.seed}; chunks fully reached: "
+    print(f"OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}; "
+          f"{args.n} chunks of {HORIZON} steps, seed {args.seed}; chunks fully reached: "
           f"mink {100 * reached_mink:.0f} %, placo {100 * reached_placo:.0f} %; "
           f"max |q_raw - q_mink| = {raw_gap:.2e}")
     print(f"{'stage':26s} {'median ms':>10s} {'p90 ms':>10s}")
@@ -212,6 +223,7 @@ def main() -> None:
         "mink_overhead": med_b / med_a,
         "placo_speedup": med_b / med_c,
         "n": args.n, "seed": args.seed, "horizon": HORIZON,
+        "openblas_num_threads": os.environ["OPENBLAS_NUM_THREADS"],
         "reached_fraction_mink": float(reached_mink),
         "reached_fraction_placo": float(reached_placo),
         "max_raw_vs_backend_q_gap": raw_gap,

@@ -111,7 +111,9 @@ __all__ = ["RetimingConfig", "Trajectory", "retime"]
 
 # The dense check scales time at most this many times; every scaling moves the
 # trajectory strictly towards feasibility (velocity ~ 1/k, acceleration ~ 1/k^2).
-_MAX_FIT_ITERATIONS = 40
+_MAX_FIT_ITERATIONS = 25
+# Upper bound on the check-rate samples of one dense check.
+_MAX_CHECK_SAMPLES = 8000
 # Samples inside the blend window on top of the check-rate grid: a short blend
 # would otherwise fall between two samples.
 _BLEND_SAMPLES = 16
@@ -120,6 +122,10 @@ _BLEND_LADDER = 1.25 ** np.arange(25)
 # sd^2 bound at an interior stop. Exactly 0 makes the seidel solver's one-step
 # problem degenerate (the controllable set comes out NaN about half the time).
 _STOP_X = 1e-10
+# Grid intervals of a step next to a stop (see _grid).
+_STOP_REFINE = 8
+# A TOPP-RA result this many times slower than nominal is compared with the fallback.
+_COLLAPSE_FACTOR = 3.0
 
 
 @dataclass(frozen=True)
@@ -487,29 +493,45 @@ def _nodes(
     return node_t, grid[node_grid], sd[node_grid], seg_u, first
 
 
-def _check_times(duration: float, rate: float, blend: float) -> np.ndarray:
+def _check_times(duration: float, rate: float, nodes: np.ndarray, blend: float) -> np.ndarray:
+    """The dense check's sample times: the check-rate grid, plus both sides of every
+    node (where the path acceleration jumps, and where the worst samples lie),
+    plus extra samples inside the start blend."""
+    # A very slow trajectory (a collapsed or heavily scaled one) is checked more
+    # coarsely rather than with an unbounded number of samples.
+    rate = min(rate, _MAX_CHECK_SAMPLES / max(duration, 1e-9))
     t = np.arange(int(math.floor(duration * rate)) + 1) / rate
-    parts = [t, [duration]]
+    parts = [t, [duration], nodes, nodes - 1e-9]
     if blend > 0:
-        parts.append(np.linspace(0.0, blend, _BLEND_SAMPLES + 1))
-    return np.unique(np.concatenate(parts))
+        parts += [np.linspace(0.0, blend, _BLEND_SAMPLES + 1), [blend * (1.0 - 1e-12)]]
+    t = np.concatenate(parts)
+    return np.unique(t[(t >= 0.0) & (t <= duration)])
 
 
-def _blend_duration(t, qd, qdd, dv, vmax, amax, limit) -> float | None:
-    """Shortest start blend that keeps the limits on top of the sampled path, or None.
+def _blend_duration(profile, t, qd, qdd, dv, vmax, amax, limit) -> float | None:
+    """Shortest start blend that keeps the limits on top of the path, or None.
 
     Candidates climb a geometric ladder from ``max_i 4 |dv_i| / a_i`` (the blend
-    alone at full acceleration); each is checked exactly on the samples ``t``
-    (sorted, from 0) of the path's qd and qdd.
+    alone at full acceleration). Each is checked exactly on the samples ``t``
+    (sorted, from 0) of the path's qd and qdd, and at its own end, where the
+    blend's acceleration ``2 dv / T_b`` stops.
     """
-    for tb in float(np.max(4.0 * np.abs(dv) / amax)) * _BLEND_LADDER:
-        if tb > t[-1]:
-            break
+    ladder = float(np.max(4.0 * np.abs(dv) / amax)) * _BLEND_LADDER
+    ladder = ladder[ladder <= t[-1]]
+    if len(ladder) == 0:
+        return None
+    _, _, qdd_end = profile.evaluate(ladder * (1.0 - 1e-12), positions=False)
+    for tb, path_acc in zip(ladder, qdd_end, strict=True):
+        if np.max(np.abs(path_acc + 2.0 * dv / tb) / amax) > 1.0:
+            continue
         count = max(int(np.searchsorted(t, tb)), 1)
         tau = t[:count, None] / tb
         vel = qd[:count] + dv * ((1.0 - tau) * (1.0 - 3.0 * tau))
         acc = qdd[:count] + dv * ((6.0 * tau - 4.0) / tb)
-        if np.max(np.abs(vel) / vmax) <= limit and np.max(np.abs(acc) / amax) <= limit:
+        # Acceleration sized to the limits themselves: the tolerance stays for the
+        # path's own overshoot between grid points. The velocity starts at v0,
+        # which may use the tolerance.
+        if np.max(np.abs(vel) / vmax) <= limit and np.max(np.abs(acc) / amax) <= 1.0:
             return float(tb)
     return None
 
@@ -540,16 +562,17 @@ def _fit(
         if np.any(np.abs(dv) > 1e-12):
             # Room for a blend of a few times its shortest, past the path's end if need be.
             horizon = max(duration, 4.0 * float(np.max(4.0 * np.abs(dv) / amax)))
-            t = _check_times(horizon, config.check_rate, 0.0)
+            t = _check_times(horizon, config.check_rate, profile.node_t, 0.0)
             _, qd, qdd = profile.evaluate(t, positions=False)
-            found = _blend_duration(t, qd, qdd, dv, vmax, amax, limit)
-            if found is None:
+            found = _blend_duration(profile, t, qd, qdd, dv, vmax, amax, limit)
+            if found is None and iteration < _MAX_FIT_ITERATIONS - 1:
                 k *= 1.25  # no room for the blend: slow the path down
                 continue
-            blend = found
+            # On the last try, the longest blend: qd(0) = v0 holds whatever happens.
+            blend = found or float(np.max(4.0 * np.abs(dv) / amax)) * _BLEND_LADDER[-1]
             profile = dataclasses.replace(profile, blend_dv=dv, blend_duration=blend)
             duration = max(duration, blend)
-        t = _check_times(duration, config.check_rate, blend)
+        t = _check_times(duration, config.check_rate, profile.node_t, blend)
         _, qd, qdd = profile.evaluate(t, positions=False)
         rv = float(np.max(np.abs(qd) / vmax))
         ra = float(np.max(np.abs(qdd) / amax))
@@ -560,6 +583,44 @@ def _fit(
         step = 1.001 if iteration < 10 else 1.1
         k *= max(rv, math.sqrt(ra), step)
     return profile, k, rv, ra
+
+
+def _grid(
+    knot_step: np.ndarray, dwells: np.ndarray, per_step: int, rate: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """TOPP-RA grid aligned with the steps, and the grid index of each step boundary.
+
+    Every step gets ``per_step`` intervals; a step next to a stop (the start,
+    the end, a dwell) gets ``_STOP_REFINE``, because TOPP-RA's forward pass can
+    leave a near-zero path velocity next to a stop, which a single coarse
+    interval turns into seconds.
+    """
+    steps = int(knot_step[-1])
+    stop = np.zeros(steps + 1, dtype=bool)
+    stop[[0, steps]] = True
+    stop[knot_step[dwells]] = True
+    count = np.where(stop[:-1] | stop[1:], max(per_step, _STOP_REFINE), per_step)
+    boundary = np.concatenate([[0], np.cumsum(count)])
+    step = np.repeat(np.arange(steps), count)
+    frac = (np.arange(boundary[-1]) - boundary[step]) / count[step]
+    grid = np.concatenate([(step + frac) / rate, [steps / rate]])
+    return grid, boundary
+
+
+def _trapezoid(grid: np.ndarray, x_max: np.ndarray, rate: float) -> np.ndarray:
+    """The fallback's path velocity: 0 at stops (and the start), ramping to 1 over a step."""
+    stops = np.concatenate([[0.0], grid[x_max < 1.0]])
+    dist = np.min(np.abs(grid[:, None] - stops[None, :]), axis=1)
+    return np.minimum(1.0, np.sqrt(rate * dist))
+
+
+def _uniform_scale(knots, coeffs, nodes, vmax, amax) -> float:
+    """Time scale that brings a profile within the limits at its nodes (an estimate)."""
+    n = coeffs.shape[2]
+    profile = _Profile(knots, coeffs, *nodes[:4], np.zeros(n), 0.0)
+    t = np.concatenate([nodes[0], nodes[0] + 1e-9])
+    _, qd, qdd = profile.evaluate(t, positions=False)
+    return max(1.0, float(np.max(np.abs(qd) / vmax)), math.sqrt(float(np.max(np.abs(qdd) / amax))))
 
 
 def _toppra_profile(path, grid, x_max, sd_start, constraints, retry_start):
@@ -666,7 +727,6 @@ def retime(
     offset = np.arange(horizon + 1) - kept[owner]  # place of each waypoint in its hold
     waypoint_step = knot_step[owner] + np.where(dwells[owner], 0, offset)
     waypoint_wait = np.where(dwells[owner], offset, 0) / rate
-    sub = config.gridpoints_per_step
     fallback = False
 
     if m == 1:
@@ -677,9 +737,9 @@ def retime(
         nodes = (np.array([0.0, nominal]), np.zeros(2), np.zeros(2), np.zeros(1), np.array([0]))
     else:
         knots = knot_step / rate
-        grid = np.arange(knot_step[-1] * sub + 1) / (rate * sub)
+        grid, boundary = _grid(knot_step, dwells, config.gridpoints_per_step, rate)
         dwell = np.zeros(len(grid))
-        dwell[knot_step * sub] = np.where(dwells, hold, 0) / rate
+        dwell[boundary[knot_step]] = np.where(dwells, hold, 0) / rate
         x_max = np.ones(len(grid))
         x_max[dwell > 0] = _STOP_X
         x_max[-1] = 0.0
@@ -716,20 +776,27 @@ def retime(
             spline = None
         if spline is None:
             spline = CubicSpline(knots, waypoints, bc_type="natural")
+        coeffs = np.ascontiguousarray(spline.c.transpose(1, 0, 2))
+        if sd is not None:
+            nodes = _nodes(grid, sd, dwell)
+            # TOPP-RA's forward pass can collapse the path velocity on a rough path
+            # (tens of seconds for a 2 s chunk). Nominal path time plus dwells is
+            # what sd = 1 would take; far above it, compare with the fallback.
+            if nodes[0][-1] > _COLLAPSE_FACTOR * (knots[-1] + dwell.sum()):
+                slow = _nodes(grid, _trapezoid(grid, x_max, rate), dwell)
+                estimate = slow[0][-1] * _uniform_scale(knots, coeffs, slow, vmax, amax)
+                if estimate < nodes[0][-1]:
+                    sd = None
         if sd is None:
             # (3) Fallback: trapezoidal path velocity (rest at stops), scaled by _fit.
             fallback = True
-            stops = np.concatenate([[0.0], grid[x_max < 1.0]])
-            dist = np.min(np.abs(grid[:, None] - stops[None, :]), axis=1)
-            sd = np.minimum(1.0, np.sqrt(rate * dist))
-        coeffs = np.ascontiguousarray(spline.c.transpose(1, 0, 2))
-        nodes = _nodes(grid, sd, dwell)
+            nodes = _nodes(grid, _trapezoid(grid, x_max, rate), dwell)
 
     profile, k, rv, ra = _fit(knots, coeffs, nodes, v0, vmax, amax, nominal, config)
 
     # Waypoint k: when the path reaches its grid point, plus its place in a dwell.
     arrival = nodes[0][nodes[4]]
-    waypoint_times = k * (arrival[waypoint_step * sub if m > 1 else 0] + waypoint_wait)
+    waypoint_times = k * (arrival[boundary[waypoint_step] if m > 1 else 0] + waypoint_wait)
     duration = max(float(profile.node_t[-1]), nominal, profile.blend_duration)
     start = profile.evaluate(np.zeros(1), order=1)[1][0]
     return Trajectory(

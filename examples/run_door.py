@@ -22,6 +22,9 @@ import tempfile
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+# small (23-dof) QPs and splines: BLAS threads only contend with the physics loop
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
 from dele_wbc.eval import evaluate  # noqa: E402
 from dele_wbc.experts import DoorExpert  # noqa: E402

@@ -1,4 +1,4 @@
-"""Retiming: a chunk's joint waypoints to a trajectory q(t) under joint limits.
+r"""Retiming: a chunk's joint waypoints to a trajectory q(t) under joint limits.
 
 The controller's :class:`~dele_wbc.plan.Plan` is a geometric path, H + 1 joint
 waypoints one action step apart. :func:`retime` gives it a timing. The result,
@@ -14,76 +14,98 @@ a :class:`Trajectory`:
 - ends at rest on the last waypoint.
 
 **Path.** A waypoint within ``dedup_tolerance`` (max-norm) of the last kept one
-is merged into it; a run of merged waypoints is a *hold*. The m kept waypoints
-get the path parameter ``s_j = j / action_rate`` (the policy's nominal time with
-the holds taken out) and a cubic spline ``q(s)`` through them. A hold becomes a
-*dwell*: the trajectory stops on its waypoint and waits the hold's nominal
-duration, so the merged waypoints (and gripper events on them) keep their
-nominal spacing.
+is merged into it; a run of merged waypoints is a *hold*. A hold of at least
+``dwell_min_steps`` steps, or one at the end, is a *dwell*: the trajectory stops
+on the waypoint and waits the hold's nominal duration, so the merged waypoints
+(and gripper events on them) keep their nominal spacing. A shorter hold (a
+repeated action) is *spread*: the motion to the next waypoint takes its time.
+Each kept waypoint gets as path parameter its nominal time k / action_rate with
+the dwells taken out, and a natural cubic spline ``q(s)`` runs through them.
 
 **Timing.** With ``s = s(t)``, ``sd = ds/dt`` and ``sdd = d^2s/dt^2``:
 
 .. math::
 
-    \\dot q = q'(s)\\, sd, \\qquad \\ddot q = q''(s)\\, sd^2 + q'(s)\\, sdd.
+    \dot q = q'(s)\, sd, \qquad \ddot q = q''(s)\, sd^2 + q'(s)\, sdd.
 
 TOPP-RA (``toppra``, seidel solver, constant ``sdd`` between grid points) finds
 the fastest ``sd(s)`` with
 
 .. math::
 
-    |q'_i(s)\\, sd| \\le v_i, \\qquad
-    |q''_i(s)\\, sd^2 + q'_i(s)\\, sdd| \\le (1 - m_g)\\, a_i, \\qquad
-    sd \\le 1,
+    |q'_i(s)\, sd| \le v_i, \qquad
+    |q''_i(s)\, sd^2 + q'_i(s)\, sdd| \le (1 - m_g)\, a_i, \qquad
+    sd \le 1,
 
 with ``sd = 0`` at dwells and at the end. Because ``s`` is nominal time,
-``sd = 1`` replays the policy's own timing; TOPP-RA only slows down where a
-limit needs it (a cap, rather than the time-optimal profile stretched
-uniformly, which would distort the timing everywhere). The grid has
-``gridpoints_per_step`` points per step, aligned with the waypoints: the spline's
-``q''`` is then linear inside each grid interval and the acceleration
-overshoot between grid points stays near 1 % (misaligned grids of similar size
-gave 7-15 %). The grid margin ``m_g`` absorbs that overshoot.
+``sd = 1`` replays the policy's own timing and TOPP-RA only slows down where a
+limit needs it. (Capping ``sd`` rather than stretching the time-optimal profile
+uniformly to the nominal duration keeps the policy's timing wherever it is
+feasible, and keeps the start velocity, which a uniform stretch would scale.)
+The grid has ``gridpoints_per_step`` intervals per step, aligned with the
+waypoints: the spline's ``q''`` is then linear inside each interval and the
+acceleration overshoot between grid points stays near 1 % (misaligned grids of
+similar size gave 7-15 %); the margin ``m_g`` absorbs it. Steps next to a stop
+get a finer grid: TOPP-RA's forward pass sometimes leaves a near-zero path
+velocity just before a stop, which one coarse interval turns into seconds. A
+result still far slower than nominal is compared with the fallback below, and
+the faster one is kept.
 
-**Dense check.** The result is sampled at ``check_rate`` (vectorised). Where
-``|qd|`` or ``|qdd|`` exceeds the limit by more than ``overshoot_tolerance``,
-time is scaled uniformly, ``t -> k t``, which divides velocities by k and
-accelerations by ``k^2``: ``k = max(r_v, sqrt(r_a))`` for the worst ratios
-``r_v, r_a``; then check again.
+**Dense check.** The result is sampled at ``check_rate`` and on both sides of
+every grid node (vectorised). Where ``|qd|`` or ``|qdd|`` exceeds its limit by
+more than ``overshoot_tolerance``, time is scaled uniformly, ``t -> k t``, which
+divides velocities by k and accelerations by ``k^2``: ``k = max(r_v, sqrt(r_a))``
+for the worst ratios ``r_v, r_a``; then it is checked again.
 
-**Start velocity.** Given the measured joint velocity ``v0`` at chunk start:
+**Start velocity.** Given the joint velocity ``v0`` at chunk start (measured,
+or the previous trajectory's ``cut(n).end_velocity``):
 
-1. The spline gets ``q'(0) = v0`` as its start condition and TOPP-RA runs with
-   ``sd(0) = 1``, so ``qd(0) = v0`` exactly while every waypoint is still hit.
-   This works when the chunk continues the motion (the receding-horizon case).
-2. When that start is infeasible (the robot cannot bend the motion through the
-   first waypoints within its acceleration limits) the spline is the plain one,
-   the start path velocity ``sigma`` is the projection of ``v0`` on the path
-   tangent (within what TOPP-RA can control), and the rest
-   ``dv = v0 - q'(0) sigma`` is removed by a blend added on top:
+1. The spline starts with tangent ``v0 / sigma`` and TOPP-RA with path velocity
+   ``sd(0) = sigma``, so ``qd(0) = v0`` exactly while every waypoint is still
+   hit. ``sigma = |v0|^2 / (v0 . q'_plain(0))`` (at most 1) makes the tangent's
+   length match the plain spline's, so a chunk that continues the motion (the
+   receding-horizon case) keeps its shape and the previous chunk's path speed.
+   If TOPP-RA cannot start that fast, it starts as fast as it can control.
+2. If the robot moves against the plan, or the bent start is infeasible (the
+   robot cannot bend the motion through the first waypoints within its
+   acceleration limits), the spline is the plain one and ``sigma`` the
+   projection of ``v0`` on its tangent.
 
-   .. math::
+Whatever part of ``v0`` the path does not carry, ``dv = v0 - q'(0) sd(0) / k``
+(also the small rest a dense-check scaling leaves), is removed by a blend added
+on top:
 
-       q(t) = q_{path}(t) + dv\\, h(t), \\quad
-       h(t) = t\\,(1 - t/T_b)^2 \\ (t < T_b), \\ 0 \\text{ after},
+.. math::
 
-   ``h(0) = 0, h'(0) = 1, h(T_b) = h'(T_b) = 0``, peak ``|h''| = 4 / T_b``, peak
-   offset ``4 T_b |dv| / 27``. ``T_b`` is the shortest blend whose acceleration fits
-   in the headroom the path leaves; waypoints inside ``[0, T_b]`` are passed
-   approximately (``Trajectory.blend_duration`` says how long). A uniform time
-   scale from the dense check also leaves a (small) ``dv`` and uses the same blend.
+    q(t) = q_{path}(t) + dv\, h(t), \qquad
+    h(t) = t\,(1 - t/T_b)^2 \ (t < T_b), \quad 0 \text{ after},
 
-A ``start_velocity`` beyond the (scaled) velocity limits is clipped to them
-(``start_velocity_clipped``): a measured velocity may exceed a limit by noise,
-and a trajectory that starts outside its limits cannot respect them.
-``None`` means the chunk starts at rest.
+``h(0) = 0, h'(0) = 1, h(T_b) = h'(T_b) = 0``, peak ``|h''| = 4 / T_b``, peak offset
+``4 T_b |dv| / 27``. ``T_b`` is the shortest of a geometric ladder of candidates
+for which path plus blend keep the limits (if none fits, the path is slowed by
+1.25 and the search repeats). Waypoints inside ``[0, T_b]`` are passed
+approximately (``Trajectory.blend_duration`` says how long). In a continued
+motion ``dv`` is zero or tiny; a plan that turns the motion around needs a
+blend of about ``4 |dv| / a`` or longer, which is physics, not a defect.
 
-**Fallback.** When TOPP-RA fails (returns ``None``, raises, or gives non-finite
-values), the path gets a trapezoidal path-velocity profile (``sd`` ramps over
-one step to 1 away from stops) scaled uniformly in time until the dense check
-passes, plus the start blend; ``Trajectory.fallback`` is set. ``retime`` raises
-only :class:`~dele_wbc.errors.RetimingError` for malformed input, never for a
-TOPP-RA failure.
+A ``start_velocity`` beyond the (scaled) velocity limits plus the tolerance is
+clipped to them (``start_velocity_clipped``): a measured velocity may exceed a
+limit by noise, and a trajectory that starts outside its limits cannot respect
+them. Up to the tolerance it is taken as it is, so that a previous chunk's end
+velocity, which the check let through, joins exactly. ``None`` (or all zeros)
+means the chunk starts at rest.
+
+**Fallback.** When TOPP-RA fails (returns ``None``, raises, gives non-finite
+values or collapses), the path gets a trapezoidal path-velocity profile (``sd``
+ramps over one step from 0 at the start and at stops to 1) scaled uniformly in
+time until the dense check passes, plus the start blend; ``Trajectory.fallback``
+is set. ``retime`` raises only :class:`~dele_wbc.errors.RetimingError`, for
+malformed input, never for a TOPP-RA failure. toppra's own log messages are
+silenced to errors during the call: its expected refusals (an uncontrollable
+start, tried before a fallback) would otherwise log a warning per chunk.
+
+**Cost** (23 DoF, 61 waypoints, 2 vCPU): about 3 ms in TOPP-RA (125 grid
+points) and under 1 ms around it; see ``benchmarks/bench_retiming.py``.
 
 Not enforced here: joint position limits between waypoints (the spline may
 overshoot a waypoint slightly; the blend offsets by up to ``4 T_b |dv| / 27``).
@@ -92,7 +114,9 @@ overshoot a waypoint slightly; the blend offsets by up to ``4 T_b |dv| / 27``).
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -102,6 +126,7 @@ import toppra.algorithm
 import toppra.constraint
 from scipy.interpolate import CubicSpline
 from toppra.constraint.linear_constraint import LinearConstraint
+from toppra.interpolator import AbstractGeometricPath
 
 from .errors import ConfigError, RetimingError, RobotDescriptionError
 from .limits import JointLimits
@@ -114,6 +139,8 @@ __all__ = ["RetimingConfig", "Trajectory", "retime"]
 _MAX_FIT_ITERATIONS = 25
 # Upper bound on the check-rate samples of one dense check.
 _MAX_CHECK_SAMPLES = 8000
+# Sample rate of the check after the path's end, where only the start blend moves [Hz].
+_REST_CHECK_RATE = 100.0
 # Samples inside the blend window on top of the check-rate grid: a short blend
 # would otherwise fall between two samples.
 _BLEND_SAMPLES = 16
@@ -123,7 +150,7 @@ _BLEND_LADDER = 1.25 ** np.arange(25)
 # problem degenerate (the controllable set comes out NaN about half the time).
 _STOP_X = 1e-10
 # Grid intervals of a step next to a stop (see _grid).
-_STOP_REFINE = 8
+_STOP_REFINE = 4
 # A TOPP-RA result this many times slower than nominal is compared with the fallback.
 _COLLAPSE_FACTOR = 3.0
 
@@ -133,12 +160,11 @@ class RetimingConfig:
     """Settings of :func:`retime`.
 
     Attributes:
-        gridpoints_per_step: TOPP-RA grid points per action step (the grid has
-            ``gridpoints_per_step * steps + 1`` points, aligned with the waypoints;
-            121 for H = 60). Runtime is about linear in it: 1 -> ~2 ms with ~5 %
-            acceleration overshoot, 2 -> ~3 ms with ~1 %, 3 -> ~4.4 ms with < 1 %
-            (23 DoF, 61 waypoints, 2 vCPU). At least 2, so that a step between
-            two stops has an interior grid point.
+        gridpoints_per_step: TOPP-RA grid intervals per action step, aligned with
+            the waypoints (steps next to a stop get 4; 125 points for H = 60 at 2).
+            TOPP-RA's runtime is about linear in it; on a uniform grid of 23 DoF x 61
+            waypoints (2 vCPU): 1 -> ~2 ms with ~5 % acceleration overshoot between
+            grid points, 2 -> ~3 ms with ~1 %, 3 -> ~4.4 ms with < 1 %.
         velocity_scale: fraction of the joint velocity limits to use, in (0, 1].
         acceleration_scale: fraction of the joint acceleration limits, in (0, 1].
         grid_margin: TOPP-RA sees the acceleration limits shrunk by this fraction,
@@ -168,9 +194,9 @@ class RetimingConfig:
     servo_rate: float = 500.0
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.gridpoints_per_step, int) and self.gridpoints_per_step >= 2):
+        if not (isinstance(self.gridpoints_per_step, int) and self.gridpoints_per_step >= 1):
             raise ConfigError(
-                f"gridpoints_per_step must be an int >= 2, got {self.gridpoints_per_step!r}"
+                f"gridpoints_per_step must be an int >= 1, got {self.gridpoints_per_step!r}"
             )
         for name in ("velocity_scale", "acceleration_scale"):
             value = getattr(self, name)
@@ -190,6 +216,17 @@ class RetimingConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ConfigError(f"{name} must be positive and finite, got {value!r}")
+
+
+def _blend_terms(t: np.ndarray, dv: np.ndarray, tb: float):
+    """``dv h(t)`` and its first two derivatives for ``0 <= t < T_b``, each (len(t), n)."""
+    tw = t[:, None]
+    tau = tw / tb
+    return (
+        dv * (tw * (1.0 - tau) ** 2),
+        dv * ((1.0 - tau) * (1.0 - 3.0 * tau)),
+        dv * ((6.0 * tau - 4.0) / tb),
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -247,15 +284,13 @@ class _Profile:
 
         tb = self.blend_duration
         w = np.flatnonzero(t < tb) if tb > 0.0 else ()
-        if len(w):
-            tw = t[w][:, None]
-            tau = tw / tb
-            dv = self.blend_dv
+        if len(w):  # t need not be sorted
+            blend_q, blend_qd, blend_qdd = _blend_terms(t[w], self.blend_dv, tb)
             if positions:
-                q[w] += dv * (tw * (1.0 - tau) ** 2)
-            qd[w] += dv * ((1.0 - tau) * (1.0 - 3.0 * tau))
+                q[w] += blend_q
+            qd[w] += blend_qd
             if order >= 2:
-                qdd[w] += dv * ((6.0 * tau - 4.0) / tb)
+                qdd[w] += blend_qdd
         return (q, qd, qdd) if order >= 2 else (q, qd)
 
 
@@ -380,6 +415,25 @@ class Trajectory:
         )
 
 
+class _SplinePath(AbstractGeometricPath):
+    """A scipy CubicSpline as toppra's geometric path (toppra's own wrapper also
+    builds two derivative splines, which costs more than the evaluations)."""
+
+    def __init__(self, spline: CubicSpline):
+        self.spline = spline
+
+    def __call__(self, path_positions, order=0):
+        return self.spline(path_positions, order)
+
+    @property
+    def dof(self) -> int:
+        return self.spline.c.shape[2]
+
+    @property
+    def path_interval(self) -> np.ndarray:
+        return np.array([self.spline.x[0], self.spline.x[-1]])
+
+
 class _PathVelocityCap(LinearConstraint):
     """``0 <= sd^2 <= x_max(s)`` on the grid: sd <= 1 (not faster than nominal), 0 at stops."""
 
@@ -393,6 +447,18 @@ class _PathVelocityCap(LinearConstraint):
         xbound = np.zeros((len(gridpoints), 2))
         xbound[:, 1] = self.x_max
         return None, None, None, None, None, None, xbound
+
+
+@contextmanager
+def _quiet_toppra():
+    """toppra logs a warning for every refusal; here a refusal is an expected branch."""
+    logger = logging.getLogger("toppra")
+    level = logger.level
+    logger.setLevel(max(level, logging.ERROR))
+    try:
+        yield
+    finally:
+        logger.setLevel(level)
 
 
 @lru_cache(maxsize=16)
@@ -493,19 +559,20 @@ def _nodes(
     return node_t, grid[node_grid], sd[node_grid], seg_u, first
 
 
-def _check_times(duration: float, rate: float, nodes: np.ndarray, blend: float) -> np.ndarray:
-    """The dense check's sample times: the check-rate grid, plus both sides of every
-    node (where the path acceleration jumps, and where the worst samples lie),
-    plus extra samples inside the start blend."""
+def _check_times(
+    duration: float, rate: float, nodes: np.ndarray, horizon: float = 0.0
+) -> np.ndarray:
+    """The dense check's sample times: the check-rate grid over [0, duration], both
+    sides of every node (where the path acceleration jumps, and where the worst
+    samples lie), and a coarse grid on to ``horizon``, where the path is at rest
+    and only a (smooth) start blend can still move."""
     # A very slow trajectory (a collapsed or heavily scaled one) is checked more
     # coarsely rather than with an unbounded number of samples.
     rate = min(rate, _MAX_CHECK_SAMPLES / max(duration, 1e-9))
     t = np.arange(int(math.floor(duration * rate)) + 1) / rate
-    parts = [t, [duration], nodes, nodes - 1e-9]
-    if blend > 0:
-        parts += [np.linspace(0.0, blend, _BLEND_SAMPLES + 1), [blend * (1.0 - 1e-12)]]
-    t = np.concatenate(parts)
-    return np.unique(t[(t >= 0.0) & (t <= duration)])
+    tail = np.arange(duration, horizon, 1.0 / _REST_CHECK_RATE)
+    t = np.concatenate([t, [duration], nodes, nodes - 1e-9, tail])
+    return np.unique(t[(t >= 0.0) & (t <= max(duration, horizon))])
 
 
 def _blend_duration(profile, t, qd, qdd, dv, vmax, amax, limit) -> float | None:
@@ -525,9 +592,9 @@ def _blend_duration(profile, t, qd, qdd, dv, vmax, amax, limit) -> float | None:
         if np.max(np.abs(path_acc + 2.0 * dv / tb) / amax) > 1.0:
             continue
         count = max(int(np.searchsorted(t, tb)), 1)
-        tau = t[:count, None] / tb
-        vel = qd[:count] + dv * ((1.0 - tau) * (1.0 - 3.0 * tau))
-        acc = qdd[:count] + dv * ((6.0 * tau - 4.0) / tb)
+        _, blend_qd, blend_qdd = _blend_terms(t[:count], dv, tb)
+        vel = qd[:count] + blend_qd
+        acc = qdd[:count] + blend_qdd
         # Acceleration sized to the limits themselves: the tolerance stays for the
         # path's own overshoot between grid points. The velocity starts at v0,
         # which may use the tolerance.
@@ -558,24 +625,35 @@ def _fit(
             knots, coeffs, node_t * k, node_s, node_sd / k, seg_u / (k * k), np.zeros(n), 0.0
         )
         duration = max(k * path_duration, min_duration)
-        blend = 0.0
-        if np.any(np.abs(dv) > 1e-12):
-            # Room for a blend of a few times its shortest, past the path's end if need be.
-            horizon = max(duration, 4.0 * float(np.max(4.0 * np.abs(dv) / amax)))
-            t = _check_times(horizon, config.check_rate, profile.node_t, 0.0)
-            _, qd, qdd = profile.evaluate(t, positions=False)
-            found = _blend_duration(profile, t, qd, qdd, dv, vmax, amax, limit)
-            if found is None and iteration < _MAX_FIT_ITERATIONS - 1:
+        blending = bool(np.any(np.abs(dv) > 1e-12))
+        # With a blend, sample a few times its shortest length, past the path's end
+        # if need be; the blend is added to these path samples afterwards.
+        shortest = float(np.max(4.0 * np.abs(dv) / amax)) if blending else 0.0
+        t = _check_times(duration, config.check_rate, profile.node_t, 4.0 * shortest)
+        _, qd, qdd = profile.evaluate(t, positions=False)
+        if blending:
+            blend = _blend_duration(profile, t, qd, qdd, dv, vmax, amax, limit)
+            if blend is None and iteration < _MAX_FIT_ITERATIONS - 1:
                 k *= 1.25  # no room for the blend: slow the path down
                 continue
             # On the last try, the longest blend: qd(0) = v0 holds whatever happens.
-            blend = found or float(np.max(4.0 * np.abs(dv) / amax)) * _BLEND_LADDER[-1]
+            blend = blend or shortest * _BLEND_LADDER[-1]
             profile = dataclasses.replace(profile, blend_dv=dv, blend_duration=blend)
             duration = max(duration, blend)
-        t = _check_times(duration, config.check_rate, profile.node_t, blend)
-        _, qd, qdd = profile.evaluate(t, positions=False)
-        rv = float(np.max(np.abs(qd) / vmax))
-        ra = float(np.max(np.abs(qdd) / amax))
+            # Extra samples inside the blend (a short one falls between check
+            # samples) and just before its end, where its acceleration stops.
+            extra = np.append(np.linspace(0.0, blend, _BLEND_SAMPLES + 1), blend * (1 - 1e-12))
+            _, qd_extra, qdd_extra = profile.evaluate(extra, positions=False)
+            inside = t < blend
+            _, blend_qd, blend_qdd = _blend_terms(t[inside], dv, blend)
+            qd[inside] += blend_qd
+            qdd[inside] += blend_qdd
+        keep = t <= duration
+        rv = float(np.max(np.abs(qd[keep]) / vmax))
+        ra = float(np.max(np.abs(qdd[keep]) / amax))
+        if blending:
+            rv = max(rv, float(np.max(np.abs(qd_extra) / vmax)))
+            ra = max(ra, float(np.max(np.abs(qdd_extra) / amax)))
         if rv <= limit and ra <= limit:
             break
         # Uniform scaling: qd ~ 1/k, qdd ~ 1/k^2. The minimum step guarantees
@@ -654,7 +732,12 @@ def _toppra_profile(path, grid, x_max, sd_start, constraints, retry_start):
 
 
 def _start_feasible(q2_start, v0, amax) -> bool:
-    """Is there a path acceleration sdd with ``|q''(0) + v0 sdd| <= a`` (at sd = 1)?"""
+    """Is there a path acceleration u with ``|q2_start + v0 u| <= a`` in every joint?
+
+    A necessary condition for TOPP-RA to accept the start (``q2_start`` is
+    ``q''(0) sd(0)^2``, ``v0`` the start tangent): checked first because a refused
+    start costs TOPP-RA's whole backward pass.
+    """
     fixed = v0 == 0
     if np.any(np.abs(q2_start[fixed]) > amax[fixed]):
         return False
@@ -685,7 +768,7 @@ def retime(
             k / action_rate.
         start_velocity: (n,) joint velocity at chunk start (measured, or the
             previous trajectory's ``cut(...).end_velocity``); None = at rest.
-            Clipped to the velocity limits.
+            Clipped to the velocity limits plus the check's tolerance.
         config: settings; defaults to ``RetimingConfig()``.
         initial_gripper: (2,) gripper bits before the first event; None = the
             first step's bits.
@@ -752,25 +835,28 @@ def retime(
         sd = None
         spline = None
         try:
-            spline = CubicSpline(knots, waypoints, bc_type="natural")
-            tangent = spline.c[2, 0]  # q'(0) of the plain spline
-            along = float(np.dot(v0, tangent)) if v0 is not None and moving_start else 0.0
-            if along > 0:
-                # (1) Keep the robot's direction and the plan's path speed: the spline
-                # starts with tangent v0 / sigma and sd(0) = sigma, so qd(0) = v0.
-                sigma = min(1.0, float(np.dot(v0, v0)) / along)
-                bent = toppra.SplineInterpolator(knots, waypoints, ((1, v0 / sigma), "natural"))
-                q2_start = 2.0 * bent.cspl.c[1, 0] * sigma**2
-                if _start_feasible(q2_start, v0 / sigma, amax * (1.0 - config.grid_margin)):
-                    sd = _toppra_profile(bent, grid, x_max, sigma, constraints, True)
-                    if sd is not None:
-                        spline = bent.cspl
-            if sd is None:
-                # (2) The plain spline; start velocity along its tangent, the rest by a blend.
-                sigma = float(np.clip(along / float(np.dot(tangent, tangent) or 1.0), 0.0, 1.0))
-                plain = toppra.SplineInterpolator(knots, waypoints, "natural")
-                spline = plain.cspl
-                sd = _toppra_profile(plain, grid, x_max, sigma, constraints, sigma > 0)
+            with _quiet_toppra():
+                spline = CubicSpline(knots, waypoints, bc_type="natural")
+                plain = _SplinePath(spline)
+                tangent = spline.c[2, 0]  # q'(0) of the plain spline
+                along = float(np.dot(v0, tangent)) if v0 is not None and moving_start else 0.0
+                if along > 0:
+                    # (1) Keep the robot's direction and the plan's path speed: the spline
+                    # starts with tangent v0 / sigma and sd(0) = sigma, so qd(0) = v0.
+                    sigma = min(1.0, float(np.dot(v0, v0)) / along)
+                    bent = _SplinePath(
+                        CubicSpline(knots, waypoints, bc_type=((1, v0 / sigma), "natural"))
+                    )
+                    q2_start = 2.0 * bent.spline.c[1, 0] * sigma**2
+                    if _start_feasible(q2_start, v0 / sigma, amax * (1.0 - config.grid_margin)):
+                        sd = _toppra_profile(bent, grid, x_max, sigma, constraints, True)
+                        if sd is not None:
+                            spline = bent.spline
+                if sd is None:
+                    # (2) The plain spline; start velocity along its tangent, the rest by a blend.
+                    sigma = float(np.clip(along / float(np.dot(tangent, tangent) or 1.0), 0.0, 1.0))
+                    spline = plain.spline
+                    sd = _toppra_profile(plain, grid, x_max, sigma, constraints, sigma > 0)
         except Exception:  # a TOPP-RA failure must never stop the control loop
             sd = None
             spline = None

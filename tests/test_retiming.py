@@ -339,7 +339,7 @@ def test_malformed_input_raises(limits):
 @pytest.mark.parametrize(
     "kwargs",
     [
-        {"gridpoints_per_step": 1},
+        {"gridpoints_per_step": 0},
         {"velocity_scale": 0.0},
         {"acceleration_scale": 1.5},
         {"grid_margin": -0.1},

@@ -27,7 +27,9 @@ class ControllerConfig:
         chassis_damping: cost on chassis motion per step, so the arms move first and
             the base only when the arms cannot reach.
         damping: Levenberg-Marquardt damping added to every dof.
-        gaze: point the head at the active hand (the one that moved most in the chunk).
+        gaze: point the head camera at the active hand (the one whose target moves
+            farthest over the chunk): the head's posture target follows it.
+        gaze_cost: posture cost of the head joints while gazing.
         collision_avoidance: keep the robot's self-collision pairs apart.
         collision_margin: minimum distance kept between collision pairs [m].
         collision_detection: distance below which a pair is constrained [m].
@@ -48,6 +50,7 @@ class ControllerConfig:
     chassis_damping: float = 0.3
     damping: float = 1e-4
     gaze: bool = False
+    gaze_cost: float = 0.3
     collision_avoidance: bool = True
     collision_margin: float = 0.02
     collision_detection: float = 0.08
@@ -59,7 +62,7 @@ class ControllerConfig:
     action_rate: float = 30.0
 
     def __post_init__(self) -> None:
-        positive = ("position_cost", "orientation_cost", "action_rate", "position_tolerance",
+        positive = ("position_cost", "orientation_cost", "action_rate", "position_tolerance", "gaze_cost",
                     "orientation_tolerance", "collision_detection")
         for name in positive:
             value = getattr(self, name)

@@ -62,6 +62,12 @@ class WholeBodyController:
         self.config = config
         self.backend_name = backend
         self.backend = make_backend(robot, backend, config)
+        self.gaze = None
+        if config.gaze:
+            from .gaze import HeadGaze
+            from .mink_backend import controller_model
+
+            self.gaze = HeadGaze(robot, controller_model(robot))
 
     # ------------------------------------------------------------------ helpers
 
@@ -122,7 +128,13 @@ class WholeBodyController:
         infeasible = np.zeros(H, dtype=bool)
         # plan from inside the limits: a measured q may sit a hair outside them
         self.backend.reset(np.clip(q, limits.lower, limits.upper))
+        if self.gaze is not None:
+            # the active hand: the one whose target moves farthest over the chunk
+            travel = np.linalg.norm(np.diff(targets[:, :, :3, 3], axis=0), axis=2).sum(axis=0)
+            active = int(np.argmax(travel))
         for k in range(H):
+            if self.gaze is not None:
+                self.backend.set_head_target(self.gaze.angles(self.backend.q, targets[k, active, :3, 3]))
             dp = dr = None
             for _ in range(n_iter):
                 result = self.backend.step(targets[k], dt)

@@ -48,10 +48,12 @@ def controller_model(robot: RobotModel) -> mujoco.MjModel:
 
 
 def posture_costs(robot: RobotModel, config: ControllerConfig) -> np.ndarray:
-    """Per-joint posture cost in controlled-joint order."""
+    """Per-joint posture cost in controlled-joint order (the head's gaze cost when gazing)."""
     cost = np.zeros(robot.nq)
     for group, value in config.posture_cost.items():
         cost[robot.group_index(group)] = value
+    if config.gaze:
+        cost[robot.group_index("head")] = config.gaze_cost
     return cost
 
 
@@ -167,6 +169,8 @@ class MinkBackend:
         home = np.zeros(self.model.nq)
         home[ix] = robot.home
         self.posture_task.set_target(home)
+        self._posture_target = home
+        self._head_qidx = ix[robot.group_index("head")]
         damping = np.zeros(nv)
         damping[ix[robot.group_index("chassis")]] = config.chassis_damping
         self.tasks = [*self.frame_tasks, self.posture_task]
@@ -188,6 +192,11 @@ class MinkBackend:
         self._lower = np.where(np.isfinite(robot.limits.lower), robot.limits.lower, -np.inf)
         self._upper = np.where(np.isfinite(robot.limits.upper), robot.limits.upper, np.inf)
         self._ee_sites = [self.model.site(s).id for s in robot.ee_sites]
+
+    def set_head_target(self, angles: np.ndarray) -> None:
+        """Posture target of the two head joints (the gaze)."""
+        self._posture_target[self._head_qidx] = angles
+        self.posture_task.set_target(self._posture_target)
 
     def reset(self, q: np.ndarray) -> None:
         full = np.zeros(self.model.nq)

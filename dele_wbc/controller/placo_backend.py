@@ -45,12 +45,20 @@ class PlacoBackend:
             task = self.solver.add_frame_task(frame, np.eye(4))
             task.configure(f"ee_{side}", "soft", config.position_cost**2, config.orientation_cost**2)
             self.frame_tasks.append(task)
+        self._posture = {}
         for group, cost in config.posture_cost.items():
+            if group == "head" and config.gaze:
+                cost = config.gaze_cost
             if cost <= 0:
                 continue
             task = self.solver.add_joints_task()
             task.set_joints({n: float(v) for n, v in zip(robot.joint_names, robot.home) if n in robot.groups[group]})
             task.configure(f"posture_{group}", "soft", cost**2)
+            self._posture[group] = task
+        if config.gaze and "head" not in self._posture:
+            task = self.solver.add_joints_task()
+            task.configure("posture_head", "soft", config.gaze_cost**2)
+            self._posture["head"] = task
         reg = self.solver.add_regularization_task(max(config.damping, 1e-9))
         for name in robot.groups["chassis"]:
             reg.set_joint_weight(name, config.damping + config.chassis_damping**2)
@@ -76,6 +84,12 @@ class PlacoBackend:
         self._lower = robot.limits.lower
         self._upper = robot.limits.upper
         self._vmax = robot.limits.velocity
+
+    def set_head_target(self, angles: np.ndarray) -> None:
+        """Posture target of the two head joints (the gaze)."""
+        self._posture["head"].set_joints(
+            {n: float(a) for n, a in zip(self.robot.groups["head"], angles)}
+        )
 
     def reset(self, q: np.ndarray) -> None:
         state_q = self.wrapper.state.q

@@ -48,7 +48,8 @@ def main() -> None:
 
     print(f"{'what':44s} {'sim s':>8s} {'wall s':>8s} {'x real time':>12s}")
     print(f"{'real time (baseline)':44s} {'':>8s} {'':>8s} {1.0:12.1f}")
-    print(f"{'physics only (robot + door, 2 ms steps)':44s} {args.seconds:8.1f} {physics_wall:8.2f} {physics_rtf:12.1f}")
+    label = "physics only (robot + door, 2 ms steps)"
+    print(f"{label:44s} {args.seconds:8.1f} {physics_wall:8.2f} {physics_rtf:12.1f}")
     print(f"{'expert loop (QP + TOPP-RA + physics + monitor)':44s} {sim_time:8.1f} {wall:8.2f} {loop_rtf:12.1f}")
     print(f"door_speed physics_rtf={physics_rtf:.1f} loop_rtf={loop_rtf:.1f}")
 

@@ -11,6 +11,8 @@ import os
 # headless rendering on the CPU (Mesa llvmpipe), before anything imports mujoco
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+from .actions import ActionChunk, ActionSpec, ChunkAnchor, DeltaMode, chunk_from_poses
+from .controller import ControllerConfig, WholeBodyController
 from .errors import (
     ActionError,
     ConfigError,
@@ -21,8 +23,6 @@ from .errors import (
     UnknownRobotError,
     UnknownTaskError,
 )
-from .actions import ActionChunk, ActionSpec, ChunkAnchor, DeltaMode, chunk_from_poses
-from .controller import ControllerConfig, WholeBodyController
 from .execution import ExecutionLog, MujocoRobot, RobotInterface, execute
 from .limits import JointLimits
 from .plan import Plan

@@ -78,13 +78,13 @@ def test_conformance_with_reference_urdf(robot, reference_urdf):
     d = mujoco.MjData(m)
     worst = {"mjcf": [0.0, 0.0], "urdf": [0.0, 0.0]}
     for q in _random_configs(robot, N_CONFIGS):
-        by_name = dict(zip(robot.joint_names, q))
+        by_name = dict(zip(robot.joint_names, q, strict=False))
         expected = _pin_relative_poses(ref, by_name, FRAMES)
         for label, got in (
             ("urdf", _pin_relative_poses(ours_pin, by_name, FRAMES)),
             ("mjcf", _mj_relative_poses(robot, m, d, q, FRAMES)),
         ):
-            for T_exp, T_got in zip(expected, got):
+            for T_exp, T_got in zip(expected, got, strict=False):
                 dp, dr = _errors(T_exp, T_got)
                 worst[label] = [max(worst[label][0], dp), max(worst[label][1], dr)]
     print(f"largest conformance errors: {worst}")
@@ -104,8 +104,8 @@ def test_masses_and_inertias_match_reference(robot, reference_urdf):
         mass = float(inertial.find("mass").get("value"))
         if mass <= 0:
             continue
-        I = inertial.find("inertia")
-        ref_I = np.array([[float(I.get(a)) for a in row] for row in (
+        ref = inertial.find("inertia")
+        ref_I = np.array([[float(ref.get(a)) for a in row] for row in (
             ("ixx", "ixy", "ixz"), ("ixy", "iyy", "iyz"), ("ixz", "iyz", "izz"))])
         name = link.get("name")
         # MJCF: principal moments and frame -> full inertia in the body frame
@@ -121,7 +121,7 @@ def test_masses_and_inertias_match_reference(robot, reference_urdf):
         assert float(our_inertial.find("mass").get("value")) == pytest.approx(mass, rel=0.01), name
         oI = our_inertial.find("inertia")
         for key in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz"):
-            assert float(oI.get(key)) == pytest.approx(float(I.get(key)), rel=0.01, abs=1e-9), (name, key)
+            assert float(oI.get(key)) == pytest.approx(float(ref.get(key)), rel=0.01, abs=1e-9), (name, key)
         checked += 1
     assert checked >= 25
 
@@ -146,14 +146,14 @@ def test_mjcf_and_urdf_agree(robot):
     # forward kinematics of tool frames, head and torso, world frame (chassis included)
     frames = (*FRAMES, "astribot_torso_link_4", "astribot_arm_left_link_7")
     for q in _random_configs(robot, 50, seed=1):
-        by_name = dict(zip(robot.joint_names, q))
+        by_name = dict(zip(robot.joint_names, q, strict=False))
         a = _pin_relative_poses(pm, by_name, frames, base="astribot_world")
         b = _mj_relative_poses(robot, m, d, q, frames, base="astribot_chassis")
         # astribot_world (URDF root) is the MuJoCo world; compare world poses
         ix = robot.mujoco_indices(m)
         d.qpos[ix.qpos] = q
         mujoco.mj_kinematics(m, d)
-        for f, T_a in zip(frames, a):
+        for f, T_a in zip(frames, a, strict=False):
             i = m.body(f).id
             assert np.allclose(T_a[:3, 3], d.xpos[i], atol=1e-9), f
             assert np.allclose(T_a[:3, :3], d.xmat[i].reshape(3, 3), atol=1e-9), f

@@ -180,7 +180,7 @@ class MinkBackend:
         self.velocity[ix] = robot.limits.velocity
         self.limits = [
             mink.ConfigurationLimit(self.model),
-            mink.VelocityLimit(self.model, dict(zip(robot.joint_names, robot.limits.velocity))),
+            mink.VelocityLimit(self.model, dict(zip(robot.joint_names, robot.limits.velocity, strict=False))),
         ]
         self.collision_limit = collision_limit(robot, config, self.model)
         self.guard = None

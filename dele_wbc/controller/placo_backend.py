@@ -38,10 +38,10 @@ class PlacoBackend:
         self.solver.mask_fbase(True)
         self.solver.enable_joint_limits(True)
         self.solver.enable_velocity_limits(True)
-        for name, vmax in zip(robot.joint_names, robot.limits.velocity):
+        for name, vmax in zip(robot.joint_names, robot.limits.velocity, strict=False):
             self.wrapper.set_velocity_limit(name, float(vmax))
         self.frame_tasks = []
-        for side, frame in zip(("left", "right"), robot.ee_bodies):
+        for side, frame in zip(("left", "right"), robot.ee_bodies, strict=False):
             task = self.solver.add_frame_task(frame, np.eye(4))
             task.configure(f"ee_{side}", "soft", config.position_cost**2, config.orientation_cost**2)
             self.frame_tasks.append(task)
@@ -52,7 +52,8 @@ class PlacoBackend:
             if cost <= 0:
                 continue
             task = self.solver.add_joints_task()
-            task.set_joints({n: float(v) for n, v in zip(robot.joint_names, robot.home) if n in robot.groups[group]})
+            home = dict(zip(robot.joint_names, robot.home.tolist(), strict=True))
+            task.set_joints({n: home[n] for n in robot.groups[group]})
             task.configure(f"posture_{group}", "soft", cost**2)
             self._posture[group] = task
         if config.gaze and "head" not in self._posture:
@@ -88,7 +89,7 @@ class PlacoBackend:
     def set_head_target(self, angles: np.ndarray) -> None:
         """Posture target of the two head joints (the gaze)."""
         self._posture["head"].set_joints(
-            {n: float(a) for n, a in zip(self.robot.groups["head"], angles)}
+            {n: float(a) for n, a in zip(self.robot.groups["head"], angles, strict=False)}
         )
 
     def reset(self, q: np.ndarray) -> None:
@@ -114,7 +115,7 @@ class PlacoBackend:
         return np.stack([self.wrapper.get_T_world_frame(f) for f in self.robot.ee_bodies])
 
     def step(self, targets: np.ndarray, dt: float) -> StepResult:
-        for task, target in zip(self.frame_tasks, targets):
+        for task, target in zip(self.frame_tasks, targets, strict=False):
             task.T_world_frame = target
         self.solver.dt = dt
         q_before = self.q

@@ -170,9 +170,13 @@ def to_mjcf(desc: Description) -> str:
         for geom in body.geoms:
             _mjcf_geom(el, geom, GROUP_RGBA[body.group])
         for s in sites.get(body.name, []):
-            ET.SubElement(el, "site", {"name": s.name, "pos": _vec(s.pos), "size": "0.01", "rgba": "1 0.3 0.1 1", "group": "4"})
+            ET.SubElement(el, "site", {
+                "name": s.name, "pos": _vec(s.pos), "size": "0.01", "rgba": "1 0.3 0.1 1", "group": "4",
+            })
         for c in cameras.get(body.name, []):
-            ET.SubElement(el, "camera", {"name": c.name, "pos": _vec(c.pos), "quat": _vec(c.quat), "fovy": _num(c.fovy)})
+            ET.SubElement(el, "camera", {
+                "name": c.name, "pos": _vec(c.pos), "quat": _vec(c.quat), "fovy": _num(c.fovy),
+            })
         for child in children.get(body.name, []):
             emit(el, child)
 
@@ -296,18 +300,19 @@ def to_urdf(desc: Description) -> str:
     _urdf_link(root, "astribot_world", None)
 
     def joint_limits(joint):
-        lower, upper = (max(v, -URDF_UNLIMITED) if i == 0 else min(v, URDF_UNLIMITED) for i, v in enumerate(joint.range))
+        lower, upper = max(joint.range[0], -URDF_UNLIMITED), min(joint.range[1], URDF_UNLIMITED)
         return lower, upper, joint.velocity, joint.effort if joint.effort is not None else 1000.0
 
     def emit(body: BodySpec) -> None:
         parent = body.parent if body.parent is not None else "astribot_world"
         if not body.joints:
             _urdf_link(root, body.name, body)
-            _urdf_joint(root, body.fixed_joint or f"{body.name}_fixed_joint", "fixed", parent, body.name, body.pos, body.rpy)
+            name = body.fixed_joint or f"{body.name}_fixed_joint"
+            _urdf_joint(root, name, "fixed", parent, body.name, body.pos, body.rpy)
         else:
             # a body with k joints becomes k - 1 massless links and the body itself
             link_names = [f"{j.name}_link" for j in body.joints[:-1]] + [body.name]
-            for k, (joint, child) in enumerate(zip(body.joints, link_names)):
+            for k, (joint, child) in enumerate(zip(body.joints, link_names, strict=False)):
                 _urdf_link(root, child, body if child == body.name else None)
                 xyz, rpy = (body.pos, body.rpy) if k == 0 else ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
                 jtype = "revolute" if joint.type == "hinge" else "prismatic"

@@ -193,7 +193,7 @@ class RobotModel:
     @cached_property
     def home_full(self) -> dict[str, float]:
         """Home value of every joint (controlled ones and the open grippers)."""
-        out = dict(zip(self.joint_names, self.home.tolist()))
+        out = dict(zip(self.joint_names, self.home.tolist(), strict=False))
         for name in (*self.gripper_joints, *self.gripper_mirror_joints):
             out[name] = 0.0
         return out
@@ -264,7 +264,8 @@ def load_robot(name: str = "astribot_s1") -> RobotModel:
     if missing_home:
         raise RobotDescriptionError(f"{desc.source}: [home] lacks joints {missing_home}")
     home = np.array([desc.home[n] for n in controlled])
-    outside = [n for n, v, lo, hi in zip(controlled, home, limits.lower, limits.upper) if not lo <= v <= hi]
+    inside = (limits.lower <= home) & (home <= limits.upper)
+    outside = [n for n, ok in zip(controlled, inside, strict=True) if not ok]
     if outside:
         raise RobotDescriptionError(f"{desc.source}: home posture outside the limits for {outside}")
     return RobotModel(

@@ -1,6 +1,7 @@
 """Benchmark of dele_wbc.retiming.retime on 23-DoF x 61-waypoint chunks.
 
-Prints median and p90 wall time per call over 100 random smooth plans (fixed
+Prints median and p90 wall time per call (and the median process CPU time,
+which a shared machine disturbs less) over 100 random smooth plans (fixed
 seed), for three starts: at rest, continuing a previous chunk (start velocity =
 the previous trajectory's end velocity at its cut, n_exec = 30, the receding-
 horizon case), and a random start velocity that ignores the plan (the hardest
@@ -8,19 +9,31 @@ case). Also the share of fallbacks and of start blends, and the worst sampled
 limit ratios (at 2 kHz).
 
     python benchmarks/bench_retiming.py [--plans 100] [--grid 2]
+
+BLAS runs on one thread unless ``OPENBLAS_NUM_THREADS`` (or OMP/MKL) is set by the
+caller, as in ``bench_wbc.py``: with OpenBLAS's default threads on the 2-core
+machine, an idle worker spins after each small LAPACK call (the spline solve), so
+the process uses about twice its wall time in CPU, and a busy neighbour makes
+retime several times slower.
 """
 
 from __future__ import annotations
 
-import argparse
-import logging
-import time
+import os
 
-import numpy as np
+# Must precede importing numpy (see the docstring).
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-from dele_wbc.limits import JointLimits
-from dele_wbc.plan import Plan
-from dele_wbc.retiming import RetimingConfig, retime
+import argparse  # noqa: E402
+import logging  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from dele_wbc.limits import JointLimits  # noqa: E402
+from dele_wbc.plan import Plan  # noqa: E402
+from dele_wbc.retiming import RetimingConfig, retime  # noqa: E402
 
 N_JOINTS = 23
 HORIZON = 60
@@ -107,9 +120,12 @@ def main() -> None:
     args = parser.parse_args()
     logging.getLogger("toppra").setLevel(logging.ERROR)
 
-    print(f"retime: {N_JOINTS} DoF x {HORIZON + 1} waypoints, {args.plans} plans, seed {args.seed}")
+    print(
+        f"retime: {N_JOINTS} DoF x {HORIZON + 1} waypoints, {args.plans} plans, seed {args.seed}, "
+        f"OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}"
+    )
     header = (
-        f"{'start':<26} {'grid':>4} {'median ms':>10} {'p90 ms':>8} {'max ms':>8} "
+        f"{'start':<26} {'grid':>4} {'median ms':>10} {'p90 ms':>8} {'max ms':>8} {'cpu ms':>7} "
         f"{'fallback':>9} {'blend':>7} {'dur/nom':>8} {'max v/vlim':>10} {'max a/alim':>10}"
     )
     print(header)
@@ -121,18 +137,20 @@ def main() -> None:
         all_cases = cases(rng, limits, args.plans, config)
         retime(all_cases[0][1][0][0], limits, RATE, config=config)  # warm-up (caches)
         for name, items in all_cases:
-            times, trajs = [], []
+            times, cpu, trajs = [], [], []
             for plan, v0 in items:
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 trajs.append(retime(plan, limits, RATE, start_velocity=v0, config=config))
                 times.append(1e3 * (time.perf_counter() - t0))
+                cpu.append(1e3 * (time.process_time() - c0))
             ratios = np.array([worst_ratios(tr, limits) for tr in trajs])
             fallback = np.mean([tr.fallback for tr in trajs])
             blend = np.mean([tr.blend_duration > 0 for tr in trajs])
             stretch = np.median([tr.duration / tr.nominal_duration for tr in trajs])
             print(
                 f"{name:<26} {per_step:>4} {np.median(times):>10.2f} "
-                f"{np.percentile(times, 90):>8.2f} {np.max(times):>8.2f} {fallback:>9.0%} "
+                f"{np.percentile(times, 90):>8.2f} {np.max(times):>8.2f} {np.median(cpu):>7.2f} "
+                f"{fallback:>9.0%} "
                 f"{blend:>7.0%} {stretch:>8.2f} {ratios[:, 0].max():>10.4f} "
                 f"{ratios[:, 1].max():>10.4f}"
             )

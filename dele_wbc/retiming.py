@@ -18,7 +18,9 @@ is merged into it; a run of merged waypoints is a *hold*. A hold of at least
 ``dwell_min_steps`` steps, or one at the end, is a *dwell*: the trajectory stops
 on the waypoint and waits the hold's nominal duration, so the merged waypoints
 (and gripper events on them) keep their nominal spacing. A shorter hold (a
-repeated action) is *spread*: the motion to the next waypoint takes its time.
+repeated action) is *spread*: the motion to the next waypoint takes its time,
+and a merged waypoint's time is its nominal place along that motion (its
+gripper bit fires there; the robot has moved on from it by less than a step).
 Each kept waypoint gets as path parameter its nominal time k / action_rate with
 the dwells taken out, and a natural cubic spline ``q(s)`` runs through them.
 
@@ -315,7 +317,8 @@ class Trajectory:
         blend_duration: length of the start-velocity blend [s]; waypoints before
             it are passed approximately (0 = none).
         start_velocity: (n,) joint velocity at t = 0 (after clipping).
-        start_velocity_clipped: the requested start velocity exceeded the limits.
+        start_velocity_clipped: the requested start velocity exceeded the limits
+            (plus the check's tolerance) and was clipped.
         peak_velocity_ratio: max |qd_i| / v_i seen by the dense check.
         peak_acceleration_ratio: max |qdd_i| / a_i seen by the dense check.
         servo_rate: default rate of :meth:`servo_samples` [Hz].
@@ -580,25 +583,29 @@ def _blend_duration(profile, t, qd, qdd, dv, vmax, amax, limit) -> float | None:
 
     Candidates climb a geometric ladder from ``max_i 4 |dv_i| / a_i`` (the blend
     alone at full acceleration). Each is checked exactly on the samples ``t``
-    (sorted, from 0) of the path's qd and qdd, and at its own end, where the
-    blend's acceleration ``2 dv / T_b`` stops.
+    (sorted, from 0) of the path's qd and qdd; its two ends (acceleration
+    ``-4 dv / T_b`` at the start, ``2 dv / T_b`` just before the end) are checked
+    first, for all candidates at once.
     """
     ladder = float(np.max(4.0 * np.abs(dv) / amax)) * _BLEND_LADDER
     ladder = ladder[ladder <= t[-1]]
     if len(ladder) == 0:
         return None
     _, _, qdd_end = profile.evaluate(ladder * (1.0 - 1e-12), positions=False)
-    for tb, path_acc in zip(ladder, qdd_end, strict=True):
-        if np.max(np.abs(path_acc + 2.0 * dv / tb) / amax) > 1.0:
-            continue
+    inv = (dv / amax)[None, :] / ladder[:, None]
+    ends_fit = np.all(np.abs(qdd[0] / amax - 4.0 * inv) <= 1.0, axis=1) & np.all(
+        np.abs(qdd_end / amax + 2.0 * inv) <= 1.0, axis=1
+    )
+    for tb in ladder[ends_fit]:
         count = max(int(np.searchsorted(t, tb)), 1)
         _, blend_qd, blend_qdd = _blend_terms(t[:count], dv, tb)
-        vel = qd[:count] + blend_qd
-        acc = qdd[:count] + blend_qdd
         # Acceleration sized to the limits themselves: the tolerance stays for the
         # path's own overshoot between grid points. The velocity starts at v0,
         # which may use the tolerance.
-        if np.max(np.abs(vel) / vmax) <= limit and np.max(np.abs(acc) / amax) <= 1.0:
+        if (
+            np.max(np.abs(qd[:count] + blend_qd) / vmax) <= limit
+            and np.max(np.abs(qdd[:count] + blend_qdd) / amax) <= 1.0
+        ):
             return float(tb)
     return None
 

@@ -289,6 +289,25 @@ def test_toppra_nan_falls_back(limits, monkeypatch):
     _check_fallback(limits, np.random.default_rng(13))
 
 
+def test_collapsed_toppra_result_is_replaced(limits, monkeypatch):
+    # A path velocity that TOPP-RA let collapse (here: forced to 1e-3) would take
+    # minutes; the faster fallback is used instead.
+    original = toppra.algorithm.TOPPRA.compute_trajectory
+
+    def collapsed(self, *args):
+        out = original(self, *args)
+        sd = self.problem_data.sd_vec
+        sd[1:-1] = np.minimum(sd[1:-1], 1e-3)
+        return out
+
+    monkeypatch.setattr(toppra.algorithm.TOPPRA, "compute_trajectory", collapsed)
+    plan = make_plan(smooth_path(np.random.default_rng(21), speed=0.3))
+    traj = retime(plan, limits, RATE)
+    assert traj.fallback
+    assert traj.duration < 20 * HORIZON / RATE
+    assert_within_limits(traj, limits)
+
+
 def test_limits_are_matched_by_name(limits):
     plan = make_plan(smooth_path(np.random.default_rng(14)))
     order = np.random.default_rng(15).permutation(N_JOINTS)
@@ -311,6 +330,8 @@ def test_malformed_input_raises(limits):
     rng = np.random.default_rng(16)
     q = smooth_path(rng)
     plan = make_plan(q)
+    with pytest.raises(RetimingError):
+        retime(plan, {"velocity": limits.velocity}, RATE)
     wrong_names = make_plan(q, names=tuple(f"other_{i}" for i in range(N_JOINTS)))
     with pytest.raises(RetimingError):
         retime(wrong_names, limits, RATE)

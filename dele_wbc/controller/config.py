@@ -33,7 +33,9 @@ class ControllerConfig:
         collision_avoidance: keep the robot's self-collision pairs apart.
         collision_margin: minimum distance kept between collision pairs [m].
         collision_detection: distance below which a pair is constrained [m].
-        environment_pairs: extra (robot geoms, world geoms) name pairs to avoid.
+        obstacles: static boxes in the world (``Obstacle``, e.g. a wall) that the
+            geoms of ``obstacle_groups`` keep ``collision_margin`` away from.
+        obstacle_groups: robot groups checked against the obstacles.
         max_iterations: QP solves per waypoint at most.
         position_tolerance, orientation_tolerance: a waypoint counts as reached when
             both arms are within these [m, rad]; iteration stops there.
@@ -54,7 +56,8 @@ class ControllerConfig:
     collision_avoidance: bool = True
     collision_margin: float = 0.02
     collision_detection: float = 0.08
-    environment_pairs: tuple = ()
+    obstacles: tuple = ()
+    obstacle_groups: tuple[str, ...] = ("chassis", "torso", "arm_left", "arm_right")
     max_iterations: int = 3
     position_tolerance: float = 1e-3
     orientation_tolerance: float = float(np.radians(0.5))
@@ -78,6 +81,13 @@ class ControllerConfig:
             raise ConfigError(f"ControllerConfig.solver must be one of {SOLVERS}, got {self.solver!r}")
         if self.collision_detection <= self.collision_margin:
             raise ConfigError("ControllerConfig.collision_detection must exceed collision_margin")
+        from .obstacles import Obstacle
+
+        if not all(isinstance(o, Obstacle) for o in self.obstacles):
+            raise ConfigError("ControllerConfig.obstacles must hold Obstacle records")
+        bad_groups = set(self.obstacle_groups) - {"chassis", "torso", "head", "arm_left", "arm_right"}
+        if bad_groups:
+            raise ConfigError(f"ControllerConfig.obstacle_groups has unknown groups {sorted(bad_groups)}")
         unknown = set(self.posture_cost) - {"chassis", "torso", "head", "arm_left", "arm_right"}
         if unknown:
             raise ConfigError(f"ControllerConfig.posture_cost has unknown groups {sorted(unknown)}")

@@ -33,11 +33,14 @@ from mink.limits.collision_avoidance_limit import compute_contact_normal_jacobia
 from ..robot import RobotModel
 from .backend import StepResult
 from .config import ControllerConfig
+from .obstacles import add_obstacles
 
 
-def controller_model(robot: RobotModel) -> mujoco.MjModel:
-    """The robot's MJCF without finger joints, actuators and their equalities."""
+def controller_model(robot: RobotModel, obstacles: tuple = ()) -> mujoco.MjModel:
+    """The robot's MJCF without finger joints, actuators and their equalities, plus
+    the static ``obstacles``."""
     spec = robot.build_mujoco_spec()
+    add_obstacles(spec, obstacles)
     for eq in list(spec.equalities):
         spec.delete(eq)
     for actuator in list(spec.actuators):
@@ -58,9 +61,10 @@ def posture_costs(robot: RobotModel, config: ControllerConfig) -> np.ndarray:
 
 
 def collision_limit(robot: RobotModel, config: ControllerConfig, model: mujoco.MjModel):
-    """mink's collision limit over the self-collision and environment pairs, or None."""
+    """mink's collision limit over the self-collision and obstacle pairs, or None."""
     pairs = list(robot.collision_pairs) if config.collision_avoidance else []
-    pairs += list(config.environment_pairs)
+    if config.obstacles:
+        pairs.append((robot.geom_names(config.obstacle_groups), tuple(o.name for o in config.obstacles)))
     if not pairs:
         return None
     return mink.CollisionAvoidanceLimit(
@@ -153,7 +157,7 @@ class MinkBackend:
     def __init__(self, robot: RobotModel, config: ControllerConfig, model: mujoco.MjModel | None = None):
         self.robot = robot
         self.config = config
-        self.model = controller_model(robot) if model is None else model
+        self.model = controller_model(robot, config.obstacles) if model is None else model
         self.configuration = mink.Configuration(self.model)
         ix = robot.mujoco_indices_joints_only(self.model)
         self._qidx = ix  # controlled joint i lives at qpos[_qidx[i]] (= dof index, 1-dof joints)

@@ -70,12 +70,14 @@ class PlacoBackend:
             self.collision.self_collisions_margin = config.collision_margin
             self.collision.self_collisions_trigger = config.collision_detection
             self.collision.configure("self_collisions", "hard")
+        if config.collision_avoidance or config.obstacles:
             # placo does not report active constraints, and its constraint, like mink's,
             # linearises each pair at one witness point: the same pairs are measured on
-            # the MJCF after each solve, for the flag and for the guard (see mink_backend)
+            # the MJCF after each solve, for the flag and for the guard (see mink_backend).
+            # placo knows no obstacles: for it, the guard alone keeps them at bay.
             from .mink_backend import BACKTRACK, CollisionGuard, collision_limit, controller_model
 
-            model = controller_model(robot)
+            model = controller_model(robot, config.obstacles)
             self._mj_data = mujoco.MjData(model)
             self._mj_qidx = robot.mujoco_indices_joints_only(model)
             pairs = collision_limit(robot, config, model).geom_id_pairs

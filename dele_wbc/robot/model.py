@@ -190,6 +190,16 @@ class RobotModel:
             out.append(model.joints[model.getJointId(name)].idx_q)
         return np.array(out, dtype=int)
 
+    def geom_names(self, groups: tuple[str, ...]) -> tuple[str, ...]:
+        """Collision geoms of the bodies in ``groups`` (a gripper counts as its arm)."""
+        wanted = set(groups)
+        return tuple(
+            geom.name
+            for body in self.description.bodies
+            if body.group.replace("gripper_", "arm_") in wanted
+            for geom in body.geoms
+        )
+
     @cached_property
     def home_full(self) -> dict[str, float]:
         """Home value of every joint (controlled ones and the open grippers)."""

@@ -5,7 +5,8 @@ robot: ``ActionChunk`` validation, the ``WholeBodyController`` (one QP per
 waypoint), TOPP-RA retiming (joined to the previous chunk with continuous
 velocity), then ``n_exec`` action steps of the trajectory at the physics rate
 in MuJoCo, while the ``DoorMonitor`` watches the stages every
-``monitor_period`` seconds.
+``monitor_period`` seconds. The wall and the door frame are handed to the
+controller as static obstacles, so no chunk can drive the robot into them.
 
 Observation (what a learned policy sees): ``images`` (head, left and right wrist
 cameras, uint8 H x W x 3, EGL rendering, shadows off), ``q`` and ``qd`` (the
@@ -24,6 +25,7 @@ from __future__ import annotations
 
 import os
 import time
+from dataclasses import replace
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -33,6 +35,7 @@ import numpy as np
 
 from ...actions import ActionChunk, ActionSpec
 from ...controller import ControllerConfig, WholeBodyController
+from ...controller.obstacles import obstacles_from_model
 from ...errors import ActionError, ConfigError, DeleWbcError
 from ...execution import MujocoRobot, execute
 from ...retiming import retime
@@ -46,6 +49,7 @@ INSTRUCTION = "open the door"
 CAMERAS = {"head": "astribot_head", "left_wrist": "astribot_arm_left_effector",
            "right_wrist": "astribot_arm_right_effector"}
 OVERVIEW_CAMERA = "door_overview"
+OBSTACLE_PREFIXES = ("door_frame", "door_wall")  # static; the moving leaf is the task, not an obstacle
 
 
 def _look_at(eye, target) -> tuple[np.ndarray, np.ndarray]:
@@ -107,7 +111,9 @@ class DoorEnv(gym.Env):
         if image_size is not None and (len(image_size) != 2 or min(image_size) < 8):
             raise ConfigError(f"image_size must be (height, width) >= 8 px or None, got {image_size!r}")
         self.robot = load_robot("astribot_s1") if robot is None else robot
-        self.controller = WholeBodyController(self.robot, backend=backend, config=controller_config)
+        self.backend = backend
+        self.controller_config = controller_config or ControllerConfig()
+        self.controller = WholeBodyController(self.robot, backend=backend, config=self.controller_config)
         self.action_rate = self.controller.config.action_rate
         self.action_spec = action_spec or ActionSpec()
         self.horizon = horizon
@@ -143,6 +149,11 @@ class DoorEnv(gym.Env):
         self.model = build_scene(self.robot, self.door_config)
         self.data = mujoco.MjData(self.model)
         self.sim = MujocoRobot(self.robot, self.model, self.data)
+        # the wall and the door frame (this seed's) become the controller's obstacles
+        obstacles = obstacles_from_model(self.model, OBSTACLE_PREFIXES)
+        if obstacles != self.controller.config.obstacles:
+            config = replace(self.controller_config, obstacles=self.controller_config.obstacles + obstacles)
+            self.controller = WholeBodyController(self.robot, backend=self.backend, config=config)
         q0 = self.robot.home.copy()
         chassis = self.robot.group_index("chassis")
         c = self.door_config

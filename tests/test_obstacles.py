@@ -1,0 +1,64 @@
+"""Static obstacles: the QP keeps the robot outside a wall it is asked to reach through."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from dele_wbc.actions import ActionChunk
+from dele_wbc.controller import ControllerConfig, WholeBodyController
+from dele_wbc.controller.mink_backend import controller_model
+from dele_wbc.controller.obstacles import Obstacle, obstacles_from_model
+from dele_wbc.errors import ConfigError
+from dele_wbc.state import RobotState
+
+WALL = Obstacle(name="test_wall", pos=(0.95, 0.0, 1.0), size=(0.05, 2.0, 1.0))
+
+
+def _min_distance(robot, config, q_rows):
+    model = controller_model(robot, config.obstacles)
+    data = mujoco.MjData(model)
+    qidx = robot.mujoco_indices_joints_only(model)
+    wall = model.geom(WALL.name).id
+    robot_geoms = [model.geom(n).id for n in robot.geom_names(config.obstacle_groups)]
+    fromto = np.zeros(6)
+    worst = np.inf
+    for q in q_rows:
+        data.qpos[qidx] = q
+        mujoco.mj_kinematics(model, data)
+        for g in robot_geoms:
+            worst = min(worst, mujoco.mj_geomDistance(model, data, g, wall, 1.0, fromto))
+    return worst
+
+
+@pytest.mark.parametrize("backend", ["mink", "placo"])
+def test_the_robot_stops_at_the_wall(robot, backend):
+    config = ControllerConfig(obstacles=(WALL,))
+    a = np.zeros((60, 14))
+    a[:, 0] = a[:, 7] = 0.02  # both hands 1.2 m forward: through the wall
+    state = RobotState(q=robot.home.copy(), qd=np.zeros(robot.nq), gripper=np.zeros(2))
+    plan = WholeBodyController(robot, backend=backend, config=config).plan(ActionChunk.from_array(a), state)
+    assert not plan.all_reached and plan.collision_limited.any()
+    assert _min_distance(robot, config, plan.q) > config.collision_margin - 2e-3
+    # without the obstacle the same chunk drives the robot into the wall's space
+    free = WholeBodyController(robot, backend=backend).plan(ActionChunk.from_array(a), state)
+    assert _min_distance(robot, config, free.q) < 0.0
+
+
+def test_obstacles_from_a_scene_model_and_bad_obstacles():
+    xml = """<mujoco><worldbody>
+      <geom name="wall_a" type="box" pos="1 0 1" size="0.05 1 1"/>
+      <geom name="other" type="box" pos="0 3 1" size="0.1 0.1 0.1"/>
+      <body name="door"><joint type="hinge"/><geom name="wall_moving" type="box" size="0.1 0.1 0.1"/></body>
+    </worldbody></mujoco>"""
+    model = mujoco.MjModel.from_xml_string(xml)
+    found = obstacles_from_model(model, ("wall",))
+    assert [o.name for o in found] == ["wall_a"]
+    assert found[0].pos == pytest.approx((1.0, 0.0, 1.0)) and found[0].size == pytest.approx((0.05, 1.0, 1.0))
+    with pytest.raises(ConfigError, match="half sizes"):
+        Obstacle(name="x", pos=(0, 0, 0), size=(0.1, 0.0, 0.1))
+    with pytest.raises(ConfigError, match="obstacles must hold Obstacle"):
+        ControllerConfig(obstacles=("wall",))
+    with pytest.raises(ConfigError, match="obstacle_groups"):
+        ControllerConfig(obstacle_groups=("legs",))

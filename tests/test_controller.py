@@ -27,7 +27,6 @@ import mink
 import mujoco
 import numpy as np
 import pytest
-import qpsolvers
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -571,23 +570,19 @@ def test_delta_modes_give_the_same_waypoints(robot, controllers, home):
 def test_qp_infeasible_holds_and_flags(robot, monkeypatch, home):
     ctrl = WholeBodyController(robot, "mink")
     calls = {"n": 0}
-    real = qpsolvers.solve_problem
+    real = mink_backend.solve_qp
 
     def failing_after(n_ok):
-        def solve(problem, solver=None, **kw):
+        def solve(H, c, G, h, lb, ub, solver):
             calls["n"] += 1
             if calls["n"] <= n_ok:
-                return real(problem, solver=solver, **kw)
-            # not found, with a garbage x as some solvers leave it: it must not be used
-            result = qpsolvers.Solution(problem)
-            result.found = False
-            result.x = np.full(problem.P.shape[0], 0.1)
-            return result
+                return real(H, c, G, h, lb, ub, solver)
+            return None  # no solution found
         return solve
 
     ch = chunk(8, left=(0.005, 0, 0, 0, 0, 0), right=(0.005, 0, 0, 0, 0, 0))
     # never feasible: every waypoint holds the start, everything flagged
-    monkeypatch.setattr(mink_backend.qpsolvers, "solve_problem", failing_after(0))
+    monkeypatch.setattr(mink_backend, "solve_qp", failing_after(0))
     plan = ctrl.plan(ch, home)
     assert plan.infeasible.all()
     np.testing.assert_array_equal(plan.q, np.tile(robot.home, (9, 1)))
@@ -596,7 +591,7 @@ def test_qp_infeasible_holds_and_flags(robot, monkeypatch, home):
                                atol=1e-9)
     # feasible for a while: the plan holds the last feasible configuration
     calls["n"] = 0
-    monkeypatch.setattr(mink_backend.qpsolvers, "solve_problem", failing_after(3))
+    monkeypatch.setattr(mink_backend, "solve_qp", failing_after(3))
     plan = ctrl.plan(ch, home)
     first_bad = int(np.argmax(plan.infeasible))
     assert plan.infeasible[first_bad:].all() and not plan.infeasible[:first_bad].any()

@@ -4,9 +4,16 @@ Per solve (mink's differential IK, DESIGN section 6):
 
     min_dq  sum_arms ||W_ee (J_ee dq - e_ee)||^2 + ||W_post (dq - (q_home - q))||^2
             + ||W_base dq_base||^2 + mu ||dq||^2
-    s.t.    q_min <= q + dq <= q_max                  (ConfigurationLimit)
-            |dq_i| <= v_max,i * dt                    (VelocityLimit)
-            d_ij + n_ij^T (J_i - J_j) dq >= d_min     (CollisionAvoidanceLimit, per pair)
+    s.t.    0.95 (q_min - q) <= dq <= 0.95 (q_max - q)   (mink's ConfigurationLimit)
+            |dq_i| <= v_max,i * dt                       (mink's VelocityLimit)
+            d_ij + n_ij^T (J_i - J_j) dq >= d_min        (CollisionAvoidanceLimit, per pair)
+
+It is mink's problem, assembled for speed: the EE residuals come from mink's
+``FrameTask``, the collision rows from its ``CollisionAvoidanceLimit``; the posture
+and chassis-damping terms are diagonal and added in closed form; the joint and
+velocity limits are boxes on dq and go to daqp as simple bounds instead of rows.
+``benchmarks/bench_wbc.py`` checks the waypoints against a plain ``mink.solve_ik``
+loop with the same tasks and limits.
 
 The collision rows bound the displacement: a pair at distance d > d_min may
 close by at most ``gain (d - d_min)`` per solve. (mink divides that bound by
@@ -149,6 +156,31 @@ class CollisionGuard:
 BACKTRACK = (0.5, 0.25, 0.0)
 
 
+CONFIGURATION_GAIN = 0.95  # mink.ConfigurationLimit's default gain
+_NO_LOWER = -1e30
+
+
+def solve_qp(H, c, G, h, lb, ub, solver: str) -> np.ndarray | None:
+    """argmin 1/2 dq^T H dq + c^T dq  s.t.  G dq <= h, lb <= dq <= ub; None if none found.
+
+    daqp is called directly, with the boxes as its simple bounds (qpsolvers' wrapper
+    would turn them into rows); other solvers go through qpsolvers.
+    """
+    if solver == "daqp":
+        import daqp
+
+        A = np.zeros((0, len(c))) if G is None else np.ascontiguousarray(G)
+        upper = ub if G is None else np.concatenate([ub, h])
+        lower = lb if G is None else np.concatenate([lb, np.full(len(h), _NO_LOWER)])
+        x, _, exitflag, _ = daqp.solve(np.ascontiguousarray(H), c, A, upper, lower, np.zeros(len(upper), dtype=np.intc))
+        return x if exitflag >= 1 and np.all(np.isfinite(x)) else None
+    problem = qpsolvers.Problem(H, c, G, h, lb=lb, ub=ub)
+    result = qpsolvers.solve_problem(problem, solver=solver)
+    if not result.found or result.x is None or not np.all(np.isfinite(result.x)):
+        return None
+    return result.x
+
+
 class MinkBackend:
     """Whole-body IK with mink tasks and limits; see the module docstring."""
 
@@ -169,23 +201,25 @@ class MinkBackend:
         ]
         cost = np.zeros(nv)
         cost[ix] = posture_costs(robot, config)
-        self.posture_task = mink.PostureTask(self.model, cost=cost)
         home = np.zeros(self.model.nq)
         home[ix] = robot.home
-        self.posture_task.set_target(home)
         self._posture_target = home
         self._head_qidx = ix[robot.group_index("head")]
         damping = np.zeros(nv)
         damping[ix[robot.group_index("chassis")]] = config.chassis_damping
-        self.tasks = [*self.frame_tasks, self.posture_task]
-        if config.chassis_damping > 0:
-            self.tasks.append(mink.DampingTask(self.model, damping))
         self.velocity = np.zeros(nv)
         self.velocity[ix] = robot.limits.velocity
-        self.limits = [
-            mink.ConfigurationLimit(self.model),
-            mink.VelocityLimit(self.model, dict(zip(robot.joint_names, robot.limits.velocity, strict=False))),
-        ]
+        # diagonal part of the objective: posture cost^2 + chassis damping^2 + LM damping
+        self._posture_cost2 = cost**2
+        self._diag = cost**2 + damping**2 + config.damping
+        self._vmax = self.velocity.copy()
+        # mink's ConfigurationLimit bounds (limited joints only; the chassis is free)
+        limited = self.model.jnt_limited.astype(bool)
+        dof = self.model.jnt_dofadr
+        self._lower_q = np.full(nv, -np.inf)
+        self._upper_q = np.full(nv, np.inf)
+        self._lower_q[dof[limited]] = self.model.jnt_range[limited, 0]
+        self._upper_q[dof[limited]] = self.model.jnt_range[limited, 1]
         self.collision_limit = collision_limit(robot, config, self.model)
         self.guard = None
         if self.collision_limit is not None:
@@ -200,7 +234,6 @@ class MinkBackend:
     def set_head_target(self, angles: np.ndarray) -> None:
         """Posture target of the two head joints (the gaze)."""
         self._posture_target[self._head_qidx] = angles
-        self.posture_task.set_target(self._posture_target)
 
     def reset(self, q: np.ndarray) -> None:
         full = np.zeros(self.model.nq)
@@ -231,48 +264,50 @@ class MinkBackend:
             for task, target in zip(self.frame_tasks, targets, strict=True):
                 task.set_target(mink.SE3.from_matrix(target))
             self._targets = np.array(targets, dtype=float)
-        problem = mink.build_ik(self.configuration, self.tasks, dt, self.config.damping, limits=[])
-        G_parts, h_parts = [], []
-        for limit in self.limits:
-            G, h = limit.compute_qp_inequalities(self.configuration, dt)
-            if G is not None:
-                G_parts.append(G)
-                h_parts.append(h)
-        n_joint_rows = sum(len(h) for h in h_parts)
+        configuration = self.configuration
+        q = configuration.q
+        # objective: mink's frame residuals; posture and damping are diagonal (see __init__)
+        rows, errors = [], []
+        for task in self.frame_tasks:
+            weighted_jacobian, weighted_error, _ = task.compute_qp_residual(configuration)
+            rows.append(weighted_jacobian)
+            errors.append(weighted_error)
+        W = np.vstack(rows)
+        H = W.T @ W
+        H.flat[:: H.shape[0] + 1] += self._diag
+        c = self._posture_cost2 * (q - self._posture_target) - np.concatenate(errors) @ W
+        # mink's ConfigurationLimit and VelocityLimit are boxes on dq: pass them as bounds
+        step_max = self._vmax * dt
+        ub = np.minimum(step_max, CONFIGURATION_GAIN * (self._upper_q - q))
+        lb = np.maximum(-step_max, CONFIGURATION_GAIN * (self._lower_q - q))
+        G = h = None
         if self.collision_limit is not None:
-            G, h, before = self._collision_rows()  # rows at dt = 1, see the module docstring
-            if len(h):
-                G_parts.append(G)
-                h_parts.append(h)
-        problem.G, problem.h = np.vstack(G_parts), np.concatenate(h_parts)
-        result = qpsolvers.solve_problem(problem, solver=self.config.solver)
-        if not result.found or result.x is None or not np.all(np.isfinite(result.x)):
+            G_all, h_all, before = self._collision_rows()  # rows at dt = 1, see the module docstring
+            near = np.isfinite(h_all)
+            G, h = G_all[near], h_all[near]
+        dq = solve_qp(H, c, G, h, lb, ub, self.config.solver)
+        if dq is None:
             return StepResult(joint_limited=False, collision_limited=False, infeasible=True)
-        dq = result.x
-        slack = problem.h - problem.G @ dq
-        active = slack < 1e-6 * np.maximum(1.0, np.abs(problem.h))
-        collision_limited = bool(np.any(active[n_joint_rows:]))
+        tol = 1e-6 * np.maximum(1.0, np.abs(ub))
+        joint_limited = bool(np.any((dq >= ub - tol) | (dq <= lb + tol)))
+        collision_limited = bool(G is not None and len(h) and np.any(h - G @ dq < 1e-6 * np.maximum(1.0, np.abs(h))))
         if self.guard is None:
-            self.configuration.integrate_inplace(dq / dt, dt)
+            configuration.integrate_inplace(dq / dt, dt)
         else:
-            q_before = self.configuration.q.copy()
+            q_before = q.copy()
             rows_before = self._rows
-            self.configuration.integrate_inplace(dq / dt, dt)
-            rows = collision_rows(self.collision_limit, self.configuration)
+            configuration.integrate_inplace(dq / dt, dt)
+            rows = collision_rows(self.collision_limit, configuration)
             if not self.guard.allows(before, rows[2]):
                 collision_limited = True
                 for fraction in BACKTRACK:
-                    self.configuration.update(q_before)
+                    configuration.update(q_before)
                     if fraction == 0.0:
                         rows = rows_before
                         break
-                    self.configuration.integrate_inplace(fraction * dq / dt, dt)
-                    rows = collision_rows(self.collision_limit, self.configuration)
+                    configuration.integrate_inplace(fraction * dq / dt, dt)
+                    rows = collision_rows(self.collision_limit, configuration)
                     if self.guard.allows(before, rows[2]):
                         break
             self._rows = rows
-        return StepResult(
-            joint_limited=bool(np.any(active[:n_joint_rows])),
-            collision_limited=collision_limited,
-            infeasible=False,
-        )
+        return StepResult(joint_limited=joint_limited, collision_limited=collision_limited, infeasible=False)

@@ -381,7 +381,8 @@ def evaluate(
         task: task label; selects the stage names when the environment's
             info has no ``"stage_names"``.
         video_dir: when set, ``env.render_frame()`` is collected after the reset
-            and after every chunk, and trial i is written to
+            and after every chunk (or, when the environment records during
+            execution, the frames of ``info["frames"]``), and trial i is written to
             ``video_dir / f"eval_episode_{i}.mp4"`` (pass ``<out>/videos`` for
             LeRobot's layout).
         progress: draw a progress bar on stderr.
@@ -580,7 +581,12 @@ def _run_trial(
             if stage_names is None:
                 stage_names = info.get("stage_names")
             if video:
-                frames.append(np.asarray(env.render_frame()))
+                # an environment that records during execution hands its frames over
+                recorded = info.get("frames")
+                if recorded:
+                    frames.extend(np.asarray(f) for f in recorded)
+                else:
+                    frames.append(np.asarray(env.render_frame()))
             if bar is not None:
                 bar.chunk(
                     episode_ix,

@@ -31,6 +31,7 @@ from dele_wbc.experts import DoorExpert  # noqa: E402
 from dele_wbc.tasks import make_env  # noqa: E402
 
 POLICIES = ("expert",)
+VIDEO_FPS = 15.0  # frames per simulated second in the videos
 
 
 def make_policy(name: str):
@@ -81,8 +82,10 @@ def main(argv: list[str] | None = None) -> int:
     result = evaluate(
         policy,
         lambda seed: make_env("door", seed=seed, n_exec=args.n_exec, backend=args.backend,
-                              image_size=(args.image_size, args.image_size)),
+                              image_size=(args.image_size, args.image_size),
+                              video_fps=VIDEO_FPS if args.video else None),
         n_trials=args.trials, start_seed=args.seed, task="door", video_dir=video_dir,
+        video_fps=VIDEO_FPS if args.video else None,
     )
     print(result.table())
     if args.json:

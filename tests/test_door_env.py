@@ -79,3 +79,17 @@ def test_expert_reaches_stable_grasp_within_a_short_budget(env):
             break
     assert not info["unsafe"], info["unsafe_reason"]
     assert info["stage"] >= 2, f"stage {info['stage']} after {info['sim_time']:.1f} s, phase {expert.phase}"
+
+
+def test_video_frames_are_recorded_during_execution():
+    env = make_env("door", image_size=None, n_exec=15, video_fps=10.0)
+    try:
+        obs, info = env.reset(seed=2)
+        obs, _, _, _, info = env.step(DoorExpert().act(obs, info))
+        frames = info["frames"]
+        assert len(frames) == 5, "0.5 s of execution at 10 frames per second"
+        assert frames[0].dtype == np.uint8 and frames[0].shape == (240, 640, 3)
+        with pytest.raises(ConfigError, match="video_fps"):
+            make_env("door", video_fps=0.0)
+    finally:
+        env.close()

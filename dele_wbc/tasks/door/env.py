@@ -14,6 +14,8 @@ controlled joints), ``ee_poses`` (2, 4, 4 world tool poses), ``gripper`` (finger
 closure, m) and ``instruction`` ("open the door"). ``info`` carries the
 privileged state (door angle, lever angle, bolt, handle pose, contacts) for
 experts and monitors only; the evaluation never hands it to a learned policy.
+With ``video_fps`` set, the environment also records ``render_frame()`` at that
+rate during execution and hands the frames over in ``info["frames"]``.
 
 A chunk that fails validation, or a plan the controller cannot make, never
 ends the episode: the robot holds its posture for the chunk's execution time,
@@ -76,7 +78,7 @@ def build_scene(robot: RobotModel, config: DoorConfig) -> mujoco.MjModel:
     add_door(spec, config)
     cam = spec.worldbody.add_camera()
     cam.name = OVERVIEW_CAMERA
-    eye, target = np.array([-0.9, -1.9, 1.9]), np.array([0.7, 0.0, 0.8])
+    eye, target = np.array([-0.5, -1.4, 2.6]), np.array([1.1, 0.0, 0.6])  # high: sees the leaf swing
     x, y = _look_at(eye, target)
     cam.pos = eye
     R = np.column_stack([x, y, np.cross(x, y)])
@@ -104,10 +106,13 @@ class DoorEnv(gym.Env):
         image_size: tuple[int, int] | None = (96, 96),
         monitor_config: MonitorConfig | None = None,
         monitor_period: float = 0.01,
+        video_fps: float | None = None,
         **door_overrides,
     ):
         if not (isinstance(n_exec, int) and isinstance(horizon, int) and 1 <= n_exec <= horizon):
             raise ConfigError(f"need 1 <= n_exec <= horizon (ints), got n_exec={n_exec!r}, horizon={horizon!r}")
+        if video_fps is not None and not (np.isfinite(video_fps) and 0 < video_fps <= 100):
+            raise ConfigError(f"video_fps must be in (0, 100] or None, got {video_fps!r}")
         if image_size is not None and (len(image_size) != 2 or min(image_size) < 8):
             raise ConfigError(f"image_size must be (height, width) >= 8 px or None, got {image_size!r}")
         self.robot = load_robot("astribot_s1") if robot is None else robot
@@ -124,6 +129,8 @@ class DoorEnv(gym.Env):
             if f != "lever_release_angle"
         }
         self.monitor_period = monitor_period
+        self.video_fps = video_fps
+        self._frames: list[np.ndarray] = []
         # validate the overrides once now, so a bad one fails at construction
         DoorConfig.sample(0, **door_overrides)
         self._overrides = door_overrides
@@ -202,6 +209,8 @@ class DoorEnv(gym.Env):
         latency["physics_ms"] = 1e3 * (time.perf_counter() - t3)
         reward = (self._status.stage - stage_before) / NUM_STAGES
         extra = {"latency": latency, "fault": fault}
+        if self.video_fps is not None:
+            extra["frames"], self._frames = self._frames, []
         if plan is not None:
             extra["plan"] = plan.summary()
             extra["plan_reached"] = plan.all_reached
@@ -229,8 +238,12 @@ class DoorEnv(gym.Env):
         counter = {"n": 0}
         bits = {"closed": tuple(bool(b) for b in self._gripper_bits)}
 
+        frame_every = None if self.video_fps is None else max(1, int(round(1.0 / (self.video_fps * self.sim.servo_dt))))
+
         def on_step(t: float) -> bool:
             counter["n"] += 1
+            if frame_every is not None and round(self.data.time / self.sim.servo_dt) % frame_every == 0:
+                self._frames.append(self.render_frame())
             if counter["n"] % every:
                 return False
             if trajectory is not None:
@@ -261,7 +274,13 @@ class DoorEnv(gym.Env):
 
     def _renderer(self, size: tuple[int, int]) -> mujoco.Renderer:
         if size not in self._renderers:
-            renderer = mujoco.Renderer(self.model, height=size[0], width=size[1])
+            try:
+                renderer = mujoco.Renderer(self.model, height=size[0], width=size[1])
+            except mujoco.FatalError as exc:
+                raise DeleWbcError(
+                    f"cannot render ({exc}); without a display set MUJOCO_GL=egl before mujoco is "
+                    "imported (importing dele_wbc first does it)"
+                ) from exc
             self._renderers[size] = renderer
         return self._renderers[size]
 

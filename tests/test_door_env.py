@@ -26,6 +26,8 @@ def test_unknown_task_and_bad_overrides_raise(env):
         make_env("door", not_a_parameter=1.0)
     with pytest.raises(ConfigError, match="n_exec"):
         make_env("door", n_exec=0)
+    with pytest.raises(ConfigError, match="unknown controller backend 'pink'"):
+        make_env("door", backend="pink")
 
 
 def test_observation_has_images_state_and_instruction(env):

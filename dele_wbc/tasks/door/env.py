@@ -37,6 +37,7 @@ import numpy as np
 
 from ...actions import ActionChunk, ActionSpec
 from ...controller import ControllerConfig, WholeBodyController
+from ...controller.config import BACKENDS
 from ...controller.obstacles import obstacles_from_model
 from ...errors import ActionError, ConfigError, DeleWbcError
 from ...execution import MujocoRobot, execute
@@ -116,10 +117,14 @@ class DoorEnv(gym.Env):
         if image_size is not None and (len(image_size) != 2 or min(image_size) < 8):
             raise ConfigError(f"image_size must be (height, width) >= 8 px or None, got {image_size!r}")
         self.robot = load_robot("astribot_s1") if robot is None else robot
+        if backend not in BACKENDS:
+            raise ConfigError(f"unknown controller backend {backend!r}; choose one of {BACKENDS}")
+        if controller_config is not None and not isinstance(controller_config, ControllerConfig):
+            raise ConfigError(f"controller_config must be a ControllerConfig, got {type(controller_config).__name__}")
         self.backend = backend
         self.controller_config = controller_config or ControllerConfig()
-        self.controller = WholeBodyController(self.robot, backend=backend, config=self.controller_config)
-        self.action_rate = self.controller.config.action_rate
+        self.controller = None  # built at reset, with the scene's wall and frame as obstacles
+        self.action_rate = self.controller_config.action_rate
         self.action_spec = action_spec or ActionSpec()
         self.horizon = horizon
         self.n_exec = n_exec
@@ -157,9 +162,9 @@ class DoorEnv(gym.Env):
         self.data = mujoco.MjData(self.model)
         self.sim = MujocoRobot(self.robot, self.model, self.data)
         # the wall and the door frame (this seed's) become the controller's obstacles
-        obstacles = obstacles_from_model(self.model, OBSTACLE_PREFIXES)
-        if obstacles != self.controller.config.obstacles:
-            config = replace(self.controller_config, obstacles=self.controller_config.obstacles + obstacles)
+        obstacles = self.controller_config.obstacles + obstacles_from_model(self.model, OBSTACLE_PREFIXES)
+        if self.controller is None or obstacles != self.controller.config.obstacles:
+            config = replace(self.controller_config, obstacles=obstacles)
             self.controller = WholeBodyController(self.robot, backend=self.backend, config=config)
         q0 = self.robot.home.copy()
         chassis = self.robot.group_index("chassis")

@@ -23,6 +23,40 @@ from .backend import StepResult
 from .config import ControllerConfig
 
 
+def use_capsules(wrapper, robot: RobotModel, geom_pairs: set[frozenset[str]]) -> int:
+    """Give placo's collision model the MJCF's shapes and pairs.
+
+    URDF has no capsule, so the export writes each as a cylinder and two end spheres
+    (pinocchio names a link's collision objects ``<link>_<k>`` in file order). Here the
+    cylinder becomes a ``coal.Capsule`` on the same axis, the spheres leave every pair,
+    and only the pairs of ``geom_pairs`` (MJCF geom names, the ones mink constrains)
+    are kept: placo otherwise pairs every object under two moving joints, 462 pairs
+    instead of the MJCF's 122, and its constraint measures them all on every solve.
+    Returns the number of pairs kept.
+    """
+    import coal
+    import pinocchio as pin
+
+    model = wrapper.collision_model
+    object_of = {}  # MJCF geom name -> pinocchio geometry object id
+    for body in robot.description.bodies:
+        k = 0
+        for geom in body.geoms:
+            object_of[geom.name] = model.getGeometryId(f"{body.name}_{k}")
+            if geom.type == "capsule":
+                cylinder = model.geometryObjects[object_of[geom.name]]
+                cylinder.geometry = coal.Capsule(geom.size[0], 2.0 * cylinder.geometry.halfLength)
+                k += 3
+            else:
+                k += 1
+    wanted = {frozenset(object_of[name] for name in pair) for pair in geom_pairs}
+    # copy the ids first: the vector's Python proxies shift as pairs are removed
+    for first, second in [(pair.first, pair.second) for pair in model.collisionPairs]:
+        if frozenset((first, second)) not in wanted:
+            model.removeCollisionPair(pin.CollisionPair(first, second))
+    return len(model.collisionPairs)
+
+
 class PlacoBackend:
     """Whole-body IK with placo's KinematicsSolver; see the module docstring."""
 
@@ -65,11 +99,6 @@ class PlacoBackend:
             reg.set_joint_weight(name, config.damping + config.chassis_damping**2)
         self.collision = None
         self.guard = None
-        if config.collision_avoidance:
-            self.collision = self.solver.add_avoid_self_collisions_constraint()
-            self.collision.self_collisions_margin = config.collision_margin
-            self.collision.self_collisions_trigger = config.collision_detection
-            self.collision.configure("self_collisions", "hard")
         if config.collision_avoidance or config.obstacles:
             # placo does not report active constraints, and its constraint, like mink's,
             # linearises each pair at one witness point: the same pairs are measured on
@@ -83,6 +112,17 @@ class PlacoBackend:
             pairs = collision_limit(robot, config, model).geom_id_pairs
             self.guard = CollisionGuard(model, pairs, config.collision_margin)
             self._backtrack = BACKTRACK
+        if config.collision_avoidance:
+            robot_geoms = set(robot.geom_names(("chassis", "torso", "head", "arm_left", "arm_right")))
+            self_pairs = {
+                frozenset((model.geom(a).name, model.geom(b).name)) for a, b in pairs
+                if model.geom(a).name in robot_geoms and model.geom(b).name in robot_geoms
+            }
+            use_capsules(self.wrapper, robot, self_pairs)
+            self.collision = self.solver.add_avoid_self_collisions_constraint()
+            self.collision.self_collisions_margin = config.collision_margin
+            self.collision.self_collisions_trigger = config.collision_detection
+            self.collision.configure("self_collisions", "hard")
         self._distances = None
         self._lower = robot.limits.lower
         self._upper = robot.limits.upper

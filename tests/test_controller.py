@@ -679,3 +679,12 @@ def test_constructor_errors(robot):
         WholeBodyController(robot, "mink", config={"position_cost": 1.0})
     with pytest.raises(ControllerError):
         WholeBodyController("astribot_s1", "mink")
+
+
+def test_placo_collision_model_matches_the_mjcf_pairs(robot):
+    ctrl = WholeBodyController(robot, "placo")
+    model = ctrl.backend.wrapper.collision_model
+    kinds = {type(model.geometryObjects[p.first].geometry).__name__ for p in model.collisionPairs}
+    kinds |= {type(model.geometryObjects[p.second].geometry).__name__ for p in model.collisionPairs}
+    assert "Cylinder" not in kinds and "Capsule" in kinds
+    assert len(model.collisionPairs) == len(ctrl.backend.guard._pairs)

@@ -28,7 +28,12 @@ from .config import BACKENDS, ControllerConfig
 
 def base_pose(robot: RobotModel, q: np.ndarray) -> np.ndarray:
     """World pose (4, 4) of the chassis frame from the planar joints x, y, yaw."""
-    x, y, yaw = q[robot.group_index("chassis")]
+    return chassis_pose(q[robot.group_index("chassis")])
+
+
+def chassis_pose(xy_yaw: np.ndarray) -> np.ndarray:
+    """World pose (4, 4) of a planar base at (x, y) with heading yaw."""
+    x, y, yaw = xy_yaw
     c, s = np.cos(yaw), np.sin(yaw)
     T = np.eye(4)
     T[:2, :2] = [[c, -s], [s, c]]

@@ -31,6 +31,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from ..actions import ActionChunk, chunk_from_poses
+from ..controller import chassis_pose
 from ..tasks.door.config import LEVER_RANGE, DoorConfig
 from ..tasks.door.scene import GRASP_OFFSET, LATCH_EDGE_Y, LEAF_THICKNESS
 
@@ -76,14 +77,6 @@ def _about(point: np.ndarray, R: np.ndarray) -> np.ndarray:
 
 def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
     return Rotation.from_rotvec(np.asarray(axis) / np.linalg.norm(axis) * angle).as_matrix()
-
-
-def _base_pose(q: np.ndarray) -> np.ndarray:
-    x, y, yaw = q[:3]
-    T = np.eye(4)
-    T[:3, :3] = _rot_z(yaw)
-    T[:2, 3] = [x, y]
-    return T
 
 
 def path_towards(start: np.ndarray, goal: np.ndarray, steps: int, rate: float, speed: float,
@@ -145,7 +138,7 @@ class DoorExpert:
         door = info["door"]
         dcfg = info["door_config"]
         ee = np.asarray(obs["ee_poses"])
-        base = _base_pose(np.asarray(obs["q"]))
+        base = chassis_pose(np.asarray(obs["q"])[:3])  # the chassis joints come first
         hinge = self._geometry(dcfg)
         if self._tuck is None:
             left_in_base = np.linalg.inv(base) @ ee[0]
@@ -170,6 +163,7 @@ class DoorExpert:
         return chunk_from_poses(poses, base, gripper)
 
     def _enter(self, phase: str, t: float) -> None:
+        assert phase in PHASES, phase
         self.phase, self.phase_start = phase, t
 
     def _right_goal(self, t, door, ee, hinge, grasp0, lever_turn):

@@ -412,7 +412,8 @@ def test_macro_summary():
 
 
 def test_videos(tmp_path):
-    ffmpeg = pytest.importorskip("imageio_ffmpeg")
+    import imageio_ffmpeg as ffmpeg  # a dependency of the project: no skip
+
     result = run(n_trials=2, video_dir=tmp_path / "videos")
     for i, t in enumerate(result.trials):
         path = tmp_path / "videos" / f"eval_episode_{i}.mp4"
@@ -425,7 +426,6 @@ def test_videos(tmp_path):
 
 
 def test_write_mp4_checks_its_frames(tmp_path):
-    pytest.importorskip("imageio_ffmpeg")
     ok = np.zeros((16, 16, 3), dtype=np.uint8)
     assert write_mp4(tmp_path / "a.mp4", [ok, ok], fps=10).is_file()
     with pytest.raises(ValueError, match="at least one"):

@@ -207,12 +207,11 @@ class MinkBackend:
         self._head_qidx = ix[robot.group_index("head")]
         damping = np.zeros(nv)
         damping[ix[robot.group_index("chassis")]] = config.chassis_damping
-        self.velocity = np.zeros(nv)
-        self.velocity[ix] = robot.limits.velocity
+        self._vmax = np.zeros(nv)  # mink's VelocityLimit, per dof
+        self._vmax[ix] = robot.limits.velocity
         # diagonal part of the objective: posture cost^2 + chassis damping^2 + LM damping
         self._posture_cost2 = cost**2
         self._diag = cost**2 + damping**2 + config.damping
-        self._vmax = self.velocity.copy()
         # mink's ConfigurationLimit bounds (limited joints only; the chassis is free)
         limited = self.model.jnt_limited.astype(bool)
         dof = self.model.jnt_dofadr
@@ -227,8 +226,6 @@ class MinkBackend:
             self.guard = CollisionGuard(self.model, pairs, config.collision_margin)
         self._rows = None  # collision_rows at the current configuration, computed when needed
         self._targets = None  # the frame tasks' current targets
-        self._lower = np.where(np.isfinite(robot.limits.lower), robot.limits.lower, -np.inf)
-        self._upper = np.where(np.isfinite(robot.limits.upper), robot.limits.upper, np.inf)
         self._ee_sites = [self.model.site(s).id for s in robot.ee_sites]
 
     def set_head_target(self, angles: np.ndarray) -> None:

@@ -688,3 +688,14 @@ def test_placo_collision_model_matches_the_mjcf_pairs(robot):
     kinds |= {type(model.geometryObjects[p.second].geometry).__name__ for p in model.collisionPairs}
     assert "Cylinder" not in kinds and "Capsule" in kinds
     assert len(model.collisionPairs) == len(ctrl.backend.guard._pairs)
+
+
+def test_solver_choice_osqp_and_missing_solver(robot, home):
+    import qpsolvers
+
+    ctrl = WholeBodyController(robot, "mink", ControllerConfig(solver="osqp"))
+    plan = ctrl.plan(chunk(5, left=(0.004, 0, 0, 0, 0, 0), right=(0, 0, 0.004, 0, 0, 0)), home)
+    assert plan.all_reached and not plan.infeasible.any()
+    if "proxqp" not in qpsolvers.available_solvers:  # not a dependency of the project
+        with pytest.raises(ConfigError, match="'proxqp' is not installed"):
+            ControllerConfig(solver="proxqp")

@@ -39,7 +39,8 @@ class ControllerConfig:
         max_iterations: QP solves per waypoint at most.
         position_tolerance, orientation_tolerance: a waypoint counts as reached when
             both arms are within these [m, rad]; iteration stops there.
-        solver: QP solver for qpsolvers (daqp by default; osqp, proxqp).
+        solver: QP solver (daqp by default, called directly; osqp or proxqp through
+            qpsolvers, where installed: the project installs daqp and osqp).
         action_rate: policy steps per second; a waypoint may move each joint at most
             ``velocity_limit / action_rate``.
     """
@@ -79,6 +80,13 @@ class ControllerConfig:
             raise ConfigError(f"ControllerConfig.max_iterations must be an int >= 1, got {self.max_iterations!r}")
         if self.solver not in SOLVERS:
             raise ConfigError(f"ControllerConfig.solver must be one of {SOLVERS}, got {self.solver!r}")
+        import qpsolvers
+
+        if self.solver not in qpsolvers.available_solvers:
+            # fail here, not inside the control loop on the first solve
+            raise ConfigError(
+                f"ControllerConfig.solver {self.solver!r} is not installed; available: {qpsolvers.available_solvers}"
+            )
         if self.collision_detection <= self.collision_margin:
             raise ConfigError("ControllerConfig.collision_detection must exceed collision_margin")
         from .obstacles import Obstacle

@@ -174,6 +174,11 @@ def solve_qp(H, c, G, h, lb, ub, solver: str) -> np.ndarray | None:
         lower = lb if G is None else np.concatenate([lb, np.full(len(h), _NO_LOWER)])
         x, _, exitflag, _ = daqp.solve(np.ascontiguousarray(H), c, A, upper, lower, np.zeros(len(upper), dtype=np.intc))
         return x if exitflag >= 1 and np.all(np.isfinite(x)) else None
+    if solver == "osqp":  # osqp takes sparse matrices (qpsolvers would convert, and warn, every solve)
+        from scipy import sparse
+
+        H = sparse.csc_matrix(H)
+        G = None if G is None else sparse.csc_matrix(G)
     problem = qpsolvers.Problem(H, c, G, h, lb=lb, ub=ub)
     result = qpsolvers.solve_problem(problem, solver=solver)
     if not result.found or result.x is None or not np.all(np.isfinite(result.x)):

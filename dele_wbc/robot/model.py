@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
-from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -199,14 +198,6 @@ class RobotModel:
             if body.group.replace("gripper_", "arm_") in wanted
             for geom in body.geoms
         )
-
-    @cached_property
-    def home_full(self) -> dict[str, float]:
-        """Home value of every joint (controlled ones and the open grippers)."""
-        out = dict(zip(self.joint_names, self.home.tolist(), strict=False))
-        for name in (*self.gripper_joints, *self.gripper_mirror_joints):
-            out[name] = 0.0
-        return out
 
 
 def _collision_groups(desc: Description) -> tuple[tuple[tuple[str, ...], tuple[str, ...]], ...]:

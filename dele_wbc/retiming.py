@@ -124,11 +124,14 @@ from functools import lru_cache
 
 import numpy as np
 import toppra
-import toppra.algorithm
 import toppra.constraint
 from scipy.interpolate import CubicSpline
+from toppra.constants import MAX_TRIES as TOPPRA_MAX_TRIES
+from toppra.constants import SMALL as TOPPRA_SMALL
+from toppra.constants import TINY as TOPPRA_TINY
 from toppra.constraint.linear_constraint import LinearConstraint
 from toppra.interpolator import AbstractGeometricPath
+from toppra.solverwrapper.cy_seidel_solverwrapper import seidelWrapper
 
 from .errors import ConfigError, RetimingError, RobotDescriptionError
 from .limits import JointLimits
@@ -708,30 +711,89 @@ def _uniform_scale(knots, coeffs, nodes, vmax, amax) -> float:
     return max(1.0, float(np.max(np.abs(qd) / vmax)), math.sqrt(float(np.max(np.abs(qdd) / amax))))
 
 
-def _toppra_profile(path, grid, x_max, sd_start, constraints, retry_start):
-    """TOPP-RA's path velocities sd on the grid, or None. May raise (the caller falls back)."""
-    algo = toppra.algorithm.TOPPRA(
-        [*constraints, _PathVelocityCap(x_max)],
-        path,
-        gridpoints=grid,
-        solver_wrapper="seidel",
-        parametrizer="ParametrizeConstAccel",
-    )
-    result = algo.compute_trajectory(sd_start, 0.0)
-    if result is None and retry_start:
-        # The requested start is not controllable: start as fast as TOPP-RA can
-        # still control (its controllable set at s = 0), on the same instance.
-        ctrl = algo.problem_data.K
-        if ctrl is None or not np.all(np.isfinite(ctrl[0])):
+def _controllable_sets(solver: seidelWrapper) -> np.ndarray | None:
+    """TOPP-RA's backward pass: the controllable sets K[i] = [x_lo, x_hi] of sd^2, ending at rest.
+
+    The loop of ``toppra``'s ``ReachabilityAlgorithm.compute_controllable_sets``
+    (two stage LPs per grid point), without its per-step logging and array
+    allocations. None where a set comes out NaN.
+    """
+    n = solver.get_no_stages()
+    K = np.zeros((n + 1, 2))
+    solve = solver.solve_stagewise_optim
+    up, down = np.array([1e-9, -1.0]), np.array([-1e-9, 1.0])
+    nan = math.nan
+    x_lo = x_hi = 0.0
+    for i in range(n - 1, -1, -1):
+        x_hi_i = solve(i, None, up, nan, nan, x_lo, x_hi)[1]
+        x_lo = max(solve(i, None, down, nan, nan, x_lo, x_hi)[1], 0.0)
+        x_hi = x_hi_i
+        if math.isnan(x_lo) or math.isnan(x_hi):
             return None
-        sd_start = min(sd_start, math.sqrt(max(float(ctrl[0, 1]), 0.0)))
-        result = algo.compute_trajectory(sd_start, 0.0)
-    if result is None:
+        K[i, 0], K[i, 1] = x_lo, x_hi
+    return K
+
+
+def _forward_pass(solver: seidelWrapper, K: np.ndarray, x_start: float) -> np.ndarray | None:
+    """TOPP-RA's forward pass: the greedy sd^2 on the grid from ``x_start``, or None.
+
+    ``toppra``'s ``compute_parameterization`` loop, with its safeguards: a stage LP
+    made infeasible by rounding is retried with ``x`` lowered by 0.1 % (at most
+    ``MAX_TRIES`` times), and each next ``x`` is pulled slightly inside K.
+    """
+    n = solver.get_no_stages()
+    deltas = solver.get_deltas()
+    solve = solver.solve_stagewise_optim
+    xs = np.zeros(n + 1)
+    xs[0] = x_start
+    g = np.array([0.0, -1.0])
+    tries = 0
+    i = 0
+    while i < n:
+        x = xs[i]
+        g[0] = -2.0 * deltas[i]
+        u = solve(i, None, g, x, x, K[i + 1, 0], K[i + 1, 1])[0]
+        if math.isnan(u):
+            if tries >= TOPPRA_MAX_TRIES:
+                return None
+            xs[i] = max(x - TOPPRA_TINY, 0.999 * x)
+            tries += 1
+            continue
+        tries = 0
+        x_next = x + 2.0 * deltas[i] * u
+        x_next = max(x_next - TOPPRA_TINY, 0.9999 * x_next)
+        xs[i + 1] = min(K[i + 1, 1], max(K[i + 1, 0], x_next))
+        i += 1
+    return xs
+
+
+def _toppra_profile(path, grid, x_max, sd_start, constraints, retry_start):
+    """TOPP-RA's path velocities sd on the grid, or None. May raise (the caller falls back).
+
+    toppra's seidel stage solver over the joint constraints and the path-velocity
+    cap, driven by :func:`_controllable_sets` and :func:`_forward_pass` (the passes
+    of ``toppra.algorithm.TOPPRA``, to the bit; a test holds them to it). If the
+    requested start is not controllable and ``retry_start``, it starts as fast as
+    TOPP-RA can still control (``sqrt(K[0, 1])``).
+    """
+    solver = seidelWrapper([*constraints, _PathVelocityCap(x_max)], path, grid, solve_lp1d=True)
+    solver.setup_solver()
+    K = _controllable_sets(solver)
+    if K is None:
         return None
-    sd = np.asarray(algo.problem_data.sd_vec, dtype=float)
-    if sd.shape != grid.shape or not np.all(np.isfinite(sd)) or np.any(sd < -1e-9):
+    x_start = sd_start**2
+    controllable = K[0, 0] <= x_start + TOPPRA_SMALL and x_start <= K[0, 1] + TOPPRA_SMALL
+    if not controllable and retry_start and np.isfinite(K[0, 1]):
+        sd_start = min(sd_start, math.sqrt(max(float(K[0, 1]), 0.0)))
+        x_start = sd_start**2
+        controllable = K[0, 0] <= x_start + TOPPRA_SMALL and x_start <= K[0, 1] + TOPPRA_SMALL
+    if not controllable:
         return None
-    sd = np.clip(sd, 0.0, 1.0)
+    xs = _forward_pass(solver, K, x_start)
+    solver.close_solver()
+    if xs is None or not np.all(np.isfinite(xs)):
+        return None
+    sd = np.clip(np.sqrt(xs), 0.0, 1.0)
     sd[x_max < 1.0] = 0.0  # stops
     if np.any(sd[:-1] + sd[1:] <= 0):
         return None  # a grid interval that would take forever

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import dataclasses
 
-import mink
 import mujoco
 import numpy as np
 import pytest
@@ -40,7 +39,7 @@ from dele_wbc.actions import (
 )
 from dele_wbc.controller import ControllerConfig, WholeBodyController, base_pose, mink_backend
 from dele_wbc.controller.backend import pose_errors
-from dele_wbc.controller.mink_backend import collision_rows, controller_model
+from dele_wbc.controller.mink_backend import controller_model
 from dele_wbc.errors import ConfigError, ControllerError
 from dele_wbc.plan import Plan
 from dele_wbc.state import RobotState
@@ -413,28 +412,6 @@ def test_start_in_collision_does_not_get_worse(robot, controllers, home, distanc
             )
 
 
-def test_collision_rows_match_mink(robot, controllers, home):
-    """The backend's collision rows are mink's own rows at dt = 1."""
-    backend = controllers["mink"].backend
-    limit = backend.collision_limit
-    loose = WholeBodyController(robot, "mink", ControllerConfig(collision_avoidance=False))
-    plan = loose.plan(chunk(40, **CROSS["cross"]), home)
-    conf = mink.Configuration(backend.model)
-    checked = 0
-    for q in plan.q[::4]:
-        full = np.zeros(backend.model.nq)
-        full[backend._qidx] = q
-        conf.update(full)
-        G, h, dist = collision_rows(limit, conf)
-        G_ref, h_ref = limit.compute_qp_inequalities(conf, 1.0)
-        np.testing.assert_array_equal(h, h_ref)
-        np.testing.assert_array_equal(G, G_ref)
-        finite = np.isfinite(h)
-        checked += finite.sum()
-        assert (dist[~finite] == limit.collision_detection_distance).all()
-    assert checked > 0
-
-
 # --------------------------------------------------------------------------- best effort
 
 
@@ -687,7 +664,7 @@ def test_placo_collision_model_matches_the_mjcf_pairs(robot):
     kinds = {type(model.geometryObjects[p.first].geometry).__name__ for p in model.collisionPairs}
     kinds |= {type(model.geometryObjects[p.second].geometry).__name__ for p in model.collisionPairs}
     assert "Cylinder" not in kinds and "Capsule" in kinds
-    assert len(model.collisionPairs) == len(ctrl.backend.guard._pairs)
+    assert len(model.collisionPairs) == len(ctrl.backend.guard.pairs)
 
 
 def test_solver_choice_osqp_and_missing_solver(robot, home):

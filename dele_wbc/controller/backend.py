@@ -43,6 +43,9 @@ class Backend(Protocol):
     def ee_poses(self) -> np.ndarray:
         """(2, 4, 4) world poses of the left and right tool frames at the current q."""
 
+    def pose_errors(self, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per-arm position [m] and rotation [rad] errors to ``targets`` (2, 4, 4) at the current q."""
+
     def set_head_target(self, angles: np.ndarray) -> None:
         """Posture target (2,) of the head joints, used by the gaze."""
 

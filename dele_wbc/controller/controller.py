@@ -22,7 +22,7 @@ from ..errors import ConfigError, ControllerError
 from ..plan import Plan
 from ..robot import RobotModel
 from ..state import RobotState
-from .backend import Backend, pose_errors
+from .backend import Backend
 from .config import BACKENDS, ControllerConfig
 
 
@@ -148,11 +148,11 @@ class WholeBodyController:
                 if result.infeasible:  # the configuration is unchanged
                     infeasible[k] = True
                     break
-                dp, dr = pose_errors(self.backend.ee_poses(), targets[k])
+                dp, dr = self.backend.pose_errors(targets[k])
                 if np.all(dp < cfg.position_tolerance) and np.all(dr < cfg.orientation_tolerance):
                     break
             if dp is None:  # no feasible solve: the errors of the configuration held
-                dp, dr = pose_errors(self.backend.ee_poses(), targets[k])
+                dp, dr = self.backend.pose_errors(targets[k])
             pos_err[k], rot_err[k] = dp, dr
             reached[k] = bool(np.all(dp < cfg.position_tolerance) and np.all(dr < cfg.orientation_tolerance))
             waypoints[k + 1] = self.backend.q

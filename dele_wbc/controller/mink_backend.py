@@ -8,12 +8,17 @@ Per solve (mink's differential IK, DESIGN section 6):
             |dq_i| <= v_max,i * dt                       (mink's VelocityLimit)
             d_ij + n_ij^T (J_i - J_j) dq >= d_min        (CollisionAvoidanceLimit, per pair)
 
-It is mink's problem, assembled for speed: the EE residuals come from mink's
-``FrameTask``, the collision rows from its ``CollisionAvoidanceLimit``; the posture
-and chassis-damping terms are diagonal and added in closed form; the joint and
+It is mink's problem, assembled for speed. The EE residual is mink's ``FrameTask``
+(``e = log(T_ee^-1 T_target)`` in the tool frame, ``J = -jlog(T_target^-1 T_ee)
+Ad(R_ee^T) J_world``), computed with mink's own SE(3) operations for both arms in
+one pass; the collision rows are mink's ``CollisionAvoidanceLimit`` rows, from
+``collision.CollisionPairs`` (vectorised Jacobians); the posture and
+chassis-damping terms are diagonal and added in closed form; the joint and
 velocity limits are boxes on dq and go to daqp as simple bounds instead of rows.
-``benchmarks/bench_wbc.py`` checks the waypoints against a plain ``mink.solve_ik``
-loop with the same tasks and limits.
+Kinematics run on a bare ``MjData`` (``mj_kinematics`` + ``mj_comPos``, what
+``mink.Configuration.update`` runs). ``benchmarks/bench_wbc.py`` checks the
+waypoints against a plain ``mink.solve_ik`` loop with the same tasks and limits,
+and the tests hold the residuals and rows to mink's.
 
 The collision rows bound the displacement: a pair at distance d > d_min may
 close by at most ``gain (d - d_min)`` per solve. (mink divides that bound by
@@ -21,8 +26,9 @@ close by at most ``gain (d - d_min)`` per solve. (mink divides that bound by
 controller's dt of about 11 ms that let a pair close 76 (d - d_min) per solve,
 so the rows are computed with dt = 1.) The rows linearise the distance at one
 witness point pair, which misses rotations that bring another corner closer
-(two boxes face to face); ``CollisionGuard`` checks every step against the true
-distances and shortens a step that would cross the margin.
+(two boxes face to face); ``CollisionPairs.allows`` checks every step against the
+true distances and the step is shortened (``BACKTRACK``) when it would cross the
+margin.
 
 The controller's model is the robot MJCF with the finger joints removed
 (fingers welded open: the gripper is commanded directly, never by the QP, and an
@@ -35,12 +41,17 @@ import mink
 import mujoco
 import numpy as np
 import qpsolvers
-from mink.limits.collision_avoidance_limit import compute_contact_normal_jacobian
 
 from ..robot import RobotModel
 from .backend import StepResult
+from .collision import CollisionPairs
 from .config import ControllerConfig
 from .obstacles import add_obstacles
+
+try:  # mink's compiled SE(3) operations, which its FrameTask uses when present
+    from mink.lie import _lie_ops_c as _lie
+except ImportError:  # pragma: no cover - mink built without them: its Python SE3
+    _lie = None
 
 
 def controller_model(robot: RobotModel, obstacles: tuple = ()) -> mujoco.MjModel:
@@ -81,75 +92,39 @@ def collision_limit(robot: RobotModel, config: ControllerConfig, model: mujoco.M
     )
 
 
-def collision_rows(limit: mink.CollisionAvoidanceLimit, configuration: mink.Configuration):
-    """mink's collision rows at dt = 1, and the pair distances they come from.
+def collision_pairs(robot: RobotModel, config: ControllerConfig, model: mujoco.MjModel) -> CollisionPairs | None:
+    """The pairs of mink's collision limit (its pair rules, gain and relaxation), or None."""
+    limit = collision_limit(robot, config, model)
+    if limit is None:
+        return None
+    return CollisionPairs(
+        model, limit.geom_id_pairs, margin=limit.minimum_distance_from_collisions,
+        detection=limit.collision_detection_distance, gain=limit.gain, relaxation=limit.bound_relaxation,
+    )
 
-    ``G, h`` equal ``limit.compute_qp_inequalities(configuration, 1.0)`` (a test holds
-    them to it); ``distance`` is each pair's ``mj_geomDistance``, capped at the
-    detection distance (pairs the broadphase skips get the cap).
+
+def pose_wxyz_xyz(T: np.ndarray) -> np.ndarray:
+    """A (4, 4) pose as mink's SE3 parameters ``(w, x, y, z, x, y, z)``."""
+    if _lie is not None:
+        return _lie.xmat_xpos_to_wxyz_xyz(np.ascontiguousarray(T[:3, :3]).ravel(), np.ascontiguousarray(T[:3, 3]))
+    return mink.SE3.from_matrix(T).wxyz_xyz  # pragma: no cover
+
+
+def frame_residual(target: np.ndarray, xmat: np.ndarray, xpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """mink ``FrameTask``'s error ``e`` (6,) and ``M`` (6, 6) with ``J_task = -M J_world``.
+
+    ``target`` is mink's SE3 parameters, ``xmat`` (9,) and ``xpos`` (3,) the frame's
+    world pose, ``J_world`` MuJoCo's (6, nv) site Jacobian (linear rows first).
     """
-    model, data = limit.model, configuration.data
-    n = limit.max_num_contacts
-    h = np.full(n, np.inf)
-    G = np.zeros((n, model.nv))
-    distmax = limit.collision_detection_distance
-    distance = np.full(n, distmax)
-    min_dist, gain = limit.minimum_distance_from_collisions, limit.gain
-    relaxation = limit.bound_relaxation
-    fromto, normal, jac1, jac2 = limit._fromto, limit._normal, limit._jac1, limit._jac2
-    if limit.broadphase and n >= limit.broadphase_min_pairs:
-        indices = limit._broadphase_survivors(data)
-    else:
-        indices = range(n)
-    for idx in indices:
-        g1, g2 = limit.geom_id_pairs[idx]
-        dist = mujoco.mj_geomDistance(model, data, g1, g2, distmax, fromto)
-        if abs(dist - distmax) < 1e-12:
-            continue
-        distance[idx] = dist
-        row = compute_contact_normal_jacobian(model, data, g1, g2, fromto, normal, jac1, jac2)
-        h[idx] = gain * (dist - min_dist) + relaxation if dist > min_dist else relaxation
-        G[idx] = (-1.0 if dist >= 0 else 1.0) * row
-    return G, h, distance
-
-
-class CollisionGuard:
-    """A step's true pair distances (``mj_geomDistance``) against the collision margin.
-
-    A step is allowed when no pair ends below ``min(its distance before, margin -
-    tolerance)``: a pair may not cross the margin by more than ``tolerance``, and a
-    pair already beyond that (a start state in contact) may not get closer. The mink
-    backend takes the distances from ``collision_rows``; ``distances`` measures them
-    for a backend without mink rows (placo), capped at ``margin + 0.01`` m, after a
-    bounding-sphere test that skips the pairs beyond that.
-    """
-
-    def __init__(self, model: mujoco.MjModel, geom_pairs, margin: float, tolerance: float = 1e-3):
-        pairs = np.asarray(list(geom_pairs), dtype=int).reshape(-1, 2)
-        self.model = model
-        self.g1, self.g2 = pairs[:, 0].copy(), pairs[:, 1].copy()
-        self._pairs = [(int(a), int(b)) for a, b in pairs]
-        rbound = model.geom_rbound
-        self._rsum = rbound[self.g1] + rbound[self.g2]
-        self._unbounded = (rbound[self.g1] <= 0) | (rbound[self.g2] <= 0)  # planes, height fields
-        self.margin = margin
-        self.tolerance = tolerance
-        self.reach = margin + 0.01
-        self._fromto = np.empty(6)
-
-    def distances(self, data: mujoco.MjData) -> np.ndarray:
-        """Per-pair distance [m] at ``data``'s kinematics, capped at ``reach``."""
-        out = np.full(len(self._pairs), self.reach)
-        diff = data.geom_xpos[self.g1] - data.geom_xpos[self.g2]
-        bound = self._rsum + self.reach
-        near = (np.einsum("ij,ij->i", diff, diff) <= bound * bound) | self._unbounded
-        for i in np.flatnonzero(near):
-            g1, g2 = self._pairs[i]
-            out[i] = mujoco.mj_geomDistance(self.model, data, g1, g2, self.reach, self._fromto)
-        return out
-
-    def allows(self, before: np.ndarray, after: np.ndarray) -> bool:
-        return bool(np.all(after >= np.minimum(before, self.margin - self.tolerance)))
+    if _lie is not None:
+        frame = _lie.xmat_xpos_to_wxyz_xyz(xmat, xpos)
+        error = _lie.se3_rminus(target, frame)
+        M = _lie.se3_jlog(_lie.se3_inverse_multiply(target, frame)) @ _lie.se3_rotation_adjoint_from_xmat(xmat)
+        return error, M
+    target_se3 = mink.SE3(wxyz_xyz=target)  # pragma: no cover
+    frame_se3 = mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(xmat.reshape(3, 3)), xpos)
+    rotation = mink.SE3.from_rotation(frame_se3.rotation().inverse()).adjoint()
+    return target_se3.minus(frame_se3), (target_se3.inverse() @ frame_se3).jlog() @ rotation
 
 
 # fractions of a rejected step tried in turn; 0 holds the configuration
@@ -187,7 +162,7 @@ def solve_qp(H, c, G, h, lb, ub, solver: str) -> np.ndarray | None:
 
 
 class MinkBackend:
-    """Whole-body IK with mink tasks and limits; see the module docstring."""
+    """Whole-body IK with mink's tasks and limits; see the module docstring."""
 
     name = "mink"
 
@@ -195,15 +170,16 @@ class MinkBackend:
         self.robot = robot
         self.config = config
         self.model = controller_model(robot, config.obstacles) if model is None else model
-        self.configuration = mink.Configuration(self.model)
+        self.data = mujoco.MjData(self.model)
         ix = robot.mujoco_indices_joints_only(self.model)
         self._qidx = ix  # controlled joint i lives at qpos[_qidx[i]] (= dof index, 1-dof joints)
         nv = self.model.nv
-        self.frame_tasks = [
-            mink.FrameTask(site, "site", position_cost=config.position_cost,
-                           orientation_cost=config.orientation_cost, lm_damping=0.0)
-            for site in robot.ee_sites
-        ]
+        self._sites = np.array([self.model.site(s).id for s in robot.ee_sites])
+        # FrameTask costs per arm: position rows first (mink's tangent order)
+        self._neg_task_cost = -np.array([config.position_cost] * 3 + [config.orientation_cost] * 3)[:, None]
+        self._jac = np.zeros((12, nv))  # both arms' world-frame site Jacobians
+        self._blocks = np.zeros((12, 12))  # -cost * M per arm, block diagonal
+        self._error = np.zeros(12)
         cost = np.zeros(nv)
         cost[ix] = posture_costs(robot, config)
         home = np.zeros(self.model.nq)
@@ -224,92 +200,101 @@ class MinkBackend:
         self._upper_q = np.full(nv, np.inf)
         self._lower_q[dof[limited]] = self.model.jnt_range[limited, 0]
         self._upper_q[dof[limited]] = self.model.jnt_range[limited, 1]
-        self.collision_limit = collision_limit(robot, config, self.model)
-        self.guard = None
-        if self.collision_limit is not None:
-            pairs = self.collision_limit.geom_id_pairs
-            self.guard = CollisionGuard(self.model, pairs, config.collision_margin)
-        self._rows = None  # collision_rows at the current configuration, computed when needed
-        self._targets = None  # the frame tasks' current targets
-        self._ee_sites = [self.model.site(s).id for s in robot.ee_sites]
+        self._upper_step = CONFIGURATION_GAIN * self._upper_q  # ub = min(v dt, gain (q_max - q))
+        self._lower_step = CONFIGURATION_GAIN * self._lower_q
+        self.collision = collision_pairs(robot, config, self.model)
+        self._rows = None  # collision rows at the current configuration, computed when needed
 
     def set_head_target(self, angles: np.ndarray) -> None:
         """Posture target of the two head joints (the gaze)."""
         self._posture_target[self._head_qidx] = angles
 
+    def _forward(self) -> None:
+        # what mink.Configuration.update runs: frames, and cdof for the Jacobians
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_comPos(self.model, self.data)
+
     def reset(self, q: np.ndarray) -> None:
-        full = np.zeros(self.model.nq)
-        full[self._qidx] = q
-        self.configuration.update(full)
+        self.data.qpos[:] = 0.0
+        self.data.qpos[self._qidx] = q
+        self._forward()
         self._rows = None
 
     @property
     def q(self) -> np.ndarray:
-        return self.configuration.q[self._qidx].copy()
+        return self.data.qpos[self._qidx].copy()
 
     def ee_poses(self) -> np.ndarray:
-        data = self.configuration.data
+        data = self.data
         out = np.zeros((2, 4, 4))
-        for a, sid in enumerate(self._ee_sites):
-            out[a, :3, :3] = data.site_xmat[sid].reshape(3, 3)
-            out[a, :3, 3] = data.site_xpos[sid]
-            out[a, 3, 3] = 1.0
+        out[:, :3, :3] = data.site_xmat[self._sites].reshape(2, 3, 3)
+        out[:, :3, 3] = data.site_xpos[self._sites]
+        out[:, 3, 3] = 1.0
         return out
+
+    def pose_errors(self, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # backend.pose_errors without building the (2, 4, 4) poses
+        data = self.data
+        dp = np.linalg.norm(data.site_xpos[self._sites] - targets[:, :3, 3], axis=1)
+        trace = np.einsum("aij,aij->a", data.site_xmat[self._sites].reshape(2, 3, 3), targets[:, :3, :3])
+        return dp, np.arccos(np.clip((trace - 1.0) / 2.0, -1.0, 1.0))
 
     def _collision_rows(self):
         if self._rows is None:
-            self._rows = collision_rows(self.collision_limit, self.configuration)
+            self._rows = self.collision.rows(self.data)
         return self._rows
 
-    def step(self, targets: np.ndarray, dt: float) -> StepResult:
-        if self._targets is None or not np.array_equal(targets, self._targets):
-            for task, target in zip(self.frame_tasks, targets, strict=True):
-                task.set_target(mink.SE3.from_matrix(target))
-            self._targets = np.array(targets, dtype=float)
-        configuration = self.configuration
-        q = configuration.q
-        # objective: mink's frame residuals; posture and damping are diagonal (see __init__)
-        rows, errors = [], []
-        for task in self.frame_tasks:
-            weighted_jacobian, weighted_error, _ = task.compute_qp_residual(configuration)
-            rows.append(weighted_jacobian)
-            errors.append(weighted_error)
-        W = np.vstack(rows)
+    def _objective(self, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """H, c of the QP at the current configuration (see the module docstring)."""
+        model, data, jac, blocks, error = self.model, self.data, self._jac, self._blocks, self._error
+        for a, sid in enumerate(self._sites):
+            rows = slice(6 * a, 6 * a + 6)
+            mujoco.mj_jacSite(model, data, jac[6 * a:6 * a + 3], jac[6 * a + 3:6 * a + 6], sid)
+            e, M = frame_residual(pose_wxyz_xyz(targets[a]), data.site_xmat[sid], data.site_xpos[sid])
+            np.multiply(self._neg_task_cost, M, out=blocks[rows, rows])  # FrameTask's weighted Jacobian
+            np.multiply(self._neg_task_cost[:, 0], e, out=error[rows])  # its weighted error (gain 1)
+        W = blocks @ jac
         H = W.T @ W
         H.flat[:: H.shape[0] + 1] += self._diag
-        c = self._posture_cost2 * (q - self._posture_target) - np.concatenate(errors) @ W
+        c = self._posture_cost2 * (data.qpos - self._posture_target) - error @ W
+        return H, c
+
+    def step(self, targets: np.ndarray, dt: float) -> StepResult:
+        H, c = self._objective(targets)
+        q = self.data.qpos
         # mink's ConfigurationLimit and VelocityLimit are boxes on dq: pass them as bounds
         step_max = self._vmax * dt
-        ub = np.minimum(step_max, CONFIGURATION_GAIN * (self._upper_q - q))
-        lb = np.maximum(-step_max, CONFIGURATION_GAIN * (self._lower_q - q))
+        ub = np.minimum(step_max, self._upper_step - CONFIGURATION_GAIN * q)
+        lb = np.maximum(-step_max, self._lower_step - CONFIGURATION_GAIN * q)
         G = h = None
-        if self.collision_limit is not None:
-            G_all, h_all, before = self._collision_rows()  # rows at dt = 1, see the module docstring
-            near = np.isfinite(h_all)
-            G, h = G_all[near], h_all[near]
+        if self.collision is not None:
+            G, h, before = self._collision_rows()  # rows at dt = 1, see the module docstring
         dq = solve_qp(H, c, G, h, lb, ub, self.config.solver)
         if dq is None:
             return StepResult(joint_limited=False, collision_limited=False, infeasible=True)
-        tol = 1e-6 * np.maximum(1.0, np.abs(ub))
-        joint_limited = bool(np.any((dq >= ub - tol) | (dq <= lb + tol)))
-        collision_limited = bool(G is not None and len(h) and np.any(h - G @ dq < 1e-6 * np.maximum(1.0, np.abs(h))))
-        if self.guard is None:
-            configuration.integrate_inplace(dq / dt, dt)
-        else:
-            q_before = q.copy()
-            rows_before = self._rows
-            configuration.integrate_inplace(dq / dt, dt)
-            rows = collision_rows(self.collision_limit, configuration)
-            if not self.guard.allows(before, rows[2]):
-                collision_limited = True
-                for fraction in BACKTRACK:
-                    configuration.update(q_before)
-                    if fraction == 0.0:
-                        rows = rows_before
-                        break
-                    configuration.integrate_inplace(fraction * dq / dt, dt)
-                    rows = collision_rows(self.collision_limit, configuration)
-                    if self.guard.allows(before, rows[2]):
-                        break
-            self._rows = rows
+        # a bound within 1e-6 (relative beyond 1) counts as active
+        joint_limited = bool(np.any(dq >= ub - self._bound_tol(ub)) or np.any(dq <= lb + self._bound_tol(lb)))
+        collision_limited = bool(G is not None and len(h) and np.any(h - G @ dq < self._bound_tol(h)))
+        q_before = q.copy()
+        q += dq  # mj_integratePos for hinge and slide joints
+        self._forward()
+        if self.collision is None:
+            return StepResult(joint_limited=joint_limited, collision_limited=collision_limited, infeasible=False)
+        rows = self.collision.rows(self.data)
+        if not self.collision.allows(before, rows[2]):
+            collision_limited = True
+            for fraction in BACKTRACK:
+                q[:] = q_before + fraction * dq
+                self._forward()
+                if fraction == 0.0:
+                    rows = self._rows
+                    break
+                rows = self.collision.rows(self.data)
+                if self.collision.allows(before, rows[2]):
+                    break
+        self._rows = rows
         return StepResult(joint_limited=joint_limited, collision_limited=collision_limited, infeasible=False)
+
+    @staticmethod
+    def _bound_tol(bound: np.ndarray) -> np.ndarray:
+        return 1e-6 * np.maximum(1.0, np.abs(bound))

@@ -19,7 +19,7 @@ import numpy as np
 import placo
 
 from ..robot import RobotModel
-from .backend import StepResult
+from .backend import StepResult, pose_errors
 from .config import ControllerConfig
 
 
@@ -104,13 +104,13 @@ class PlacoBackend:
             # linearises each pair at one witness point: the same pairs are measured on
             # the MJCF after each solve, for the flag and for the guard (see mink_backend).
             # placo knows no obstacles: for it, the guard alone keeps them at bay.
-            from .mink_backend import BACKTRACK, CollisionGuard, collision_limit, controller_model
+            from .mink_backend import BACKTRACK, collision_pairs, controller_model
 
             model = controller_model(robot, config.obstacles)
             self._mj_data = mujoco.MjData(model)
             self._mj_qidx = robot.mujoco_indices_joints_only(model)
-            pairs = collision_limit(robot, config, model).geom_id_pairs
-            self.guard = CollisionGuard(model, pairs, config.collision_margin)
+            self.guard = collision_pairs(robot, config, model)
+            pairs = self.guard.pairs
             self._backtrack = BACKTRACK
         if config.collision_avoidance:
             robot_geoms = set(robot.geom_names(("chassis", "torso", "head", "arm_left", "arm_right")))
@@ -155,6 +155,9 @@ class PlacoBackend:
 
     def ee_poses(self) -> np.ndarray:
         return np.stack([self.wrapper.get_T_world_frame(f) for f in self.robot.ee_bodies])
+
+    def pose_errors(self, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return pose_errors(self.ee_poses(), targets)
 
     def step(self, targets: np.ndarray, dt: float) -> StepResult:
         for task, target in zip(self.frame_tasks, targets, strict=False):

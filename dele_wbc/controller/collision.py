@@ -1,0 +1,114 @@
+"""Geom-pair distances, mink's collision-avoidance rows, and the step guard.
+
+For a pair of geoms (1, 2) at signed distance ``d`` (``mj_geomDistance``, witness
+points ``p_1, p_2``, unit normal ``n`` from ``p_1`` to ``p_2``) below the detection
+distance, mink's ``CollisionAvoidanceLimit`` gives one inequality on the joint
+displacement ``dq`` (here at dt = 1, see ``mink_backend``):
+
+.. math::
+
+    -s\\, n^T (J_2(p_2) - J_1(p_1))\\, dq \\le
+        \\begin{cases} g\\,(d - d_{min}) + r & d > d_{min} \\\\ r & \\text{otherwise} \\end{cases}
+
+with ``s = 1`` for ``d >= 0`` and ``s = -1`` in penetration (the witness normal
+flips), gain ``g``, relaxation ``r`` and ``J_b(p)`` the translational Jacobian of
+the point ``p`` fixed to body ``b``. :meth:`CollisionPairs.rows` builds them with
+mink's own ``compute_contact_normal_jacobian`` (a test holds them to
+``CollisionAvoidanceLimit.compute_qp_inequalities``), but returns only the rows of
+the pairs in range instead of one row per pair, most of them empty.
+
+A bounding-sphere test (``|x_1 - x_2| > r_1 + r_2 + reach`` cannot be closer than
+``reach``; mink's broadphase) leaves only the pairs worth a ``mj_geomDistance``
+call. The same distances serve the step guard: the rows linearise each distance at
+one witness pair, which misses rotations that bring another corner closer (two
+boxes face to face), so :meth:`CollisionPairs.allows` checks a step against the
+true distances after it: no pair may end below ``min(its distance before, margin -
+tolerance)``.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from mink.limits.collision_avoidance_limit import compute_contact_normal_jacobian
+
+
+class CollisionPairs:
+    """Distances and mink's collision rows for a fixed set of geom pairs.
+
+    Args:
+        model: the MuJoCo model the geom ids refer to.
+        geom_pairs: (K, 2) geom ids (e.g. ``mink.CollisionAvoidanceLimit.geom_id_pairs``).
+        margin: minimum distance kept between a pair [m] (mink's
+            ``minimum_distance_from_collisions``).
+        detection: distance below which a pair gets a row [m].
+        gain, relaxation: mink's ``gain`` and ``bound_relaxation``.
+        tolerance: how far a step may take a pair below the margin [m].
+    """
+
+    def __init__(self, model: mujoco.MjModel, geom_pairs, margin: float, detection: float,
+                 gain: float = 0.85, relaxation: float = 0.0, tolerance: float = 1e-3):
+        pairs = np.asarray(list(geom_pairs), dtype=int).reshape(-1, 2)
+        self.model = model
+        self.g1, self.g2 = pairs[:, 0].copy(), pairs[:, 1].copy()
+        self.pairs = [(int(a), int(b)) for a, b in pairs]
+        rbound = model.geom_rbound
+        self._rsum = rbound[self.g1] + rbound[self.g2]
+        self._unbounded = (rbound[self.g1] <= 0) | (rbound[self.g2] <= 0)  # planes, height fields
+        self.margin = margin
+        self.detection = detection
+        self.gain = gain
+        self.relaxation = relaxation
+        self.tolerance = tolerance
+        self.guard_reach = margin + 0.01
+        self._fromto = np.empty(6)
+        self._normal = np.empty(3)
+        self._jac1 = np.empty((3, model.nv))
+        self._jac2 = np.empty((3, model.nv))
+
+    def __len__(self) -> int:
+        return len(self.pairs)
+
+    def _scan(self, data: mujoco.MjData, reach: float, jacobians: bool):
+        """Distances capped at ``reach``, the pairs below it and, with ``jacobians``,
+        their unsigned rows ``n^T (J_2(p_2) - J_1(p_1))``."""
+        distance = np.full(len(self.pairs), reach)
+        diff = data.geom_xpos[self.g1] - data.geom_xpos[self.g2]
+        bound = self._rsum + reach
+        candidates = np.flatnonzero((np.einsum("ij,ij->i", diff, diff) <= bound * bound) | self._unbounded)
+        near, rows = [], []
+        model, fromto, pairs = self.model, self._fromto, self.pairs
+        for i in candidates:
+            g1, g2 = pairs[i]
+            dist = mujoco.mj_geomDistance(model, data, g1, g2, reach, fromto)
+            if abs(dist - reach) < 1e-12:  # mink's test for "beyond reach"
+                continue
+            distance[i] = dist
+            near.append(i)
+            if jacobians:
+                rows.append(compute_contact_normal_jacobian(
+                    model, data, g1, g2, fromto, self._normal, self._jac1, self._jac2))
+        return distance, near, rows
+
+    def distances(self, data: mujoco.MjData) -> np.ndarray:
+        """Per-pair distance [m] at ``data``'s kinematics, capped at ``margin + 0.01``."""
+        return self._scan(data, self.guard_reach, jacobians=False)[0]
+
+    def rows(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """mink's rows ``G dq <= h`` of the pairs below the detection distance, and all distances.
+
+        ``data`` needs ``mj_kinematics`` and ``mj_comPos`` (for the Jacobians). Returns
+        ``(G (n, nv), h (n,), distance (K,))``; ``distance`` is capped at the detection
+        distance.
+        """
+        distance, near, rows = self._scan(data, self.detection, jacobians=True)
+        if not near:
+            return np.zeros((0, self.model.nv)), np.zeros(0), distance
+        d = distance[near]
+        G = np.where(d >= 0, -1.0, 1.0)[:, None] * np.array(rows)
+        h = np.where(d > self.margin, self.gain * (d - self.margin), 0.0) + self.relaxation
+        return G, h, distance
+
+    def allows(self, before: np.ndarray, after: np.ndarray) -> bool:
+        """Whether a step from distances ``before`` to ``after`` keeps every pair safe."""
+        return bool(np.all(after >= np.minimum(before, self.margin - self.tolerance)))

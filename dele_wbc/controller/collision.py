@@ -55,6 +55,7 @@ class CollisionPairs:
         rbound = model.geom_rbound
         self._rsum = rbound[self.g1] + rbound[self.g2]
         self._unbounded = (rbound[self.g1] <= 0) | (rbound[self.g2] <= 0)  # planes, height fields
+        self._bound2 = {}  # per reach: squared centre distance beyond which a pair is out of reach
         self.margin = margin
         self.detection = detection
         self.gain = gain
@@ -73,21 +74,24 @@ class CollisionPairs:
         """Distances capped at ``reach``, the pairs below it and, with ``jacobians``,
         their unsigned rows ``n^T (J_2(p_2) - J_1(p_1))``."""
         distance = np.full(len(self.pairs), reach)
+        bound2 = self._bound2.get(reach)
+        if bound2 is None:
+            bound2 = self._bound2[reach] = np.where(self._unbounded, np.inf, self._rsum + reach) ** 2
         diff = data.geom_xpos[self.g1] - data.geom_xpos[self.g2]
-        bound = self._rsum + reach
-        candidates = np.flatnonzero((np.einsum("ij,ij->i", diff, diff) <= bound * bound) | self._unbounded)
-        near, rows = [], []
-        model, fromto, pairs = self.model, self._fromto, self.pairs
-        for i in candidates:
+        candidates = np.flatnonzero(np.einsum("ij,ij->i", diff, diff) <= bound2)
+        near, dists, rows = [], [], []
+        model, fromto, pairs, geom_distance = self.model, self._fromto, self.pairs, mujoco.mj_geomDistance
+        for i in candidates.tolist():
             g1, g2 = pairs[i]
-            dist = mujoco.mj_geomDistance(model, data, g1, g2, reach, fromto)
+            dist = geom_distance(model, data, g1, g2, reach, fromto)
             if abs(dist - reach) < 1e-12:  # mink's test for "beyond reach"
                 continue
-            distance[i] = dist
             near.append(i)
+            dists.append(dist)
             if jacobians:
                 rows.append(compute_contact_normal_jacobian(
                     model, data, g1, g2, fromto, self._normal, self._jac1, self._jac2))
+        distance[near] = dists
         return distance, near, rows
 
     def distances(self, data: mujoco.MjData) -> np.ndarray:

@@ -127,37 +127,39 @@ class WholeBodyController:
         waypoints[0] = q
         pos_err = np.zeros((H, 2))
         rot_err = np.zeros((H, 2))
-        reached = np.zeros(H, dtype=bool)
-        joint_limited = np.zeros(H, dtype=bool)
-        collision_limited = np.zeros(H, dtype=bool)
-        infeasible = np.zeros(H, dtype=bool)
+        # per waypoint: reached, joint-limited, collision-limited, infeasible
+        flags = np.zeros((H, 4), dtype=bool)
+        tol_p, tol_r = cfg.position_tolerance, cfg.orientation_tolerance
+        backend = self.backend
         # plan from inside the limits: a measured q may sit a hair outside them
-        self.backend.reset(np.clip(q, limits.lower, limits.upper))
+        backend.reset(np.clip(q, limits.lower, limits.upper))
         if self.gaze is not None:
             # the active hand: the one whose target moves farthest over the chunk
             travel = np.linalg.norm(np.diff(targets[:, :, :3, 3], axis=0), axis=2).sum(axis=0)
             active = int(np.argmax(travel))
         for k in range(H):
+            target = targets[k]
             if self.gaze is not None:
-                self.backend.set_head_target(self.gaze.angles(self.backend.q, targets[k, active, :3, 3]))
+                backend.set_head_target(self.gaze.angles(backend.q, target[active, :3, 3]))
+            joint_limited = collision_limited = infeasible = False
             dp = dr = None
             for _ in range(n_iter):
-                result = self.backend.step(targets[k], dt)
-                joint_limited[k] |= result.joint_limited
-                collision_limited[k] |= result.collision_limited
+                result = backend.step(target, dt)
+                joint_limited |= result.joint_limited
+                collision_limited |= result.collision_limited
                 if result.infeasible:  # the configuration is unchanged
-                    infeasible[k] = True
+                    infeasible = True
                     break
-                dp, dr = self.backend.pose_errors(targets[k])
-                if np.all(dp < cfg.position_tolerance) and np.all(dr < cfg.orientation_tolerance):
+                dp, dr = backend.pose_errors(target)
+                if dp.max() < tol_p and dr.max() < tol_r:
                     break
             if dp is None:  # no feasible solve: the errors of the configuration held
-                dp, dr = self.backend.pose_errors(targets[k])
+                dp, dr = backend.pose_errors(target)
             pos_err[k], rot_err[k] = dp, dr
-            reached[k] = bool(np.all(dp < cfg.position_tolerance) and np.all(dr < cfg.orientation_tolerance))
-            waypoints[k + 1] = self.backend.q
+            flags[k] = (dp.max() < tol_p and dr.max() < tol_r, joint_limited, collision_limited, infeasible)
+            waypoints[k + 1] = backend.q
         return Plan(
             joint_names=self.robot.joint_names, q=waypoints, gripper=np.asarray(gripper, dtype=np.int8),
-            position_error=pos_err, rotation_error=rot_err, reached=reached,
-            joint_limited=joint_limited, collision_limited=collision_limited, infeasible=infeasible,
+            position_error=pos_err, rotation_error=rot_err, reached=flags[:, 0].copy(),
+            joint_limited=flags[:, 1].copy(), collision_limited=flags[:, 2].copy(), infeasible=flags[:, 3].copy(),
         )

@@ -37,6 +37,7 @@ open hand is the conservative shape for collision avoidance).
 
 from __future__ import annotations
 
+import daqp
 import mink
 import mujoco
 import numpy as np
@@ -132,6 +133,7 @@ BACKTRACK = (0.5, 0.25, 0.0)
 
 
 CONFIGURATION_GAIN = 0.95  # mink.ConfigurationLimit's default gain
+ACTIVE_TOLERANCE = 1e-6  # a bound this close to the step counts as active
 _NO_LOWER = -1e30
 
 
@@ -142,8 +144,6 @@ def solve_qp(H, c, G, h, lb, ub, solver: str) -> np.ndarray | None:
     would turn them into rows); other solvers go through qpsolvers.
     """
     if solver == "daqp":
-        import daqp
-
         A = np.zeros((0, len(c))) if G is None else np.ascontiguousarray(G)
         upper = ub if G is None else np.concatenate([ub, h])
         lower = lb if G is None else np.concatenate([lb, np.full(len(h), _NO_LOWER)])
@@ -192,7 +192,7 @@ class MinkBackend:
         self._vmax[ix] = robot.limits.velocity
         # diagonal part of the objective: posture cost^2 + chassis damping^2 + LM damping
         self._posture_cost2 = cost**2
-        self._diag = cost**2 + damping**2 + config.damping
+        self._diag_matrix = np.diag(cost**2 + damping**2 + config.damping)
         # mink's ConfigurationLimit bounds (limited joints only; the chassis is free)
         limited = self.model.jnt_limited.astype(bool)
         dof = self.model.jnt_dofadr
@@ -203,6 +203,8 @@ class MinkBackend:
         self._upper_step = CONFIGURATION_GAIN * self._upper_q  # ub = min(v dt, gain (q_max - q))
         self._lower_step = CONFIGURATION_GAIN * self._lower_q
         self.collision = collision_pairs(robot, config, self.model)
+        self._upper = self._lower = self._sense = np.zeros(0)  # daqp's bound buffers, grown when needed
+        self._no_rows = np.zeros((0, nv))
         self._rows = None  # collision rows at the current configuration, computed when needed
 
     def set_head_target(self, angles: np.ndarray) -> None:
@@ -235,9 +237,10 @@ class MinkBackend:
     def pose_errors(self, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         # backend.pose_errors without building the (2, 4, 4) poses
         data = self.data
-        dp = np.linalg.norm(data.site_xpos[self._sites] - targets[:, :3, 3], axis=1)
+        diff = data.site_xpos[self._sites] - targets[:, :3, 3]
         trace = np.einsum("aij,aij->a", data.site_xmat[self._sites].reshape(2, 3, 3), targets[:, :3, :3])
-        return dp, np.arccos(np.clip((trace - 1.0) / 2.0, -1.0, 1.0))
+        cos = np.minimum(np.maximum(0.5 * (trace - 1.0), -1.0), 1.0)
+        return np.sqrt(np.einsum("ij,ij->i", diff, diff)), np.arccos(cos)
 
     def _collision_rows(self):
         if self._rows is None:
@@ -255,9 +258,26 @@ class MinkBackend:
             np.multiply(self._neg_task_cost[:, 0], e, out=error[rows])  # its weighted error (gain 1)
         W = blocks @ jac
         H = W.T @ W
-        H.flat[:: H.shape[0] + 1] += self._diag
+        H += self._diag_matrix
         c = self._posture_cost2 * (data.qpos - self._posture_target) - error @ W
         return H, c
+
+    def _solve_daqp(self, H, c, G, h, lb, ub) -> np.ndarray | None:
+        """``solve_qp`` with daqp, on preallocated bound buffers (they cost more than the solve)."""
+        nv = len(c)
+        rows = 0 if G is None else len(h)
+        if len(self._upper) < nv + rows:
+            self._upper = np.empty(nv + rows)
+            self._lower = np.full(nv + rows, _NO_LOWER)
+            self._sense = np.zeros(nv + rows, dtype=np.intc)
+        upper, lower = self._upper[:nv + rows], self._lower[:nv + rows]
+        upper[:nv], lower[:nv] = ub, lb
+        if rows:
+            upper[nv:] = h
+            lower[nv:] = _NO_LOWER
+        A = self._no_rows if G is None else G
+        x, _, exitflag, _ = daqp.solve(H, c, A, upper, lower, self._sense[:nv + rows])
+        return x if exitflag >= 1 and np.isfinite(x).all() else None
 
     def step(self, targets: np.ndarray, dt: float) -> StepResult:
         H, c = self._objective(targets)
@@ -269,12 +289,15 @@ class MinkBackend:
         G = h = None
         if self.collision is not None:
             G, h, before = self._collision_rows()  # rows at dt = 1, see the module docstring
-        dq = solve_qp(H, c, G, h, lb, ub, self.config.solver)
+        if self.config.solver == "daqp":
+            dq = self._solve_daqp(H, c, G, h, lb, ub)
+        else:
+            dq = solve_qp(H, c, G, h, lb, ub, self.config.solver)
         if dq is None:
             return StepResult(joint_limited=False, collision_limited=False, infeasible=True)
-        # a bound within 1e-6 (relative beyond 1) counts as active
-        joint_limited = bool(np.any(dq >= ub - self._bound_tol(ub)) or np.any(dq <= lb + self._bound_tol(lb)))
-        collision_limited = bool(G is not None and len(h) and np.any(h - G @ dq < self._bound_tol(h)))
+        # a bound within 1e-6 counts as active (every bound here is a step, well under 1)
+        joint_limited = bool(min((ub - dq).min(), (dq - lb).min()) < ACTIVE_TOLERANCE)
+        collision_limited = bool(G is not None and len(h) and (h - G @ dq).min() < ACTIVE_TOLERANCE)
         q_before = q.copy()
         q += dq  # mj_integratePos for hinge and slide joints
         self._forward()
@@ -294,7 +317,3 @@ class MinkBackend:
                     break
         self._rows = rows
         return StepResult(joint_limited=joint_limited, collision_limited=collision_limited, infeasible=False)
-
-    @staticmethod
-    def _bound_tol(bound: np.ndarray) -> np.ndarray:
-        return 1e-6 * np.maximum(1.0, np.abs(bound))

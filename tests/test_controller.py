@@ -37,7 +37,7 @@ from dele_wbc.actions import (
     chunk_from_poses,
     euler_to_matrix,
 )
-from dele_wbc.controller import ControllerConfig, WholeBodyController, base_pose, mink_backend
+from dele_wbc.controller import ControllerConfig, WholeBodyController, base_pose
 from dele_wbc.controller.backend import pose_errors
 from dele_wbc.controller.mink_backend import controller_model
 from dele_wbc.errors import ConfigError, ControllerError
@@ -547,19 +547,19 @@ def test_delta_modes_give_the_same_waypoints(robot, controllers, home):
 def test_qp_infeasible_holds_and_flags(robot, monkeypatch, home):
     ctrl = WholeBodyController(robot, "mink")
     calls = {"n": 0}
-    real = mink_backend.solve_qp
+    real = ctrl.backend._solve
 
     def failing_after(n_ok):
-        def solve(H, c, G, h, lb, ub, solver):
+        def solve(H, c, G, h, lb, ub):
             calls["n"] += 1
             if calls["n"] <= n_ok:
-                return real(H, c, G, h, lb, ub, solver)
+                return real(H, c, G, h, lb, ub)
             return None  # no solution found
         return solve
 
     ch = chunk(8, left=(0.005, 0, 0, 0, 0, 0), right=(0.005, 0, 0, 0, 0, 0))
     # never feasible: every waypoint holds the start, everything flagged
-    monkeypatch.setattr(mink_backend, "solve_qp", failing_after(0))
+    monkeypatch.setattr(ctrl.backend, "_solve", failing_after(0))
     plan = ctrl.plan(ch, home)
     assert plan.infeasible.all()
     np.testing.assert_array_equal(plan.q, np.tile(robot.home, (9, 1)))
@@ -568,7 +568,7 @@ def test_qp_infeasible_holds_and_flags(robot, monkeypatch, home):
                                atol=1e-9)
     # feasible for a while: the plan holds the last feasible configuration
     calls["n"] = 0
-    monkeypatch.setattr(mink_backend, "solve_qp", failing_after(3))
+    monkeypatch.setattr(ctrl.backend, "_solve", failing_after(3))
     plan = ctrl.plan(ch, home)
     first_bad = int(np.argmax(plan.infeasible))
     assert plan.infeasible[first_bad:].all() and not plan.infeasible[:first_bad].any()

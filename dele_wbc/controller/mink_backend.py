@@ -262,8 +262,11 @@ class MinkBackend:
         c = self._posture_cost2 * (data.qpos - self._posture_target) - error @ W
         return H, c
 
-    def _solve_daqp(self, H, c, G, h, lb, ub) -> np.ndarray | None:
-        """``solve_qp`` with daqp, on preallocated bound buffers (they cost more than the solve)."""
+    def _solve(self, H, c, G, h, lb, ub) -> np.ndarray | None:
+        """``solve_qp`` with the configured solver; daqp on preallocated bound buffers
+        (building them per solve cost more than daqp's solve)."""
+        if self.config.solver != "daqp":
+            return solve_qp(H, c, G, h, lb, ub, self.config.solver)
         nv = len(c)
         rows = 0 if G is None else len(h)
         if len(self._upper) < nv + rows:
@@ -289,10 +292,7 @@ class MinkBackend:
         G = h = None
         if self.collision is not None:
             G, h, before = self._collision_rows()  # rows at dt = 1, see the module docstring
-        if self.config.solver == "daqp":
-            dq = self._solve_daqp(H, c, G, h, lb, ub)
-        else:
-            dq = solve_qp(H, c, G, h, lb, ub, self.config.solver)
+        dq = self._solve(H, c, G, h, lb, ub)
         if dq is None:
             return StepResult(joint_limited=False, collision_limited=False, infeasible=True)
         # a bound within 1e-6 counts as active (every bound here is a step, well under 1)

@@ -102,9 +102,9 @@ values or collapses), the path gets a trapezoidal path-velocity profile (``sd``
 ramps over one step from 0 at the start and at stops to 1) scaled uniformly in
 time until the dense check passes, plus the start blend; ``Trajectory.fallback``
 is set. ``retime`` raises only :class:`~dele_wbc.errors.RetimingError`, for
-malformed input, never for a TOPP-RA failure. toppra's own log messages are
-silenced to errors during the call: its expected refusals (an uncontrollable
-start, tried before a fallback) would otherwise log a warning per chunk.
+malformed input, never for a TOPP-RA failure. A refusal (an uncontrollable start,
+tried before the plain spline or the fallback) is an expected branch and logs
+nothing: the passes below run without toppra's per-refusal warnings.
 
 **Cost** (23 DoF, 61 waypoints, 2 vCPU): about 3 ms in TOPP-RA (125 grid
 points) and under 1 ms around it; see ``benchmarks/bench_retiming.py``.
@@ -116,9 +116,7 @@ overshoot a waypoint slightly; the blend offsets by up to ``4 T_b |dv| / 27``).
 from __future__ import annotations
 
 import dataclasses
-import logging
 import math
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -453,18 +451,6 @@ class _PathVelocityCap(LinearConstraint):
         xbound = np.zeros((len(gridpoints), 2))
         xbound[:, 1] = self.x_max
         return None, None, None, None, None, None, xbound
-
-
-@contextmanager
-def _quiet_toppra():
-    """toppra logs a warning for every refusal; here a refusal is an expected branch."""
-    logger = logging.getLogger("toppra")
-    level = logger.level
-    logger.setLevel(max(level, logging.ERROR))
-    try:
-        yield
-    finally:
-        logger.setLevel(level)
 
 
 @lru_cache(maxsize=16)
@@ -904,28 +890,27 @@ def retime(
         sd = None
         spline = None
         try:
-            with _quiet_toppra():
-                spline = CubicSpline(knots, waypoints, bc_type="natural")
-                plain = _SplinePath(spline)
-                tangent = spline.c[2, 0]  # q'(0) of the plain spline
-                along = float(np.dot(v0, tangent)) if v0 is not None and moving_start else 0.0
-                if along > 0:
-                    # (1) Keep the robot's direction and the plan's path speed: the spline
-                    # starts with tangent v0 / sigma and sd(0) = sigma, so qd(0) = v0.
-                    sigma = min(1.0, float(np.dot(v0, v0)) / along)
-                    bent = _SplinePath(
-                        CubicSpline(knots, waypoints, bc_type=((1, v0 / sigma), "natural"))
-                    )
-                    q2_start = 2.0 * bent.spline.c[1, 0] * sigma**2
-                    if _start_feasible(q2_start, v0 / sigma, amax * (1.0 - config.grid_margin)):
-                        sd = _toppra_profile(bent, grid, x_max, sigma, constraints, True)
-                        if sd is not None:
-                            spline = bent.spline
-                if sd is None:
-                    # (2) The plain spline; start velocity along its tangent, the rest by a blend.
-                    sigma = float(np.clip(along / float(np.dot(tangent, tangent) or 1.0), 0.0, 1.0))
-                    spline = plain.spline
-                    sd = _toppra_profile(plain, grid, x_max, sigma, constraints, sigma > 0)
+            spline = CubicSpline(knots, waypoints, bc_type="natural")
+            plain = _SplinePath(spline)
+            tangent = spline.c[2, 0]  # q'(0) of the plain spline
+            along = float(np.dot(v0, tangent)) if v0 is not None and moving_start else 0.0
+            if along > 0:
+                # (1) Keep the robot's direction and the plan's path speed: the spline
+                # starts with tangent v0 / sigma and sd(0) = sigma, so qd(0) = v0.
+                sigma = min(1.0, float(np.dot(v0, v0)) / along)
+                bent = _SplinePath(
+                    CubicSpline(knots, waypoints, bc_type=((1, v0 / sigma), "natural"))
+                )
+                q2_start = 2.0 * bent.spline.c[1, 0] * sigma**2
+                if _start_feasible(q2_start, v0 / sigma, amax * (1.0 - config.grid_margin)):
+                    sd = _toppra_profile(bent, grid, x_max, sigma, constraints, True)
+                    if sd is not None:
+                        spline = bent.spline
+            if sd is None:
+                # (2) The plain spline; start velocity along its tangent, the rest by a blend.
+                sigma = float(np.clip(along / float(np.dot(tangent, tangent) or 1.0), 0.0, 1.0))
+                spline = plain.spline
+                sd = _toppra_profile(plain, grid, x_max, sigma, constraints, sigma > 0)
         except Exception:  # a TOPP-RA failure must never stop the control loop
             sd = None
             spline = None

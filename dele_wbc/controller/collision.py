@@ -31,6 +31,30 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 from mink.limits.collision_avoidance_limit import compute_contact_normal_jacobian
+from numba import njit
+
+
+@njit(cache=True)
+def sphere_candidates(xpos, g1, g2, bound2):  # pragma: no cover - compiled
+    """Pairs p whose geom centres are within ``sqrt(bound2[p])``: the broadphase survivors."""
+    out = np.empty(len(g1), dtype=np.int64)
+    n = 0
+    for p in range(len(g1)):
+        a, b = g1[p], g2[p]
+        dx, dy, dz = xpos[a, 0] - xpos[b, 0], xpos[a, 1] - xpos[b, 1], xpos[a, 2] - xpos[b, 2]
+        if dx * dx + dy * dy + dz * dz <= bound2[p]:
+            out[n] = p
+            n += 1
+    return out[:n]
+
+
+@njit(cache=True)
+def keeps_apart(before, after, floor):  # pragma: no cover - compiled
+    """No pair ends below ``min(its distance before, floor)``."""
+    for i in range(len(after)):
+        if after[i] < min(before[i], floor):
+            return False
+    return True
 
 
 class CollisionPairs:
@@ -77,8 +101,7 @@ class CollisionPairs:
         bound2 = self._bound2.get(reach)
         if bound2 is None:
             bound2 = self._bound2[reach] = np.where(self._unbounded, np.inf, self._rsum + reach) ** 2
-        diff = data.geom_xpos[self.g1] - data.geom_xpos[self.g2]
-        candidates = np.flatnonzero(np.einsum("ij,ij->i", diff, diff) <= bound2)
+        candidates = sphere_candidates(data.geom_xpos, self.g1, self.g2, bound2)
         near, dists, rows = [], [], []
         model, fromto, pairs, geom_distance = self.model, self._fromto, self.pairs, mujoco.mj_geomDistance
         for i in candidates.tolist():
@@ -115,4 +138,4 @@ class CollisionPairs:
 
     def allows(self, before: np.ndarray, after: np.ndarray) -> bool:
         """Whether a step from distances ``before`` to ``after`` keeps every pair safe."""
-        return bool(np.all(after >= np.minimum(before, self.margin - self.tolerance)))
+        return bool(keeps_apart(before, after, self.margin - self.tolerance))

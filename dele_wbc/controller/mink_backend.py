@@ -42,6 +42,7 @@ import mink
 import mujoco
 import numpy as np
 import qpsolvers
+from numba import njit
 
 from ..robot import RobotModel
 from .backend import StepResult
@@ -53,6 +54,10 @@ try:  # mink's compiled SE(3) operations, which its FrameTask uses when present
     from mink.lie import _lie_ops_c as _lie
 except ImportError:  # pragma: no cover - mink built without them: its Python SE3
     _lie = None
+
+
+CONFIGURATION_GAIN = 0.95  # mink.ConfigurationLimit's default gain
+ACTIVE_TOLERANCE = 1e-6  # a bound this close to the step counts as active
 
 
 def controller_model(robot: RobotModel, obstacles: tuple = ()) -> mujoco.MjModel:
@@ -112,28 +117,112 @@ def pose_wxyz_xyz(T: np.ndarray) -> np.ndarray:
 
 
 def frame_residual(target: np.ndarray, xmat: np.ndarray, xpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """mink ``FrameTask``'s error ``e`` (6,) and ``M`` (6, 6) with ``J_task = -M J_world``.
+    """mink ``FrameTask``'s error ``e`` (6,) and ``jlog(T_target^-1 T_ee)`` (6, 6).
 
     ``target`` is mink's SE3 parameters, ``xmat`` (9,) and ``xpos`` (3,) the frame's
-    world pose, ``J_world`` MuJoCo's (6, nv) site Jacobian (linear rows first).
+    world pose. The task Jacobian is ``-jlog Ad(R_ee^T) J_world`` with MuJoCo's
+    (6, nv) site Jacobian ``J_world`` (linear rows first); :func:`assemble_qp` applies it.
     """
     if _lie is not None:
         frame = _lie.xmat_xpos_to_wxyz_xyz(xmat, xpos)
-        error = _lie.se3_rminus(target, frame)
-        M = _lie.se3_jlog(_lie.se3_inverse_multiply(target, frame)) @ _lie.se3_rotation_adjoint_from_xmat(xmat)
-        return error, M
+        return _lie.se3_rminus(target, frame), _lie.se3_jlog(_lie.se3_inverse_multiply(target, frame))
     target_se3 = mink.SE3(wxyz_xyz=target)  # pragma: no cover
     frame_se3 = mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(xmat.reshape(3, 3)), xpos)
-    rotation = mink.SE3.from_rotation(frame_se3.rotation().inverse()).adjoint()
-    return target_se3.minus(frame_se3), (target_se3.inverse() @ frame_se3).jlog() @ rotation
+    return target_se3.minus(frame_se3), (target_se3.inverse() @ frame_se3).jlog()
+
+
+@njit(cache=True)
+def assemble_qp(jac, jlog, xmat, error, neg_cost, diag, posture_cost2, q, posture_target,
+                step_max, upper_step, lower_step, H, c, lb, ub):  # pragma: no cover - compiled
+    """H, c and the bounds of the module docstring's QP, written into ``H, c, lb, ub``.
+
+    Per arm a (rows 6a .. 6a + 5 of ``jac``, MuJoCo's world-frame site Jacobians),
+    ``W_a = -cost * jlog_a Ad(R_a^T) J_a`` and ``w_a = -cost * e_a`` (mink's weighted
+    FrameTask residual, gain 1); then ``H = sum_a W_a^T W_a + diag`` and ``c =
+    posture_cost^2 (q - q_posture) - sum_a w_a^T W_a``; ``ub = min(v dt, 0.95 q_max -
+    0.95 q)`` and ``lb = max(-v dt, 0.95 q_min - 0.95 q)`` (``upper_step`` and
+    ``lower_step`` hold ``0.95 q_max``, ``0.95 q_min``). Compiled: on 23 dof this is a
+    fraction of the dozen NumPy calls it replaces.
+    """
+    nv = jac.shape[1]
+    W = np.empty((12, nv))
+    w = np.empty(12)
+    local = np.empty((6, nv))
+    for a in range(2):
+        R = xmat[a]  # row-major: R[3 k + i] = R_ki, so (R^T)_ik = R[3 k + i]
+        for block in range(2):
+            top = 6 * a + 3 * block
+            for i in range(3):
+                for j in range(nv):
+                    local[3 * block + i, j] = (R[i] * jac[top, j] + R[3 + i] * jac[top + 1, j]
+                                               + R[6 + i] * jac[top + 2, j])
+        for i in range(6):
+            for j in range(nv):
+                total = 0.0
+                for k in range(6):
+                    total += jlog[a, i, k] * local[k, j]
+                W[6 * a + i, j] = neg_cost[i] * total
+            w[6 * a + i] = neg_cost[i] * error[a, i]
+    for i in range(nv):
+        for j in range(i, nv):
+            total = 0.0
+            for r in range(12):
+                total += W[r, i] * W[r, j]
+            H[i, j] = total
+            H[j, i] = total
+        H[i, i] += diag[i]
+    for j in range(nv):
+        total = 0.0
+        for r in range(12):
+            total += w[r] * W[r, j]
+        c[j] = posture_cost2[j] * (q[j] - posture_target[j]) - total
+        ub[j] = min(step_max[j], upper_step[j] - CONFIGURATION_GAIN * q[j])
+        lb[j] = max(-step_max[j], lower_step[j] - CONFIGURATION_GAIN * q[j])
+
+
+@njit(cache=True)
+def active_bounds(dq, lb, ub, G, h, tolerance):  # pragma: no cover - compiled
+    """(a joint bound is active, a collision row is active): slack below ``tolerance``."""
+    joint = False
+    for j in range(len(dq)):
+        if ub[j] - dq[j] < tolerance or dq[j] - lb[j] < tolerance:
+            joint = True
+            break
+    collision = False
+    for r in range(G.shape[0]):
+        slack = h[r]
+        for j in range(len(dq)):
+            slack -= G[r, j] * dq[j]
+        if slack < tolerance:
+            collision = True
+            break
+    return joint, collision
+
+
+@njit(cache=True)
+def site_pose_errors(site_xpos, site_xmat, sites, targets):  # pragma: no cover - compiled
+    """``backend.pose_errors`` of the sites ``sites`` (2,) against ``targets`` (2, 4, 4)."""
+    dp = np.empty(2)
+    dr = np.empty(2)
+    for a in range(2):
+        s = sites[a]
+        total = 0.0
+        for i in range(3):
+            d = site_xpos[s, i] - targets[a, i, 3]
+            total += d * d
+        dp[a] = np.sqrt(total)
+        trace = 0.0
+        for i in range(3):
+            for k in range(3):
+                trace += site_xmat[s, 3 * i + k] * targets[a, i, k]
+        dr[a] = np.arccos(min(max(0.5 * (trace - 1.0), -1.0), 1.0))
+    return dp, dr
 
 
 # fractions of a rejected step tried in turn; 0 holds the configuration
 BACKTRACK = (0.5, 0.25, 0.0)
 
 
-CONFIGURATION_GAIN = 0.95  # mink.ConfigurationLimit's default gain
-ACTIVE_TOLERANCE = 1e-6  # a bound this close to the step counts as active
 _NO_LOWER = -1e30
 
 
@@ -176,10 +265,10 @@ class MinkBackend:
         nv = self.model.nv
         self._sites = np.array([self.model.site(s).id for s in robot.ee_sites])
         # FrameTask costs per arm: position rows first (mink's tangent order)
-        self._neg_task_cost = -np.array([config.position_cost] * 3 + [config.orientation_cost] * 3)[:, None]
+        self._neg_task_cost = -np.array([config.position_cost] * 3 + [config.orientation_cost] * 3)
         self._jac = np.zeros((12, nv))  # both arms' world-frame site Jacobians
-        self._blocks = np.zeros((12, 12))  # -cost * M per arm, block diagonal
-        self._error = np.zeros(12)
+        self._frame_error = np.zeros((2, 6))  # per arm: FrameTask error, jlog
+        self._frame_jlog = np.zeros((2, 6, 6))
         cost = np.zeros(nv)
         cost[ix] = posture_costs(robot, config)
         home = np.zeros(self.model.nq)
@@ -192,7 +281,7 @@ class MinkBackend:
         self._vmax[ix] = robot.limits.velocity
         # diagonal part of the objective: posture cost^2 + chassis damping^2 + LM damping
         self._posture_cost2 = cost**2
-        self._diag_matrix = np.diag(cost**2 + damping**2 + config.damping)
+        self._diag = cost**2 + damping**2 + config.damping
         # mink's ConfigurationLimit bounds (limited joints only; the chassis is free)
         limited = self.model.jnt_limited.astype(bool)
         dof = self.model.jnt_dofadr
@@ -203,13 +292,24 @@ class MinkBackend:
         self._upper_step = CONFIGURATION_GAIN * self._upper_q  # ub = min(v dt, gain (q_max - q))
         self._lower_step = CONFIGURATION_GAIN * self._lower_q
         self.collision = collision_pairs(robot, config, self.model)
-        self._upper = self._lower = self._sense = np.zeros(0)  # daqp's bound buffers, grown when needed
+        # daqp's bounds: the nv boxes, then the collision rows' upper bounds (grown when needed)
+        self._upper, self._lower, self._sense = np.empty(nv), np.full(nv, _NO_LOWER), np.zeros(nv, dtype=np.intc)
         self._no_rows = np.zeros((0, nv))
+        self._warm_up()
         self._rows = None  # collision rows at the current configuration, computed when needed
 
     def set_head_target(self, angles: np.ndarray) -> None:
         """Posture target of the two head joints (the gaze)."""
         self._posture_target[self._head_qidx] = angles
+
+    def _warm_up(self) -> None:
+        """One solve at home towards home: numba compiles the kernels (about 2 s, once;
+        later processes load them from its cache), so that the first chunk does not."""
+        self.reset(self.robot.home)
+        poses = self.ee_poses()
+        self.step(poses, 1.0 / self.config.action_rate)
+        self.pose_errors(poses)
+        self.reset(self.robot.home)
 
     def _forward(self) -> None:
         # what mink.Configuration.update runs: frames, and cdof for the Jacobians
@@ -235,69 +335,65 @@ class MinkBackend:
         return out
 
     def pose_errors(self, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        # backend.pose_errors without building the (2, 4, 4) poses
-        data = self.data
-        diff = data.site_xpos[self._sites] - targets[:, :3, 3]
-        trace = np.einsum("aij,aij->a", data.site_xmat[self._sites].reshape(2, 3, 3), targets[:, :3, :3])
-        cos = np.minimum(np.maximum(0.5 * (trace - 1.0), -1.0), 1.0)
-        return np.sqrt(np.einsum("ij,ij->i", diff, diff)), np.arccos(cos)
+        return site_pose_errors(self.data.site_xpos, self.data.site_xmat, self._sites, targets)
 
     def _collision_rows(self):
         if self._rows is None:
             self._rows = self.collision.rows(self.data)
         return self._rows
 
-    def _objective(self, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """H, c of the QP at the current configuration (see the module docstring)."""
-        model, data, jac, blocks, error = self.model, self.data, self._jac, self._blocks, self._error
+    def _objective(self, targets: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """H, c, lb, ub of the QP at the current configuration (see the module docstring).
+
+        lb and ub are views into daqp's bound buffers (``_solve`` reads them there).
+        """
+        model, data, jac = self.model, self.data, self._jac
+        error, jlog = self._frame_error, self._frame_jlog
         for a, sid in enumerate(self._sites):
-            rows = slice(6 * a, 6 * a + 6)
             mujoco.mj_jacSite(model, data, jac[6 * a:6 * a + 3], jac[6 * a + 3:6 * a + 6], sid)
-            e, M = frame_residual(pose_wxyz_xyz(targets[a]), data.site_xmat[sid], data.site_xpos[sid])
-            np.multiply(self._neg_task_cost, M, out=blocks[rows, rows])  # FrameTask's weighted Jacobian
-            np.multiply(self._neg_task_cost[:, 0], e, out=error[rows])  # its weighted error (gain 1)
-        W = blocks @ jac
-        H = W.T @ W
-        H += self._diag_matrix
-        c = self._posture_cost2 * (data.qpos - self._posture_target) - error @ W
-        return H, c
+            error[a], jlog[a] = frame_residual(pose_wxyz_xyz(targets[a]), data.site_xmat[sid], data.site_xpos[sid])
+        nv = model.nv
+        H, c = np.empty((nv, nv)), np.empty(nv)
+        lb, ub = self._lower[:nv], self._upper[:nv]
+        assemble_qp(jac, jlog, data.site_xmat[self._sites], error, self._neg_task_cost, self._diag,
+                    self._posture_cost2, data.qpos, self._posture_target, self._vmax * dt,
+                    self._upper_step, self._lower_step, H, c, lb, ub)
+        return H, c, lb, ub
 
     def _solve(self, H, c, G, h, lb, ub) -> np.ndarray | None:
         """``solve_qp`` with the configured solver; daqp on preallocated bound buffers
         (building them per solve cost more than daqp's solve)."""
         if self.config.solver != "daqp":
-            return solve_qp(H, c, G, h, lb, ub, self.config.solver)
-        nv = len(c)
-        rows = 0 if G is None else len(h)
+            rows = (G, h) if len(h) else (None, None)
+            return solve_qp(H, c, *rows, lb.copy(), ub.copy(), self.config.solver)
+        nv, rows = len(c), len(h)
         if len(self._upper) < nv + rows:
-            self._upper = np.empty(nv + rows)
-            self._lower = np.full(nv + rows, _NO_LOWER)
-            self._sense = np.zeros(nv + rows, dtype=np.intc)
+            self._grow_bounds(nv + rows)
         upper, lower = self._upper[:nv + rows], self._lower[:nv + rows]
-        upper[:nv], lower[:nv] = ub, lb
-        if rows:
-            upper[nv:] = h
-            lower[nv:] = _NO_LOWER
-        A = self._no_rows if G is None else G
-        x, _, exitflag, _ = daqp.solve(H, c, A, upper, lower, self._sense[:nv + rows])
+        upper[:nv], lower[:nv] = ub, lb  # no-ops when ub, lb are the buffers' views
+        upper[nv:] = h
+        x, _, exitflag, _ = daqp.solve(H, c, G, upper, lower, self._sense[:nv + rows])
         return x if exitflag >= 1 and np.isfinite(x).all() else None
 
+    def _grow_bounds(self, size: int) -> None:
+        nv = self.model.nv
+        upper, lower = np.empty(size), np.full(size, _NO_LOWER)
+        upper[:nv], lower[:nv] = self._upper[:nv], self._lower[:nv]
+        self._upper, self._lower, self._sense = upper, lower, np.zeros(size, dtype=np.intc)
+
     def step(self, targets: np.ndarray, dt: float) -> StepResult:
-        H, c = self._objective(targets)
+        # mink's ConfigurationLimit and VelocityLimit are boxes on dq: lb, ub
+        H, c, lb, ub = self._objective(targets, dt)
         q = self.data.qpos
-        # mink's ConfigurationLimit and VelocityLimit are boxes on dq: pass them as bounds
-        step_max = self._vmax * dt
-        ub = np.minimum(step_max, self._upper_step - CONFIGURATION_GAIN * q)
-        lb = np.maximum(-step_max, self._lower_step - CONFIGURATION_GAIN * q)
-        G = h = None
         if self.collision is not None:
             G, h, before = self._collision_rows()  # rows at dt = 1, see the module docstring
+        else:
+            G, h = self._no_rows, self._no_rows[:, 0]
         dq = self._solve(H, c, G, h, lb, ub)
         if dq is None:
             return StepResult(joint_limited=False, collision_limited=False, infeasible=True)
         # a bound within 1e-6 counts as active (every bound here is a step, well under 1)
-        joint_limited = bool(min((ub - dq).min(), (dq - lb).min()) < ACTIVE_TOLERANCE)
-        collision_limited = bool(G is not None and len(h) and (h - G @ dq).min() < ACTIVE_TOLERANCE)
+        joint_limited, collision_limited = active_bounds(dq, lb, ub, G, h, ACTIVE_TOLERANCE)
         q_before = q.copy()
         q += dq  # mj_integratePos for hinge and slide joints
         self._forward()

@@ -30,7 +30,10 @@ import logging  # noqa: E402
 import time  # noqa: E402
 
 import numpy as np  # noqa: E402
+import toppra.algorithm  # noqa: E402
+from scipy.interpolate import CubicSpline  # noqa: E402
 
+from dele_wbc import retiming  # noqa: E402
 from dele_wbc.limits import JointLimits  # noqa: E402
 from dele_wbc.plan import Plan  # noqa: E402
 from dele_wbc.retiming import RetimingConfig, retime  # noqa: E402
@@ -154,6 +157,42 @@ def main() -> None:
                 f"{blend:>7.0%} {stretch:>8.2f} {ratios[:, 0].max():>10.4f} "
                 f"{ratios[:, 1].max():>10.4f}"
             )
+
+    toppra_stage(all_cases[0][1], limits)
+
+
+def toppra_stage(items, limits: JointLimits) -> None:
+    """The TOPP-RA stage: toppra's TOPPRA class against the project's passes, same problems."""
+    constraints = retiming._joint_constraints(
+        np.ascontiguousarray(limits.velocity).tobytes(), np.ascontiguousarray(limits.acceleration).tobytes()
+    )
+    times = {"toppra.algorithm.TOPPRA": [], "dele_wbc passes": []}
+    worst = 0.0
+    for plan, _ in items:
+        knots = np.arange(len(plan.q)) / RATE
+        path = retiming._SplinePath(CubicSpline(knots, plan.q, bc_type="natural"))
+        grid = np.linspace(0.0, knots[-1], 2 * HORIZON + 1)
+        x_max = np.ones(len(grid))
+        x_max[-1] = 0.0
+        t0 = time.perf_counter()
+        algo = toppra.algorithm.TOPPRA(
+            [*constraints, retiming._PathVelocityCap(x_max)], path, gridpoints=grid, solver_wrapper="seidel"
+        )
+        _, sd_ref, _ = algo.compute_parameterization(0.0, 0.0)
+        t1 = time.perf_counter()
+        sd = retiming._toppra_profile(path, grid, x_max, 0.0, constraints, False)
+        t2 = time.perf_counter()
+        times["toppra.algorithm.TOPPRA"].append(1e3 * (t1 - t0))
+        times["dele_wbc passes"].append(1e3 * (t2 - t1))
+        if sd is not None and sd_ref is not None:
+            worst = max(worst, float(np.max(np.abs(sd - np.clip(sd_ref, 0.0, 1.0)))))
+    print()
+    print(f"TOPP-RA stage alone ({len(items)} at-rest plans, {2 * HORIZON + 1} grid points)")
+    print(f"{'implementation':<26} {'median ms':>10} {'p90 ms':>8}")
+    for name, ms in times.items():
+        print(f"{name:<26} {np.median(ms):>10.2f} {np.percentile(ms, 90):>8.2f}")
+    ratio = np.median(times["toppra.algorithm.TOPPRA"]) / np.median(times["dele_wbc passes"])
+    print(f"speedup {ratio:.2f}x, max |sd - sd_toppra| = {worst:.1e}")
 
 
 if __name__ == "__main__":

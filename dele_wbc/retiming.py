@@ -30,8 +30,8 @@ the dwells taken out, and a natural cubic spline ``q(s)`` runs through them.
 
     \dot q = q'(s)\, sd, \qquad \ddot q = q''(s)\, sd^2 + q'(s)\, sdd.
 
-TOPP-RA (``toppra``, seidel solver, constant ``sdd`` between grid points) finds
-the fastest ``sd(s)`` with
+TOPP-RA (``toppra``'s constraints and seidel stage solver, constant ``sdd``
+between grid points) finds the fastest ``sd(s)`` with
 
 .. math::
 
@@ -106,8 +106,18 @@ malformed input, never for a TOPP-RA failure. A refusal (an uncontrollable start
 tried before the plain spline or the fallback) is an expected branch and logs
 nothing: the passes below run without toppra's per-refusal warnings.
 
-**Cost** (23 DoF, 61 waypoints, 2 vCPU): about 3 ms in TOPP-RA (125 grid
-points) and under 1 ms around it; see ``benchmarks/bench_retiming.py``.
+**TOPP-RA's passes.** The backward pass (controllable sets) and the greedy
+forward pass are toppra's own (``ReachabilityAlgorithm.compute_controllable_sets``
+and ``compute_parameterization``: the same stage LPs on toppra's seidel solver, the
+same safeguards), driven by a lean loop: toppra's per-step array allocations,
+NaN checks and logging cost as much as its stage solves. They give toppra's path
+velocities to the bit (a test holds them to ``toppra.algorithm.TOPPRA``), in about
+half its time, and a refused start reuses the controllable sets instead of
+recomputing them.
+
+**Cost** (23 DoF, 61 waypoints, 2 vCPU): about 1.3 ms in TOPP-RA (121 grid points,
+toppra's own class takes 2.6 ms) and 1-2 ms around it; see
+``benchmarks/bench_retiming.py``.
 
 Not enforced here: joint position limits between waypoints (the spline may
 overshoot a waypoint slightly; the blend offsets by up to ``4 T_b |dv| / 27``).

@@ -18,8 +18,8 @@ mink's own ``compute_contact_normal_jacobian`` (a test holds them to
 the pairs in range instead of one row per pair, most of them empty.
 
 A bounding-sphere test (``|x_1 - x_2| > r_1 + r_2 + reach`` cannot be closer than
-``reach``; mink's broadphase) leaves only the pairs worth a ``mj_geomDistance``
-call. The same distances serve the step guard: the rows linearise each distance at
+``reach``; mink's broadphase, compiled with numba here) leaves only the pairs worth a
+``mj_geomDistance`` call. The same distances serve the step guard: the rows linearise each distance at
 one witness pair, which misses rotations that bring another corner closer (two
 boxes face to face), so :meth:`CollisionPairs.allows` checks a step against the
 true distances after it: no pair may end below ``min(its distance before, margin -

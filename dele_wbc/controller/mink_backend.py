@@ -9,16 +9,21 @@ Per solve (mink's differential IK, DESIGN section 6):
             d_ij + n_ij^T (J_i - J_j) dq >= d_min        (CollisionAvoidanceLimit, per pair)
 
 It is mink's problem, assembled for speed. The EE residual is mink's ``FrameTask``
-(``e = log(T_ee^-1 T_target)`` in the tool frame, ``J = -jlog(T_target^-1 T_ee)
-Ad(R_ee^T) J_world``), computed with mink's own SE(3) operations for both arms in
-one pass; the collision rows are mink's ``CollisionAvoidanceLimit`` rows, from
-``collision.CollisionPairs`` (vectorised Jacobians); the posture and
-chassis-damping terms are diagonal and added in closed form; the joint and
-velocity limits are boxes on dq and go to daqp as simple bounds instead of rows.
-Kinematics run on a bare ``MjData`` (``mj_kinematics`` + ``mj_comPos``, what
-``mink.Configuration.update`` runs). ``benchmarks/bench_wbc.py`` checks the
-waypoints against a plain ``mink.solve_ik`` loop with the same tasks and limits,
-and the tests hold the residuals and rows to mink's.
+(error ``e = log(T_ee^-1 T_target)``, Jacobian ``-jlog(T_target^-1 T_ee)
+Ad(R_ee^T) J_world``), from mink's own compiled SE(3) operations; the collision
+rows are mink's ``CollisionAvoidanceLimit`` rows, from ``collision.CollisionPairs``;
+the posture and chassis-damping terms are diagonal and added in closed form; the
+joint and velocity limits are boxes on dq and go to daqp as simple bounds instead
+of rows. Kinematics run on a bare ``MjData`` (``mj_kinematics`` + ``mj_comPos``,
+what ``mink.Configuration.update`` runs).
+
+On 23 dof each NumPy call costs more than the arithmetic it does, so the glue of a
+solve (``assemble_qp``: the weighted residuals, H, c and the boxes;
+``active_bounds``; ``site_pose_errors``) is compiled with numba; what stays in
+Python calls MuJoCo, mink's SE(3) operations and daqp. ``tests/test_mink_backend.py``
+holds H, c to the sum of mink's task objectives and the boxes to mink's limits, and
+``benchmarks/bench_wbc.py`` the waypoints to a plain ``mink.solve_ik`` loop with the
+same tasks and limits (3e-13).
 
 The collision rows bound the displacement: a pair at distance d > d_min may
 close by at most ``gain (d - d_min)`` per solve. (mink divides that bound by

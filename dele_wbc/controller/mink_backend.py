@@ -232,17 +232,8 @@ _NO_LOWER = -1e30
 
 
 def solve_qp(H, c, G, h, lb, ub, solver: str) -> np.ndarray | None:
-    """argmin 1/2 dq^T H dq + c^T dq  s.t.  G dq <= h, lb <= dq <= ub; None if none found.
-
-    daqp is called directly, with the boxes as its simple bounds (qpsolvers' wrapper
-    would turn them into rows); other solvers go through qpsolvers.
-    """
-    if solver == "daqp":
-        A = np.zeros((0, len(c))) if G is None else np.ascontiguousarray(G)
-        upper = ub if G is None else np.concatenate([ub, h])
-        lower = lb if G is None else np.concatenate([lb, np.full(len(h), _NO_LOWER)])
-        x, _, exitflag, _ = daqp.solve(np.ascontiguousarray(H), c, A, upper, lower, np.zeros(len(upper), dtype=np.intc))
-        return x if exitflag >= 1 and np.all(np.isfinite(x)) else None
+    """argmin 1/2 dq^T H dq + c^T dq  s.t.  G dq <= h, lb <= dq <= ub through qpsolvers;
+    None if none found. (The backend calls daqp itself: ``MinkBackend._solve``.)"""
     if solver == "osqp":  # osqp takes sparse matrices (qpsolvers would convert, and warn, every solve)
         from scipy import sparse
 
@@ -300,8 +291,8 @@ class MinkBackend:
         # daqp's bounds: the nv boxes, then the collision rows' upper bounds (grown when needed)
         self._upper, self._lower, self._sense = np.empty(nv), np.full(nv, _NO_LOWER), np.zeros(nv, dtype=np.intc)
         self._no_rows = np.zeros((0, nv))
-        self._warm_up()
         self._rows = None  # collision rows at the current configuration, computed when needed
+        self._warm_up()
 
     def set_head_target(self, angles: np.ndarray) -> None:
         """Posture target of the two head joints (the gaze)."""
@@ -366,8 +357,9 @@ class MinkBackend:
         return H, c, lb, ub
 
     def _solve(self, H, c, G, h, lb, ub) -> np.ndarray | None:
-        """``solve_qp`` with the configured solver; daqp on preallocated bound buffers
-        (building them per solve cost more than daqp's solve)."""
+        """``solve_qp`` with the configured solver. daqp is called directly, the boxes as
+        its simple bounds (qpsolvers would turn them into rows), on preallocated bound
+        buffers (building them per solve cost more than daqp's solve)."""
         if self.config.solver != "daqp":
             rows = (G, h) if len(h) else (None, None)
             return solve_qp(H, c, *rows, lb.copy(), ub.copy(), self.config.solver)

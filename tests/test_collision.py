@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from dele_wbc.controller import ControllerConfig
-from dele_wbc.controller.collision import CollisionPairs
+from dele_wbc.controller.collision import CollisionPairs, solid_distance
 from dele_wbc.controller.mink_backend import collision_limit, collision_pairs, controller_model
+from dele_wbc.controller.obstacles import Obstacle
 
 
 @pytest.fixture(scope="module")
@@ -64,6 +65,28 @@ def test_distances_match_brute_force(setup):
         np.testing.assert_array_equal(got, ref)
 
 
+def test_broadphase_keeps_every_pair_in_reach_near_a_wall(robot):
+    """A wall and a tilted post (big bounding spheres, the broadphase's hard case): the
+    distances still equal a brute-force mj_geomDistance over every pair."""
+    obstacles = (
+        Obstacle("wall", pos=(0.75, 0.0, 1.0), size=(0.02, 1.5, 1.0)),
+        Obstacle("post", pos=(0.5, -0.45, 0.9), size=(0.04, 0.04, 0.6), quat=(0.966, 0.0, 0.259, 0.0)),
+    )
+    config = ControllerConfig(obstacles=obstacles)
+    model = controller_model(robot, obstacles)
+    pairs = collision_pairs(robot, config, model)
+    fromto = np.zeros(6)
+    in_range = 0
+    for q in configurations(robot, 60, seed=4, spread=0.8):
+        data = at(model, robot, q).data
+        for reach in (pairs.guard_reach, pairs.detection):
+            got = pairs._scan(data, reach, jacobians=False)[0]
+            ref = [mujoco.mj_geomDistance(model, data, a, b, reach, fromto) for a, b in pairs.pairs]
+            np.testing.assert_array_equal(got, ref)
+            in_range += int(np.sum(np.asarray(ref) < reach))
+    assert in_range > 50
+
+
 def test_no_pairs_in_range_gives_empty_rows(robot):
     """A pair far apart: no rows, distances at the cap."""
     model = controller_model(robot)
@@ -83,3 +106,36 @@ def test_guard_allows():
     assert not guard.allows(np.array([0.05]), np.array([0.0185]))
     assert guard.allows(np.array([0.01]), np.array([0.01]))
     assert not guard.allows(np.array([0.01]), np.array([0.009]))
+
+
+SHAPES = """
+<mujoco><worldbody>
+  <geom name="box" type="box" size="0.1 0.2 0.05" pos="0.1 0 0" euler="20 30 40"/>
+  <geom name="capsule" type="capsule" size="0.04 0.15" pos="0 0.3 0.1" euler="50 0 10"/>
+  <geom name="cylinder" type="cylinder" size="0.05 0.1" pos="-0.2 0 0" euler="0 70 0"/>
+  <geom name="sphere" type="sphere" size="0.07" pos="0 -0.3 0"/>
+  <geom name="ellipsoid" type="ellipsoid" size="0.05 0.08 0.12" pos="0.3 0.3 0.3"/>
+  <body name="probe" mocap="true"><geom name="probe" type="sphere" size="1e-4"/></body>
+</worldbody></mujoco>
+"""
+
+
+@pytest.mark.parametrize("shape", ["box", "capsule", "cylinder", "sphere", "ellipsoid"])
+def test_solid_distance_is_a_lower_bound(shape):
+    """The broadphase's point-to-solid bound never exceeds the true distance; it is the
+    true distance for boxes, capsules and spheres."""
+    model = mujoco.MjModel.from_xml_string(SHAPES)
+    data = mujoco.MjData(model)
+    g, probe = model.geom(shape).id, model.geom("probe").id
+    kind, size, rbound = model.geom_type.astype(np.int64), model.geom_size.copy(), model.geom_rbound.copy()
+    rng = np.random.default_rng(5)
+    fromto = np.zeros(6)
+    for _ in range(300):
+        point = model.geom_pos[g] + rng.uniform(-0.4, 0.4, 3)
+        data.mocap_pos[0] = point
+        mujoco.mj_kinematics(model, data)
+        true = mujoco.mj_geomDistance(model, data, g, probe, 10.0, fromto) + model.geom_size[probe, 0]
+        bound = solid_distance(kind, size, rbound, data.geom_xpos, data.geom_xmat, g, *point)
+        assert bound <= max(true, 0.0) + 1e-6  # a lower bound (inside: not positive)
+        if true > 1e-3 and shape in ("box", "capsule", "sphere"):
+            assert bound == pytest.approx(true, abs=1e-6)  # exact for these

@@ -17,9 +17,12 @@ mink's own ``compute_contact_normal_jacobian`` (a test holds them to
 ``CollisionAvoidanceLimit.compute_qp_inequalities``), but returns only the rows of
 the pairs in range instead of one row per pair, most of them empty.
 
-A bounding-sphere test (``|x_1 - x_2| > r_1 + r_2 + reach`` cannot be closer than
-``reach``; mink's broadphase, compiled with numba here) leaves only the pairs worth a
-``mj_geomDistance`` call. The same distances serve the step guard: the rows linearise each distance at
+A broadphase leaves only the pairs worth a ``mj_geomDistance`` call: a pair is
+skipped when a lower bound on its distance exceeds the reach. mink's bound is the
+bounding spheres' gap ``|x_1 - x_2| - r_1 - r_2``; here it is the distance from one
+geom's solid (box, capsule) to the other's bounding sphere, both ways, which is never
+looser and keeps a wall (a huge bounding sphere) from passing every pair
+(:func:`broadphase`, compiled with numba). The same distances serve the step guard: the rows linearise each distance at
 one witness pair, which misses rotations that bring another corner closer (two
 boxes face to face), so :meth:`CollisionPairs.allows` checks a step against the
 true distances after it: no pair may end below ``min(its distance before, margin -
@@ -33,18 +36,61 @@ import numpy as np
 from mink.limits.collision_avoidance_limit import compute_contact_normal_jacobian
 from numba import njit
 
+_SPHERE, _CAPSULE, _CYLINDER, _BOX = (int(mujoco.mjtGeom.mjGEOM_SPHERE), int(mujoco.mjtGeom.mjGEOM_CAPSULE),
+                                      int(mujoco.mjtGeom.mjGEOM_CYLINDER), int(mujoco.mjtGeom.mjGEOM_BOX))
+
+
+@njit(cache=True, inline="always")
+def solid_distance(kind, size, rbound, xpos, xmat, g, p0, p1, p2):  # pragma: no cover - compiled
+    """A lower bound on the distance from the point ``p`` to geom ``g``'s solid.
+
+    Exact for a box (point to oriented box), a capsule (point to segment minus
+    radius) and a sphere; a cylinder counts as the capsule that contains it, any
+    other shape as its bounding sphere. (Indices, not row views: a view per call
+    costs more than the arithmetic.)
+    """
+    d0, d1, d2 = p0 - xpos[g, 0], p1 - xpos[g, 1], p2 - xpos[g, 2]
+    k = kind[g]
+    if k == _BOX:
+        outside = 0.0
+        for j in range(3):  # the point in the box frame: column j of xmat (row-major R)
+            excess = abs(xmat[g, j] * d0 + xmat[g, 3 + j] * d1 + xmat[g, 6 + j] * d2) - size[g, j]
+            if excess > 0.0:
+                outside += excess * excess
+        return np.sqrt(outside)
+    if k == _CAPSULE or k == _CYLINDER:
+        z0, z1, z2 = xmat[g, 2], xmat[g, 5], xmat[g, 8]  # the local z axis carries the segment
+        along = min(max(z0 * d0 + z1 * d1 + z2 * d2, -size[g, 1]), size[g, 1])
+        a0, a1, a2 = d0 - along * z0, d1 - along * z1, d2 - along * z2
+        return np.sqrt(a0 * a0 + a1 * a1 + a2 * a2) - size[g, 0]
+    radius = size[g, 0] if k == _SPHERE else rbound[g]
+    return np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - radius
+
 
 @njit(cache=True)
-def sphere_candidates(xpos, g1, g2, bound2):  # pragma: no cover - compiled
-    """Pairs p whose geom centres are within ``sqrt(bound2[p])``: the broadphase survivors."""
+def broadphase(xpos, xmat, g1, g2, kind, size, rbound, unbounded, reach):  # pragma: no cover - compiled
+    """Pairs that may be closer than ``reach``: all but those a lower bound puts beyond it.
+
+    The bound of a pair is the larger of (geom 2's solid to geom 1's centre, minus
+    geom 1's bounding radius) and the same the other way round: each geom lies in
+    its bounding sphere, so neither can be closer than that.
+    """
     out = np.empty(len(g1), dtype=np.int64)
     n = 0
     for p in range(len(g1)):
         a, b = g1[p], g2[p]
-        dx, dy, dz = xpos[a, 0] - xpos[b, 0], xpos[a, 1] - xpos[b, 1], xpos[a, 2] - xpos[b, 2]
-        if dx * dx + dy * dy + dz * dz <= bound2[p]:
-            out[n] = p
-            n += 1
+        if not unbounded[p]:
+            d0, d1, d2 = xpos[a, 0] - xpos[b, 0], xpos[a, 1] - xpos[b, 1], xpos[a, 2] - xpos[b, 2]
+            if np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - rbound[a] - rbound[b] > reach + 1e-9:
+                continue  # the bounding spheres alone (mink's test) rule it out
+            bound = max(
+                solid_distance(kind, size, rbound, xpos, xmat, b, xpos[a, 0], xpos[a, 1], xpos[a, 2]) - rbound[a],
+                solid_distance(kind, size, rbound, xpos, xmat, a, xpos[b, 0], xpos[b, 1], xpos[b, 2]) - rbound[b],
+            )
+            if bound > reach + 1e-9:
+                continue
+        out[n] = p
+        n += 1
     return out[:n]
 
 
@@ -76,10 +122,10 @@ class CollisionPairs:
         self.model = model
         self.g1, self.g2 = pairs[:, 0].copy(), pairs[:, 1].copy()
         self.pairs = [(int(a), int(b)) for a, b in pairs]
-        rbound = model.geom_rbound
-        self._rsum = rbound[self.g1] + rbound[self.g2]
-        self._unbounded = (rbound[self.g1] <= 0) | (rbound[self.g2] <= 0)  # planes, height fields
-        self._bound2 = {}  # per reach: squared centre distance beyond which a pair is out of reach
+        self._kind = model.geom_type.astype(np.int64)
+        self._size = model.geom_size.copy()
+        self._rbound = model.geom_rbound.copy()
+        self._unbounded = (self._rbound[self.g1] <= 0) | (self._rbound[self.g2] <= 0)  # planes, height fields
         self.margin = margin
         self.detection = detection
         self.gain = gain
@@ -98,10 +144,8 @@ class CollisionPairs:
         """Distances capped at ``reach``, the pairs below it and, with ``jacobians``,
         their unsigned rows ``n^T (J_2(p_2) - J_1(p_1))``."""
         distance = np.full(len(self.pairs), reach)
-        bound2 = self._bound2.get(reach)
-        if bound2 is None:
-            bound2 = self._bound2[reach] = np.where(self._unbounded, np.inf, self._rsum + reach) ** 2
-        candidates = sphere_candidates(data.geom_xpos, self.g1, self.g2, bound2)
+        candidates = broadphase(data.geom_xpos, data.geom_xmat, self.g1, self.g2, self._kind, self._size,
+                                self._rbound, self._unbounded, reach)
         near, dists, rows = [], [], []
         model, fromto, pairs, geom_distance = self.model, self._fromto, self.pairs, mujoco.mj_geomDistance
         for i in candidates.tolist():

@@ -774,19 +774,21 @@ def _toppra_profile(path, grid, x_max, sd_start, constraints, retry_start):
     """
     solver = seidelWrapper([*constraints, _PathVelocityCap(x_max)], path, grid, solve_lp1d=True)
     solver.setup_solver()
-    K = _controllable_sets(solver)
-    if K is None:
-        return None
-    x_start = sd_start**2
-    controllable = K[0, 0] <= x_start + TOPPRA_SMALL and x_start <= K[0, 1] + TOPPRA_SMALL
-    if not controllable and retry_start and np.isfinite(K[0, 1]):
-        sd_start = min(sd_start, math.sqrt(max(float(K[0, 1]), 0.0)))
-        x_start = sd_start**2
-        controllable = K[0, 0] <= x_start + TOPPRA_SMALL and x_start <= K[0, 1] + TOPPRA_SMALL
-    if not controllable:
-        return None
-    xs = _forward_pass(solver, K, x_start)
-    solver.close_solver()
+    try:
+        K = _controllable_sets(solver)
+        if K is None:
+            return None
+
+        def controllable(sd: float) -> bool:  # toppra's test of the start, with its slack
+            return K[0, 0] <= sd**2 + TOPPRA_SMALL and sd**2 <= K[0, 1] + TOPPRA_SMALL
+
+        if not controllable(sd_start) and retry_start and np.isfinite(K[0, 1]):
+            sd_start = min(sd_start, math.sqrt(max(float(K[0, 1]), 0.0)))
+        if not controllable(sd_start):
+            return None
+        xs = _forward_pass(solver, K, sd_start**2)
+    finally:
+        solver.close_solver()
     if xs is None or not np.all(np.isfinite(xs)):
         return None
     sd = np.clip(np.sqrt(xs), 0.0, 1.0)

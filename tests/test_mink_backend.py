@@ -131,7 +131,7 @@ def test_active_bounds():
     assert active_bounds(np.array([0.2, 0.2, 0.0]), lb, ub, G, h, 1e-6) == (False, False)
 
 
-def test_construction_warms_up_and_leaves_home(robot, backend):
+def test_construction_warms_up_and_leaves_home(robot):
     """The warm-up solve (numba compiles there) leaves the backend at home."""
     fresh = MinkBackend(robot, ControllerConfig())
     np.testing.assert_array_equal(fresh.q, robot.home)

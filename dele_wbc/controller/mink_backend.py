@@ -290,7 +290,7 @@ class MinkBackend:
         self.collision = collision_pairs(robot, config, self.model)
         # daqp's bounds: the nv boxes, then the collision rows' upper bounds (grown when needed)
         self._upper, self._lower, self._sense = np.empty(nv), np.full(nv, _NO_LOWER), np.zeros(nv, dtype=np.intc)
-        self._no_rows = np.zeros((0, nv))
+        self._no_rows, self._no_bounds = np.zeros((0, nv)), np.zeros(0)  # no collision rows
         self._rows = None  # collision rows at the current configuration, computed when needed
         self._warm_up()
 
@@ -385,7 +385,7 @@ class MinkBackend:
         if self.collision is not None:
             G, h, before = self._collision_rows()  # rows at dt = 1, see the module docstring
         else:
-            G, h = self._no_rows, self._no_rows[:, 0]
+            G, h = self._no_rows, self._no_bounds
         dq = self._solve(H, c, G, h, lb, ub)
         if dq is None:
             return StepResult(joint_limited=False, collision_limited=False, infeasible=True)

@@ -131,19 +131,24 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
-import toppra
-import toppra.constraint
-from scipy.interpolate import CubicSpline
-from toppra.constants import MAX_TRIES as TOPPRA_MAX_TRIES
-from toppra.constants import SMALL as TOPPRA_SMALL
-from toppra.constants import TINY as TOPPRA_TINY
-from toppra.constraint.linear_constraint import LinearConstraint
-from toppra.interpolator import AbstractGeometricPath
-from toppra.solverwrapper.cy_seidel_solverwrapper import seidelWrapper
 
-from .errors import ConfigError, RetimingError, RobotDescriptionError
-from .limits import JointLimits
-from .plan import Plan
+from ._deferred_imports import defer_pyplot
+
+defer_pyplot()  # toppra imports pyplot at import time, for plotting only
+
+import toppra  # noqa: E402
+import toppra.constraint  # noqa: E402
+from scipy.interpolate import CubicSpline  # noqa: E402
+from toppra.constants import MAX_TRIES as TOPPRA_MAX_TRIES  # noqa: E402
+from toppra.constants import SMALL as TOPPRA_SMALL  # noqa: E402
+from toppra.constants import TINY as TOPPRA_TINY  # noqa: E402
+from toppra.constraint.linear_constraint import LinearConstraint  # noqa: E402
+from toppra.interpolator import AbstractGeometricPath  # noqa: E402
+from toppra.solverwrapper.cy_seidel_solverwrapper import seidelWrapper  # noqa: E402
+
+from .errors import ConfigError, RetimingError, RobotDescriptionError  # noqa: E402
+from .limits import JointLimits  # noqa: E402
+from .plan import Plan  # noqa: E402
 
 __all__ = ["RetimingConfig", "Trajectory", "retime"]
 

@@ -268,3 +268,27 @@ def test_every_actuator_is_force_limited(robot):
     need = np.diag(M)[ix.dof[chassis]] * robot.limits.acceleration[chassis]
     have = m.actuator_forcerange[ix.ctrl[chassis], 1]
     assert np.all(have >= 4.5 * need), (have, need)
+
+
+def test_parts_by_role():
+    """Tasks ask for the robot's parts by role; the names come from the description."""
+    robot = load_robot()
+    assert robot.geom_prefix == "astribot_"
+    assert robot.camera("head") == "astribot_head"
+    assert robot.camera("left_wrist") == "astribot_arm_left_effector"
+    assert robot.camera("right_wrist") == "astribot_arm_right_effector"
+    for side in ("left", "right"):
+        pads = robot.pad_geoms(side)
+        assert pads == (f"astribot_gripper_{side}_pad_L", f"astribot_gripper_{side}_pad_R")
+        assert set(robot.hand_geoms(side)) == {*pads, f"astribot_arm_{side}_palm_collision"}
+        assert set(robot.hand_bodies(side)) == {
+            f"astribot_gripper_{side}_{b}" for b in ("base", "finger_L", "finger_R")
+        }
+    geoms = robot.geoms()
+    assert len(geoms) == len(set(geoms)) == 20 and all(g.startswith("astribot_") for g in geoms)
+    model = robot.build_mujoco_model()
+    assert {model.geom(g).name for g in robot.geom_ids(model)} == set(geoms)
+    with pytest.raises(RobotDescriptionError, match="camera role"):
+        robot.camera("tail")
+    with pytest.raises(RobotDescriptionError, match="side"):
+        robot.pad_geoms("middle")

@@ -23,6 +23,10 @@ from .description import Description, parse_description
 ROBOTS_DIR_ENV = "DELE_WBC_ROBOTS"
 CONTROLLED_GROUPS = ("chassis", "torso", "head", "arm_left", "arm_right")
 ARM_GROUPS = ("arm_left", "arm_right")
+ARM_SIDES = ("left", "right")
+"""Arm order (the action layout's): ``side`` arguments take one of these."""
+CAMERA_ROLES = {"head": "head", "left_wrist": "arm_left", "right_wrist": "arm_right"}
+"""Camera roles and the joint group whose link carries that camera."""
 
 
 def robots_root() -> Path:
@@ -189,6 +193,89 @@ class RobotModel:
             out.append(model.joints[model.getJointId(name)].idx_q)
         return np.array(out, dtype=int)
 
+    # ------------------------------------------------------------------ roles
+    # Tasks, the controller and the evaluation ask for the robot's parts by role,
+    # never by name, so that no robot name leaves ``robots/`` and this package.
+
+    @property
+    def geom_prefix(self) -> str:
+        """The prefix every body (and named geom) of the robot starts with, e.g. ``"astribot_"``.
+
+        The longest common prefix of the body names, cut after its last ``_``.
+        """
+        prefix = os.path.commonprefix([b.name for b in self.description.bodies])
+        return prefix[: prefix.rfind("_") + 1] if "_" in prefix else prefix
+
+    def geoms(self) -> tuple[str, ...]:
+        """Names of all the robot's collision geoms, in body order."""
+        return tuple(g.name for b in self.description.bodies for g in b.geoms)
+
+    def geom_ids(self, model) -> frozenset[int]:
+        """Ids of every geom of the robot in a compiled ``model`` (a scene that contains it).
+
+        A geom counts when its own name or its body's name starts with
+        :attr:`geom_prefix` (robot MJCFs may leave visual geoms unnamed).
+        """
+        prefix = self.geom_prefix
+        return frozenset(
+            g
+            for g in range(model.ngeom)
+            if model.geom(g).name.startswith(prefix)
+            or model.body(model.geom_bodyid[g]).name.startswith(prefix)
+        )
+
+    def hand_geoms(self, side: str) -> tuple[str, ...]:
+        """Collision geoms of one hand: its gripper's geoms (the pads) and the palm.
+
+        The palm is every geom of the body the gripper is mounted on (the tool link).
+        """
+        group = f"gripper_{_check_side(side)}"
+        bodies = [b for b in self.description.bodies if b.group == group]
+        names = {b.name for b in bodies}
+        mounts = {b.parent for b in bodies if b.parent not in names}
+        return tuple(
+            g.name for b in self.description.bodies if b.name in names or b.name in mounts for g in b.geoms
+        )
+
+    def hand_bodies(self, side: str) -> tuple[str, ...]:
+        """The bodies of one gripper (its base and fingers)."""
+        group = f"gripper_{_check_side(side)}"
+        return tuple(b.name for b in self.description.bodies if b.group == group)
+
+    def pad_geoms(self, side: str) -> tuple[str, str]:
+        """The finger pads of one gripper, ``(L, R)``: the geoms of the bodies its two
+        finger joints (:attr:`gripper_joints`, :attr:`gripper_mirror_joints`) move."""
+        i = ARM_SIDES.index(_check_side(side))
+        pads = []
+        for joint in (self.gripper_joints[i], self.gripper_mirror_joints[i]):
+            body = next(b for b in self.description.bodies if any(j.name == joint for j in b.joints))
+            if len(body.geoms) != 1:
+                raise RobotDescriptionError(
+                    f"finger body {body.name!r} of the {side} gripper has {len(body.geoms)} geoms, expected one pad"
+                )
+            pads.append(body.geoms[0].name)
+        return pads[0], pads[1]
+
+    def camera(self, role: str) -> str:
+        """The name of the camera that plays ``role`` (one of :data:`CAMERA_ROLES`).
+
+        ``"head"`` is the camera on a head link, ``"left_wrist"`` / ``"right_wrist"``
+        the camera on a link of that arm.
+
+        Raises:
+            RobotDescriptionError: an unknown role, or no (or several) cameras play it.
+        """
+        if role not in CAMERA_ROLES:
+            raise RobotDescriptionError(f"unknown camera role {role!r}; roles: {list(CAMERA_ROLES)}")
+        group = CAMERA_ROLES[role]
+        groups = {b.name: b.group for b in self.description.bodies}
+        found = [c.name for c in self.description.cameras if groups.get(c.body) == group]
+        if len(found) != 1:
+            raise RobotDescriptionError(
+                f"{self.name}: {len(found)} cameras on {group} links ({found}); role {role!r} needs one"
+            )
+        return found[0]
+
     def geom_names(self, groups: tuple[str, ...]) -> tuple[str, ...]:
         """Collision geoms of the bodies in ``groups`` (a gripper counts as its arm)."""
         wanted = set(groups)
@@ -198,6 +285,12 @@ class RobotModel:
             if body.group.replace("gripper_", "arm_") in wanted
             for geom in body.geoms
         )
+
+
+def _check_side(side: str) -> str:
+    if side not in ARM_SIDES:
+        raise RobotDescriptionError(f"unknown side {side!r}; sides: {list(ARM_SIDES)}")
+    return side
 
 
 def _collision_groups(desc: Description) -> tuple[tuple[tuple[str, ...], tuple[str, ...]], ...]:

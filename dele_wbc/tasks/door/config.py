@@ -22,13 +22,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
-from types import MappingProxyType
+from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
 from ...errors import ConfigError
+from ..params import ParamRange, check_fields, param, ranges_of, sample_config
+
+__all__ = ["BOLT_PROTRUSION", "LATCH_ENGAGEMENT", "LATCH_GAP", "LEVER_RANGE", "RANGES", "DoorConfig", "ParamRange"]
 
 # Bolt retraction [m] at which the bolt tip clears the keeper: the bolt sticks
 # out 14 mm past the leaf edge and the latch-side gap to the jamb is 4 mm, so
@@ -40,42 +40,6 @@ LATCH_ENGAGEMENT = BOLT_PROTRUSION - LATCH_GAP
 
 # Mechanical range of the lever [rad]: 0 at rest (horizontal), positive turned down.
 LEVER_RANGE = (0.0, 0.8)
-
-
-@dataclass(frozen=True)
-class ParamRange:
-    """The closed range ``[low, high]`` of one :class:`DoorConfig` field.
-
-    For a colour field, ``low`` and ``high`` are RGB triples and the range holds
-    componentwise. ``also`` lists values accepted outside the range but never
-    drawn (the door without a closer: ``closer_torque = closer_rate = 0``).
-    """
-
-    low: float | tuple[float, ...]
-    high: float | tuple[float, ...]
-    unit: str
-    also: tuple[float, ...] = ()
-
-    def contains(self, value: float | tuple[float, ...]) -> bool:
-        lo, hi, v = np.atleast_1d(self.low), np.atleast_1d(self.high), np.atleast_1d(value)
-        if v.shape != lo.shape or not np.all(np.isfinite(v)):
-            return False
-        if v.size == 1 and float(v[0]) in self.also:
-            return True
-        return bool(np.all((lo <= v) & (v <= hi)))
-
-    def sample(self, rng: np.random.Generator) -> float | tuple[float, ...]:
-        if isinstance(self.low, tuple):
-            return tuple(float(x) for x in rng.uniform(self.low, self.high))
-        return float(rng.uniform(self.low, self.high))
-
-    def __str__(self) -> str:
-        extra = "".join(f" or {v}" for v in self.also)
-        return f"[{self.low}, {self.high}]{extra} {self.unit}"
-
-
-def _param(default: Any, low: Any, high: Any, unit: str, also: tuple[float, ...] = ()) -> Any:
-    return field(default=default, metadata={"range": ParamRange(low, high, unit, also)})
 
 
 @dataclass(frozen=True)
@@ -128,33 +92,30 @@ class DoorConfig:
         leaf_rgb, wall_rgb: colours of the leaf and of the wall and frame, RGB in [0, 1].
     """
 
-    door_width: float = _param(0.85, 0.80, 0.90, "m")
-    leaf_mass: float = _param(15.0, 10.0, 20.0, "kg")
-    handle_height: float = _param(1.00, 0.85, 1.10, "m")
-    hinge_damping: float = _param(4.5, 4.0, 5.5, "N m s/rad")
-    hinge_frictionloss: float = _param(0.8, 0.3, 1.5, "N m")
-    closer_torque: float = _param(8.5, 7.0, 10.0, "N m", also=(0.0,))
-    closer_rate: float = _param(-1.25, -2.0, -0.5, "N m/rad", also=(0.0,))
-    lever_spring: float = _param(1.0, 0.5, 1.5, "N m/rad")
-    latch_spring: float = _param(200.0, 100.0, 400.0, "N/m")
-    latch_travel: float = _param(0.028, 0.020, 0.035, "m/rad")
-    robot_start_x: float = _param(0.0, -0.05, 0.05, "m")
-    robot_start_y: float = _param(0.0, -0.05, 0.05, "m")
-    robot_start_yaw: float = _param(0.0, -math.radians(5.0), math.radians(5.0), "rad")
-    wall_x: float = _param(0.85, 0.80, 0.90, "m")
-    light_intensity: float = _param(0.8, 0.5, 1.0, "-")
-    leaf_rgb: tuple[float, float, float] = _param(
+    door_width: float = param(0.85, 0.80, 0.90, "m")
+    leaf_mass: float = param(15.0, 10.0, 20.0, "kg")
+    handle_height: float = param(1.00, 0.85, 1.10, "m")
+    hinge_damping: float = param(4.5, 4.0, 5.5, "N m s/rad")
+    hinge_frictionloss: float = param(0.8, 0.3, 1.5, "N m")
+    closer_torque: float = param(8.5, 7.0, 10.0, "N m", also=(0.0,))
+    closer_rate: float = param(-1.25, -2.0, -0.5, "N m/rad", also=(0.0,))
+    lever_spring: float = param(1.0, 0.5, 1.5, "N m/rad")
+    latch_spring: float = param(200.0, 100.0, 400.0, "N/m")
+    latch_travel: float = param(0.028, 0.020, 0.035, "m/rad")
+    robot_start_x: float = param(0.0, -0.05, 0.05, "m")
+    robot_start_y: float = param(0.0, -0.05, 0.05, "m")
+    robot_start_yaw: float = param(0.0, -math.radians(5.0), math.radians(5.0), "rad")
+    wall_x: float = param(0.85, 0.80, 0.90, "m")
+    light_intensity: float = param(0.8, 0.5, 1.0, "-")
+    leaf_rgb: tuple[float, float, float] = param(
         (0.62, 0.45, 0.28), (0.45, 0.30, 0.15), (0.80, 0.60, 0.40), "RGB"
     )
-    wall_rgb: tuple[float, float, float] = _param(
+    wall_rgb: tuple[float, float, float] = param(
         (0.88, 0.86, 0.82), (0.75, 0.75, 0.70), (0.95, 0.95, 0.95), "RGB"
     )
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = _coerce(f.name, getattr(self, f.name))
-            _check(f.name, value)
-            object.__setattr__(self, f.name, value)
+        check_fields(self)
         if (self.closer_torque == 0.0) != (self.closer_rate == 0.0):
             raise ConfigError(
                 f"DoorConfig.closer_torque = {self.closer_torque} and closer_rate = "
@@ -190,38 +151,8 @@ class DoorConfig:
         Raises:
             ConfigError: an override names an unknown field or lies outside its range.
         """
-        for name, value in overrides.items():
-            if name not in RANGES:
-                raise ConfigError(
-                    f"unknown DoorConfig field {name!r}; known fields: {sorted(RANGES)}"
-                )
-            _check(name, _coerce(name, value))
-        rng = np.random.default_rng(seed)
-        drawn = {name: r.sample(rng) for name, r in RANGES.items()}
-        drawn.update(overrides)
-        return cls(**drawn)
+        return sample_config(cls, seed, **overrides)
 
 
-def _coerce(name: str, value: Any) -> float | tuple[float, ...]:
-    expected = RANGES[name].low
-    try:
-        if isinstance(expected, tuple):
-            return tuple(float(x) for x in value)
-        if isinstance(value, (bool, np.bool_)):
-            raise TypeError("bool is not a number")
-        return float(value)
-    except (TypeError, ValueError) as exc:
-        kind = f"{len(expected)} numbers" if isinstance(expected, tuple) else "a number"
-        raise ConfigError(f"DoorConfig.{name} = {value!r} is not {kind}") from exc
-
-
-def _check(name: str, value: float | tuple[float, ...]) -> None:
-    r = RANGES[name]
-    if not r.contains(value):
-        raise ConfigError(f"DoorConfig.{name} = {value} is outside its range {r}")
-
-
-RANGES: Mapping[str, ParamRange] = MappingProxyType(
-    {f.name: f.metadata["range"] for f in fields(DoorConfig)}
-)
+RANGES: Mapping[str, ParamRange] = ranges_of(DoorConfig)
 """Range and unit of every :class:`DoorConfig` field, in declaration order."""

@@ -3,14 +3,16 @@
 The paper's four ordered stages for door opening (DESIGN section 8), each
 checked on the door's state and the robot-door contacts at one instant:
 
-1. **handle contact**: a hand geom (a gripper geom ``astribot_gripper_*`` or a
-   palm ``astribot_arm_*_palm_collision``) touches a lever geom (``door_lever*``)
-   with a pair normal force of at least ``touch_force``;
+1. **handle contact**: a hand geom (``RobotModel.hand_geoms(side)``: the
+   gripper's geoms and the palm, or an unnamed geom of a gripper body) touches a
+   lever geom (``door_lever*``) with a pair normal force of at least ``touch_force``;
 2. **stable grasp**: the lever held between both finger pads of one gripper
-   (``astribot_gripper_{side}_pad_L`` and ``_pad_R``): each pad pushes on it
+   (``RobotModel.pad_geoms(side)``): each pad pushes on it
    with at least ``grasp_force``, from opposite sides (their force-weighted
    contact normals within ``grasp_max_angle`` of opposed; :mod:`.grasp`),
-   continuously for ``grasp_hold_s``. The commanded gripper bit plays no part:
+   continuously for ``grasp_hold_s`` (by either gripper: a grasp handed from one
+   gripper to the other without a gap keeps the clock running). The commanded
+   gripper bit plays no part:
    touching, resting on top or pinching with the fingertips does not count,
    however the gripper was commanded;
 3. **rotate and push**: at some instant after the stable grasp the latch is
@@ -20,16 +22,18 @@ checked on the door's state and the robot-door contacts at one instant:
 4. **sustained opening** (full success): the door is open beyond
    ``open_angle`` (45 degrees) continuously for ``open_hold_s`` (3 s).
 
-Stages are reached in order only: the condition of stage k is looked at only
-once stage k - 1 is reached, and the clocks of stages 2 and 4 start no earlier
-than that, so a later condition met first does not count until its predecessor
-is reached; several stages may be reached at the same instant. The highest
-stage never decreases.
+The stages are a :class:`~dele_wbc.tasks.stages.StageMonitor` (:func:`door_stages`):
+reached in order only, the clocks of stages 2 and 4 start no earlier than their
+predecessor, several stages may be reached at the same instant, and the highest
+stage never decreases. The state its predicates read is a :class:`DoorSnapshot`
+(the door's state and the robot-door contacts), digested once per update by a
+small tracker (:class:`DoorTracker`) that also remembers what the stages need
+from the past: the latch released while grasped, the bolt seen in its pocket.
 
 A trial ends (``terminated``) on full success or on unsafe execution, which
 counts as a failure:
 
-- any robot-door contact (a geom ``astribot_*`` against a geom ``door_*``)
+- any robot-door contact (a robot geom, ``RobotModel.geom_prefix``, against a geom ``door_*``)
   whose normal force, summed over the contact points of the geom pair, exceeds
   ``max_contact_force``;
 - a latch forced open: once the bolt has been seen in the keeper's pocket
@@ -50,34 +54,38 @@ An update that is unsafe advances no stage. The trial is ``truncated`` when
 ``budget_s`` of simulated time have passed since :meth:`DoorMonitor.reset`
 without an ending. After an ending the monitor keeps returning the final
 status. Times in the status are seconds since the reset's ``start_time``.
-
-Comparisons of durations allow :data:`TIME_EPS` so that a hold sampled at
-2 ms steps ends on the step where it is complete, not one step later because
-of rounding.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import NamedTuple
 
-from ...errors import DeleWbcError
+from ...robot import RobotModel, load_robot
+from ..contacts import Contact
+from ..grasp import PadLoad, held_between_pads
+from ..stages import TIME_EPS, MonitorError, MonitorStatus, Stage, StageMonitor
 from .config import LATCH_ENGAGEMENT
-from .grasp import PadLoad, held_between_pads
 from .monitor_config import MonitorConfig
-from .state import LATCHED_MAX_DOOR_ANGLE, Contact, DoorState
+from .state import LATCHED_MAX_DOOR_ANGLE, DoorState
 
 __all__ = [
     "FRAME_PREFIXES",
     "NUM_STAGES",
     "STAGE_NAMES",
+    "TIME_EPS",
     "DoorMonitor",
+    "DoorSnapshot",
+    "DoorTracker",
+    "HandRoles",
     "MonitorConfig",
     "MonitorError",
     "MonitorStatus",
     "door_open_degrees",
+    "door_stage_monitor",
+    "door_stages",
     "latch_released",
 ]
 
@@ -89,56 +97,10 @@ NUM_STAGES = len(STAGE_NAMES)
 SIDES = ("left", "right")
 """Gripper order (the action layout's arm order)."""
 
-ROBOT_PREFIX = "astribot_"
-GRIPPER_PREFIX = "astribot_gripper_"
 DOOR_PREFIX = "door_"
 LEVER_PREFIX = "door_lever"
 FRAME_PREFIXES = ("door_frame", "door_wall", "door_keeper")
 """Geom name prefixes of the static frame: jambs and head, wall, keeper."""
-
-TIME_EPS = 1e-9
-"""Slack [s] on the hold durations, for floating-point sums of time steps."""
-
-
-class MonitorError(DeleWbcError, ValueError):
-    """The monitor was fed inconsistent input (time running backwards, wrong gripper count)."""
-
-
-@dataclass(frozen=True)
-class MonitorStatus:
-    """The monitor's verdict after one update.
-
-    Attributes:
-        stage: highest stage reached in order, 0..4.
-        stage_times: time each stage 1..4 was first reached [s since reset], None if not.
-        success: stage 4 reached (full success).
-        unsafe: the trial ended for unsafe execution (a failure).
-        unsafe_reason: what was unsafe, None when safe.
-        terminated: ``success or unsafe``.
-        truncated: the budget ran out without an ending.
-        completion_time: time of full success, when the 3 s hold completed
-            [s since reset], else None.
-        progress: ``stage / 4``.
-        sim_time: time of this update [s since reset].
-        peak_force: largest robot-door pair normal force seen since reset [N].
-    """
-
-    stage: int
-    stage_times: tuple[float | None, ...]
-    success: bool
-    unsafe: bool
-    unsafe_reason: str | None
-    terminated: bool
-    truncated: bool
-    completion_time: float | None
-    progress: float
-    sim_time: float
-    peak_force: float
-
-    @property
-    def stage_name(self) -> str:
-        """Name of the highest stage reached, ``"none"`` for stage 0."""
-        return STAGE_NAMES[self.stage - 1] if self.stage > 0 else "none"
 
 
 def door_open_degrees(door: DoorState) -> float:
@@ -155,7 +117,44 @@ def latch_released(door: DoorState, lever_release_angle: float) -> bool:
     return (not door.latched) or door.lever_angle > lever_release_angle
 
 
-class _Geom(NamedTuple):
+@dataclass(frozen=True)
+class HandRoles:
+    """The robot's geoms by role, as contact names (``Contact.geom1/geom2``) read them.
+
+    Attributes:
+        prefix: every robot geom or body name starts with it.
+        hands: per side (``SIDES``), the hand's geom names (gripper geoms and palm).
+        hand_bodies: per side, the gripper's body names (an unnamed geom reads
+            ``"<body>#<id>"``).
+        pads: per side, the ``(L, R)`` pad geom names.
+    """
+
+    prefix: str
+    hands: tuple[frozenset[str], frozenset[str]]
+    hand_bodies: tuple[frozenset[str], frozenset[str]]
+    pads: tuple[tuple[str, str], tuple[str, str]]
+
+    @classmethod
+    def of(cls, robot: RobotModel) -> HandRoles:
+        """The roles of ``robot`` (``RobotModel.hand_geoms``, ``hand_bodies``, ``pad_geoms``)."""
+        return cls(
+            prefix=robot.geom_prefix,
+            hands=tuple(frozenset(robot.hand_geoms(s)) for s in SIDES),
+            hand_bodies=tuple(frozenset(robot.hand_bodies(s)) for s in SIDES),
+            pads=tuple(robot.pad_geoms(s) for s in SIDES),
+        )
+
+    def classify(self, name: str) -> _Geom:
+        return _classify(self, name)
+
+
+@lru_cache(maxsize=1)
+def _default_roles() -> HandRoles:
+    return HandRoles.of(load_robot())
+
+
+@dataclass(frozen=True)
+class _Geom:
     robot: bool
     hand: int  # -1 not a hand, else the side's index in SIDES
     pad: str  # "L" / "R" for a finger pad, "" otherwise
@@ -164,26 +163,173 @@ class _Geom(NamedTuple):
     frame: bool
 
 
-@lru_cache(maxsize=4096)
-def _classify(name: str) -> _Geom:
-    robot = name.startswith(ROBOT_PREFIX)
+@lru_cache(maxsize=8192)
+def _classify(roles: HandRoles, name: str) -> _Geom:
+    robot = name.startswith(roles.prefix)
     hand, pad = -1, ""
     if robot:
-        for i, side in enumerate(SIDES):
-            gripper = f"{GRIPPER_PREFIX}{side}_"
-            if name.startswith(gripper) or name == f"astribot_arm_{side}_palm_collision":
+        body = name.partition("#")[0]
+        for i in range(len(SIDES)):
+            if name in roles.hands[i] or body in roles.hand_bodies[i]:
                 hand = i
-                if name in (f"{gripper}pad_L", f"{gripper}pad_R"):
-                    pad = name[-1]
-    door = name.startswith(DOOR_PREFIX)
+                if name in roles.pads[i]:
+                    pad = "LR"[roles.pads[i].index(name)]
     return _Geom(
         robot=robot,
         hand=hand,
         pad=pad,
-        door=door,
+        door=name.startswith(DOOR_PREFIX),
         lever=name.startswith(LEVER_PREFIX),
         frame=name.startswith(FRAME_PREFIXES),
     )
+
+
+@dataclass(frozen=True)
+class DoorSnapshot:
+    """What the door's monitor reads at one instant: the door's state and the robot-door
+    contacts (either orientation; contacts not between a robot and a door geom are ignored)."""
+
+    door: DoorState
+    contacts: Sequence[Contact]
+
+
+@dataclass(frozen=True)
+class _Reading:
+    pairs: dict[tuple[str, str], float]  # robot-door normal force per geom pair [N]
+    hand_on_lever: bool
+    grasped: tuple[bool, bool]
+
+
+class DoorTracker:
+    """Digests each :class:`DoorSnapshot` once and keeps the door's memories.
+
+    - ``released_while_grasped``: set at the first update at which the stage-3
+      predicate is looked at (stage 2 reached) with the lever grasped and the latch
+      released; it stays set.
+    - the bolt's pocket: armed once the bolt is seen behind the keeper; a forced
+      latch is unsafe only while armed (see the module docstring).
+    """
+
+    def __init__(self, config: MonitorConfig, roles: HandRoles) -> None:
+        self.config = config
+        self.roles = roles
+        self.reset()
+
+    def reset(self) -> None:
+        self._snapshot: DoorSnapshot | None = None
+        self._reading: _Reading | None = None
+        self.released_while_grasped = False
+        self.bolt_in_pocket = False
+
+    def read(self, snap: DoorSnapshot) -> _Reading:
+        """Pair forces, a hand on the lever, and the grasp per side; computed once per snapshot."""
+        if snap is self._snapshot and self._reading is not None:
+            return self._reading
+        cfg, classify = self.config, self.roles.classify
+        # Robot-door contacts, normal forces summed per geom pair; the pads'
+        # loads on the lever, normals from the pad into the lever.
+        pairs: dict[tuple[str, str], float] = {}
+        pads = {(s, p): PadLoad() for s in range(len(SIDES)) for p in "LR"}
+        for c in snap.contacts:
+            a, b, normal = c.geom1, c.geom2, c.normal
+            if not classify(a).robot:
+                a, b, normal = b, a, -normal
+            ga, gb = classify(a), classify(b)
+            if ga.robot and gb.door:
+                pairs[(a, b)] = pairs.get((a, b), 0.0) + c.normal_force
+                if ga.pad and gb.lever:
+                    pads[(ga.hand, ga.pad)].add(normal, c.normal_force)
+        hand_on_lever = any(
+            classify(b).lever and classify(a).hand >= 0 and f >= cfg.touch_force for (a, b), f in pairs.items()
+        )
+        grasped = tuple(
+            held_between_pads(pads[(s, "L")], pads[(s, "R")], cfg.grasp_force, cfg.grasp_max_angle)
+            for s in range(len(SIDES))
+        )
+        self._snapshot, self._reading = snap, _Reading(pairs, hand_on_lever, grasped)
+        return self._reading
+
+    # ---------------------------------------------------------------- for the StageMonitor
+
+    def peak_force(self, snap: DoorSnapshot) -> float:
+        """The largest robot-door pair force now [N]."""
+        return max(self.read(snap).pairs.values(), default=0.0)
+
+    def unsafe(self, snap: DoorSnapshot) -> str | None:
+        """Why this instant is unsafe (a forced latch, excessive force, a strike), or None."""
+        reason = self._latch_forced(snap.door)
+        if reason is not None:
+            return reason
+        cfg, classify = self.config, self.roles.classify
+        for (a, b), force in self.read(snap).pairs.items():
+            if force > cfg.max_contact_force:
+                return (
+                    f"excessive contact force: {force:.0f} N between {a} and {b} "
+                    f"(max_contact_force {cfg.max_contact_force:.0f} N)"
+                )
+            if classify(b).frame and classify(a).hand < 0 and force > cfg.strike_force:
+                return (
+                    f"robot struck the frame: {a} hit {b} with {force:.0f} N "
+                    f"(strike_force {cfg.strike_force:.0f} N)"
+                )
+        return None
+
+    def handle_contact(self, snap: DoorSnapshot) -> bool:
+        return self.read(snap).hand_on_lever
+
+    def grasped(self, snap: DoorSnapshot) -> bool:
+        return any(self.read(snap).grasped)
+
+    def rotate_and_push(self, snap: DoorSnapshot) -> bool:
+        if any(self.read(snap).grasped) and latch_released(snap.door, self.config.lever_release_angle):
+            self.released_while_grasped = True
+        return self.released_while_grasped and snap.door.door_angle > self.config.moving_angle
+
+    def open_wide(self, snap: DoorSnapshot) -> bool:
+        return snap.door.door_angle > self.config.open_angle
+
+    def _latch_forced(self, door: DoorState) -> str | None:
+        """Why the latch was forced open, or None; tracks whether the bolt is in its pocket."""
+        if not self.bolt_in_pocket:
+            self.bolt_in_pocket = door.latched and door.bolt_pushed <= self.config.bolt_push_tolerance
+            return None
+        if door.bolt_pushed > self.config.bolt_push_tolerance:
+            return (
+                f"latch forced open: the bolt was pushed {1e3 * door.bolt_pushed:.1f} mm into the "
+                f"leaf without the lever (lever at {door.lever_angle:.2f} rad)"
+            )
+        if door.door_angle >= LATCHED_MAX_DOOR_ANGLE and door.bolt_position < LATCH_ENGAGEMENT:
+            return (
+                f"latch forced open: the door opened to {math.degrees(door.door_angle):.1f} deg "
+                f"with the bolt still out ({1e3 * door.bolt_position:.1f} mm retracted)"
+            )
+        self.bolt_in_pocket = door.latched
+        return None
+
+
+def door_stages(tracker: DoorTracker) -> tuple[Stage[DoorSnapshot], ...]:
+    """The door's four ordered stages over :class:`DoorSnapshot`, read through ``tracker``."""
+    cfg = tracker.config
+    return (
+        Stage(STAGE_NAMES[0], tracker.handle_contact),
+        Stage(STAGE_NAMES[1], tracker.grasped, hold_s=cfg.grasp_hold_s),
+        Stage(STAGE_NAMES[2], tracker.rotate_and_push),
+        Stage(STAGE_NAMES[3], tracker.open_wide, hold_s=cfg.open_hold_s),
+    )
+
+
+def door_stage_monitor(config: MonitorConfig, roles: HandRoles | None = None) -> StageMonitor[DoorSnapshot]:
+    """The door's :class:`StageMonitor` (stages, budget, unsafe rules, peak force).
+
+    Its tracker is ``monitor.tracker``; :meth:`StageMonitor.reset` does not reset
+    it, so reset both (:class:`DoorMonitor` does).
+    """
+    tracker = DoorTracker(config, roles if roles is not None else _default_roles())
+    monitor = StageMonitor(
+        door_stages(tracker), config.budget_s, unsafe=tracker.unsafe, force=tracker.peak_force
+    )
+    monitor.tracker = tracker
+    return monitor
 
 
 class DoorMonitor:
@@ -192,31 +338,33 @@ class DoorMonitor:
     Call :meth:`reset` at the start of a trial and :meth:`update` after every
     physics (or servo) step. An update costs a pass over the robot-door
     contacts and a few comparisons.
+
+    Args:
+        config: the thresholds (``MonitorConfig()`` if None).
+        robot: whose hands and pads count (the shipped robot if None).
     """
 
-    def __init__(self, config: MonitorConfig | None = None) -> None:
+    def __init__(self, config: MonitorConfig | None = None, robot: RobotModel | None = None) -> None:
         self.config = config if config is not None else MonitorConfig()
+        roles = HandRoles.of(robot) if robot is not None else _default_roles()
+        self.stages = door_stage_monitor(self.config, roles)
+        self.tracker: DoorTracker = self.stages.tracker
         self.reset()
+
+    stage_names = STAGE_NAMES
+    num_stages = NUM_STAGES
 
     def reset(self, start_time: float = 0.0) -> None:
         """Start a trial at simulated time ``start_time`` [s]."""
-        self._start = float(start_time)
-        self._last_t = 0.0
-        self._stage = 0
-        self._times: list[float | None] = [None] * NUM_STAGES
-        self._grasp_since: list[float | None] = [None, None]
-        self._released_while_grasped = False
-        self._open_since: float | None = None
-        self._bolt_in_pocket = False
-        self._peak = 0.0
-        self._status = self._make_status(0.0, unsafe_reason=None, truncated=False)
+        self.tracker.reset()
+        self.stages.reset(start_time)
 
     @property
     def status(self) -> MonitorStatus:
         """The status after the last update (stage 0 right after a reset)."""
-        return self._status
+        return self.stages.status
 
-    def update(self, sim_time: float, door: DoorState, contacts: list[Contact]) -> MonitorStatus:
+    def update(self, sim_time: float, door: DoorState, contacts: Sequence[Contact]) -> MonitorStatus:
         """Advance the monitor to ``sim_time`` [s] with the state and contacts there.
 
         Args:
@@ -229,132 +377,8 @@ class DoorMonitor:
         Raises:
             MonitorError: time went backwards.
         """
-        if self._status.terminated or self._status.truncated:
-            return self._status
-        t = float(sim_time) - self._start
-        if t < self._last_t - TIME_EPS:
-            raise MonitorError(
-                f"sim_time went backwards ({t + self._start} after "
-                f"{self._last_t + self._start}); call reset() for a new trial"
-            )
-        self._last_t = t
-        cfg = self.config
+        return self.stages.update(sim_time, DoorSnapshot(door, tuple(contacts)))
 
-        # Robot-door contacts, normal forces summed per geom pair; the pads'
-        # loads on the lever, normals from the pad into the lever.
-        pairs: dict[tuple[str, str], float] = {}
-        pads = {(s, p): PadLoad() for s in range(len(SIDES)) for p in "LR"}
-        for c in contacts:
-            a, b, normal = c.geom1, c.geom2, c.normal
-            if not _classify(a).robot:
-                a, b, normal = b, a, -normal
-            ga, gb = _classify(a), _classify(b)
-            if ga.robot and gb.door:
-                pairs[(a, b)] = pairs.get((a, b), 0.0) + c.normal_force
-                if ga.pad and gb.lever:
-                    pads[(ga.hand, ga.pad)].add(normal, c.normal_force)
-
-        unsafe_reason = self._latch_forced(door)
-        hand_on_lever = False
-        for (a, b), force in pairs.items():
-            ga, gb = _classify(a), _classify(b)
-            self._peak = max(self._peak, force)
-            if unsafe_reason is None:
-                if force > cfg.max_contact_force:
-                    unsafe_reason = (
-                        f"excessive contact force: {force:.0f} N between {a} and {b} "
-                        f"(max_contact_force {cfg.max_contact_force:.0f} N)"
-                    )
-                elif gb.frame and ga.hand < 0 and force > cfg.strike_force:
-                    unsafe_reason = (
-                        f"robot struck the frame: {a} hit {b} with {force:.0f} N "
-                        f"(strike_force {cfg.strike_force:.0f} N)"
-                    )
-            if gb.lever and ga.hand >= 0 and force >= cfg.touch_force:
-                hand_on_lever = True
-        if unsafe_reason is not None:
-            self._status = self._make_status(t, unsafe_reason=unsafe_reason, truncated=False)
-            return self._status
-
-        grasped = tuple(
-            held_between_pads(pads[(s, "L")], pads[(s, "R")], cfg.grasp_force, cfg.grasp_max_angle)
-            for s in range(len(SIDES))
-        )
-
-        # Stage 1: a hand on the lever.
-        if self._stage == 0 and hand_on_lever:
-            self._reach(1, t)
-        # Stage 2: the lever held between both pads of one gripper for grasp_hold_s.
-        if self._stage >= 1:
-            for s in (0, 1):
-                if not grasped[s]:
-                    self._grasp_since[s] = None
-                elif self._grasp_since[s] is None:
-                    self._grasp_since[s] = t
-            if self._stage == 1 and any(
-                since is not None and t - since >= cfg.grasp_hold_s - TIME_EPS
-                for since in self._grasp_since
-            ):
-                self._reach(2, t)
-        # Stage 3: the latch released while grasped, then the door moving open.
-        if self._stage >= 2:
-            if any(grasped) and latch_released(door, cfg.lever_release_angle):
-                self._released_while_grasped = True
-            if (
-                self._stage == 2
-                and self._released_while_grasped
-                and door.door_angle > cfg.moving_angle
-            ):
-                self._reach(3, t)
-        # Stage 4: beyond open_angle for open_hold_s.
-        if self._stage >= 3:
-            if door.door_angle > cfg.open_angle:
-                if self._open_since is None:
-                    self._open_since = t
-                if t - self._open_since >= cfg.open_hold_s - TIME_EPS:
-                    self._reach(4, t)
-            else:
-                self._open_since = None
-
-        truncated = self._stage < NUM_STAGES and t >= cfg.budget_s - TIME_EPS
-        self._status = self._make_status(t, unsafe_reason=None, truncated=truncated)
-        return self._status
-
-    def _latch_forced(self, door: DoorState) -> str | None:
-        """Why the latch was forced open, or None; tracks whether the bolt is in its pocket."""
-        if not self._bolt_in_pocket:
-            self._bolt_in_pocket = door.latched and door.bolt_pushed <= self.config.bolt_push_tolerance
-            return None
-        if door.bolt_pushed > self.config.bolt_push_tolerance:
-            return (
-                f"latch forced open: the bolt was pushed {1e3 * door.bolt_pushed:.1f} mm into the "
-                f"leaf without the lever (lever at {door.lever_angle:.2f} rad)"
-            )
-        if door.door_angle >= LATCHED_MAX_DOOR_ANGLE and door.bolt_position < LATCH_ENGAGEMENT:
-            return (
-                f"latch forced open: the door opened to {math.degrees(door.door_angle):.1f} deg "
-                f"with the bolt still out ({1e3 * door.bolt_position:.1f} mm retracted)"
-            )
-        self._bolt_in_pocket = door.latched
-        return None
-
-    def _reach(self, stage: int, t: float) -> None:
-        self._stage = stage
-        self._times[stage - 1] = t
-
-    def _make_status(self, t: float, unsafe_reason: str | None, truncated: bool) -> MonitorStatus:
-        success = self._stage == NUM_STAGES
-        unsafe = unsafe_reason is not None
-        return MonitorStatus(
-            stage=self._stage,
-            stage_times=tuple(self._times),
-            success=success,
-            unsafe=unsafe,
-            unsafe_reason=unsafe_reason,
-            terminated=success or unsafe,
-            truncated=truncated,
-            completion_time=self._times[-1],
-            progress=self._stage / NUM_STAGES,
-            sim_time=t,
-            peak_force=self._peak,
-        )
+    def update_snapshot(self, sim_time: float, snapshot: DoorSnapshot) -> MonitorStatus:
+        """:meth:`update` with a :class:`DoorSnapshot` (the task environment's monitor state)."""
+        return self.stages.update(sim_time, snapshot)

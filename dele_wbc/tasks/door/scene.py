@@ -82,6 +82,7 @@ import math
 import mujoco
 import numpy as np
 
+from ..physics import configure_physics
 from .config import BOLT_PROTRUSION, LATCH_ENGAGEMENT, LATCH_GAP, LEVER_RANGE, DoorConfig
 from .latch import (
     BOLT_HALF,
@@ -151,18 +152,6 @@ LEVER_RGBA = (0.75, 0.75, 0.78, 1.0)
 
 # Handle site orientation in the lever frame: columns are the site's x, y, z.
 _HANDLE_SITE_MAT = np.array([[0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
-
-
-def configure_physics(spec: mujoco.MjSpec) -> None:
-    """Set the options the door task assumes (DESIGN section 8).
-
-    2 ms step, implicitfast integration (stable with joint damping), elliptic
-    friction cones and impratio 10 so that grasp contacts do not slip.
-    """
-    spec.option.timestep = 0.002
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    spec.option.impratio = 10.0
 
 
 def add_door(spec: mujoco.MjSpec, config: DoorConfig) -> None:

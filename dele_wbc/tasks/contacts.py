@@ -1,0 +1,100 @@
+"""Contacts between two sets of geoms, read from MuJoCo data, for stage monitors.
+
+:func:`contacts_with` reads ``mjData`` as the last ``mj_forward``/``mj_step``
+left it; pass it precomputed geom id sets in a control loop (a prefix is
+resolved on every call).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Collection
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+__all__ = ["Contact", "contacts_with", "geoms_with_prefix"]
+
+
+@dataclass(frozen=True)
+class Contact:
+    """One active contact between two geoms, oriented ``first`` -> ``second``.
+
+    Attributes:
+        geom1, geom2: geom names (``"<body name>#<geom id>"`` for an unnamed geom);
+            ``geom1`` is from the first set passed to :func:`contacts_with`.
+        geom1_id, geom2_id: geom ids.
+        normal_force: normal force magnitude [N] (``mj_contactForce``, component 0).
+        pos: contact point in world [m].
+        normal: unit contact normal in world, pointing from ``geom1`` into ``geom2``.
+    """
+
+    geom1: str
+    geom2: str
+    geom1_id: int
+    geom2_id: int
+    normal_force: float
+    pos: np.ndarray
+    normal: np.ndarray
+
+
+def geoms_with_prefix(model: mujoco.MjModel, prefix: str) -> frozenset[int]:
+    """Ids of the geoms whose own name or whose body's name starts with ``prefix``.
+
+    The geom name counts too because static geoms may sit in the world body
+    (``fusestatic``) and robot MJCFs often leave geoms unnamed.
+    """
+    return frozenset(
+        g
+        for g in range(model.ngeom)
+        if model.geom(g).name.startswith(prefix)
+        or model.body(model.geom_bodyid[g]).name.startswith(prefix)
+    )
+
+
+def contacts_with(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    first: str | Collection[int],
+    second: str | Collection[int],
+) -> list[Contact]:
+    """Active contacts between a geom of ``first`` and a geom of ``second``.
+
+    Each side is a name prefix (see :func:`geoms_with_prefix`; e.g. ``robot.geom_prefix``
+    for the robot, ``"door_"`` for the door) or a collection of geom ids. In a
+    control loop pass precomputed id sets: a prefix is resolved on every call.
+    Contacts the solver ignores (excluded, or only within the margin) are left out.
+    """
+    a = geoms_with_prefix(model, first) if isinstance(first, str) else frozenset(first)
+    b = geoms_with_prefix(model, second) if isinstance(second, str) else frozenset(second)
+    found: list[Contact] = []
+    wrench = np.zeros(6)
+    for i in range(data.ncon):
+        c = data.contact[i]
+        if c.efc_address < 0 or c.exclude != 0:
+            continue
+        g1, g2 = int(c.geom[0]), int(c.geom[1])
+        sign = 1.0  # MuJoCo's normal (frame row 0) points from geom[0] into geom[1]
+        if g1 in a and g2 in b:
+            pass
+        elif g2 in a and g1 in b:
+            g1, g2, sign = g2, g1, -1.0
+        else:
+            continue
+        mujoco.mj_contactForce(model, data, i, wrench)
+        found.append(
+            Contact(
+                geom1=_geom_name(model, g1),
+                geom2=_geom_name(model, g2),
+                geom1_id=g1,
+                geom2_id=g2,
+                normal_force=abs(float(wrench[0])),
+                pos=np.array(c.pos),
+                normal=sign * np.array(c.frame[:3]),
+            )
+        )
+    return found
+
+
+def _geom_name(model: mujoco.MjModel, g: int) -> str:
+    return model.geom(g).name or f"{model.body(model.geom_bodyid[g]).name}#{g}"

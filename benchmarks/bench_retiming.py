@@ -33,10 +33,10 @@ import numpy as np  # noqa: E402
 import toppra.algorithm  # noqa: E402
 from scipy.interpolate import CubicSpline  # noqa: E402
 
-from dele_wbc import retiming  # noqa: E402
 from dele_wbc.limits import JointLimits  # noqa: E402
 from dele_wbc.plan import Plan  # noqa: E402
 from dele_wbc.retiming import RetimingConfig, retime  # noqa: E402
+from dele_wbc.retiming import toppra_stage as passes  # noqa: E402
 
 N_JOINTS = 23
 HORIZON = 60
@@ -163,24 +163,24 @@ def main() -> None:
 
 def toppra_stage(items, limits: JointLimits) -> None:
     """The TOPP-RA stage: toppra's TOPPRA class against the project's passes, same problems."""
-    constraints = retiming._joint_constraints(
+    constraints = passes.joint_constraints(
         np.ascontiguousarray(limits.velocity).tobytes(), np.ascontiguousarray(limits.acceleration).tobytes()
     )
     times = {"toppra.algorithm.TOPPRA": [], "dele_wbc passes": []}
     worst = 0.0
     for plan, _ in items:
         knots = np.arange(len(plan.q)) / RATE
-        path = retiming._SplinePath(CubicSpline(knots, plan.q, bc_type="natural"))
+        path = passes.SplinePath(CubicSpline(knots, plan.q, bc_type="natural"))
         grid = np.linspace(0.0, knots[-1], 2 * HORIZON + 1)
         x_max = np.ones(len(grid))
         x_max[-1] = 0.0
         t0 = time.perf_counter()
         algo = toppra.algorithm.TOPPRA(
-            [*constraints, retiming._PathVelocityCap(x_max)], path, gridpoints=grid, solver_wrapper="seidel"
+            [*constraints, passes.PathVelocityCap(x_max)], path, gridpoints=grid, solver_wrapper="seidel"
         )
         _, sd_ref, _ = algo.compute_parameterization(0.0, 0.0)
         t1 = time.perf_counter()
-        sd = retiming._toppra_profile(path, grid, x_max, 0.0, constraints, False)
+        sd = passes.toppra_profile(path, grid, x_max, 0.0, constraints, False)
         t2 = time.perf_counter()
         times["toppra.algorithm.TOPPRA"].append(1e3 * (t1 - t0))
         times["dele_wbc passes"].append(1e3 * (t2 - t1))

@@ -8,16 +8,19 @@ import pytest
 
 from dele_wbc.actions import ActionChunk
 from dele_wbc.controller import ControllerConfig, WholeBodyController
-from dele_wbc.controller.gaze import CAMERA, HeadGaze
+from dele_wbc.controller.gaze import HeadGaze
 from dele_wbc.controller.mink_backend import controller_model
+from dele_wbc.robot import load_robot
 from dele_wbc.state import RobotState
+
+HEAD_CAMERA = load_robot().camera("head")
 
 
 def _camera_angle_to(model, data, qidx, q, point) -> float:
     data.qpos[qidx] = q
     mujoco.mj_kinematics(model, data)
     mujoco.mj_camlight(model, data)
-    cam = model.camera(CAMERA).id
+    cam = model.camera(HEAD_CAMERA).id
     axis = -data.cam_xmat[cam].reshape(3, 3)[:, 2]
     u = point - data.cam_xpos[cam]
     return float(np.degrees(np.arccos(np.clip(axis @ u / np.linalg.norm(u), -1, 1))))

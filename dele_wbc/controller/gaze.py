@@ -1,7 +1,7 @@
 """Head gaze: the head joint angles that point the head camera at a point.
 
-The camera's optical axis is ``f(q_head) = -z`` of the ``astribot_head`` camera
-frame. For a point ``p`` the gaze error is the component of the unit direction
+The camera's optical axis is ``f(q_head) = -z`` of the robot's head camera
+frame (``RobotModel.camera("head")``). For a point ``p`` the gaze error is the component of the unit direction
 ``u = (p - c) / |p - c|`` orthogonal to the axis, expressed in the camera's x and
 y axes: ``e = [x_cam . u, y_cam . u]``, zero when the camera looks at ``p``.
 A few Gauss-Newton steps on the two head joints, with a finite-difference
@@ -16,7 +16,7 @@ import numpy as np
 
 from ..robot import RobotModel
 
-CAMERA = "astribot_head"
+CAMERA_ROLE = "head"
 
 
 class HeadGaze:
@@ -29,7 +29,7 @@ class HeadGaze:
         self.head = robot.group_index("head")
         self.lower = robot.limits.lower[self.head]
         self.upper = robot.limits.upper[self.head]
-        self.camera = model.camera(CAMERA).id
+        self.camera = model.camera(robot.camera(CAMERA_ROLE)).id
         self.iterations = iterations
 
     def _error(self, point: np.ndarray) -> np.ndarray:

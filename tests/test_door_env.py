@@ -132,3 +132,15 @@ def test_steps_are_recorded_at_every_executed_action_step():
     held = info3["steps"][0]["observation"]["ee_poses"]
     np.testing.assert_allclose(info3["steps"][5]["target_poses"], held, atol=1e-9)
     env.close()
+
+
+def test_closed_leaf_is_an_obstacle_for_the_body_not_the_hands(env):
+    """The controller keeps chassis, torso and head off the closed leaf (a base that pushed
+    the door shut with 400 N ended trials); the arms stay free to reach the lever."""
+    env.reset(seed=3)
+    obstacles = {o.name: o for o in env.controller.config.obstacles}
+    leaf = obstacles["door_leaf_closed"]
+    assert leaf.groups == ("chassis", "torso", "head")
+    panel = env.model.geom("door_leaf_panel")
+    assert leaf.size == pytest.approx(tuple(panel.size))
+    assert all(o.groups is None for name, o in obstacles.items() if name != "door_leaf_closed")

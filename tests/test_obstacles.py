@@ -88,3 +88,41 @@ def test_the_chassis_stops_at_a_low_wall(robot, backend):
                              for g in chassis))
     assert plan.q[-1, 0] > 0.05  # the base did drive forward
     assert worst > config.collision_margin - 2e-3
+
+
+def test_an_obstacle_with_its_own_groups_pairs_only_with_them(robot):
+    """Per-obstacle groups: a kerb for the chassis only, a wall for the config's groups."""
+    from dele_wbc.controller.collision import collision_pairs
+
+    kerb = Obstacle(name="test_kerb", pos=(0.55, 0.0, 0.1), size=(0.05, 2.0, 0.1), groups=("chassis",))
+    config = ControllerConfig(obstacles=(WALL, kerb))
+    model = controller_model(robot, config.obstacles)
+    pairs = collision_pairs(robot, config, model).pairs
+    with_kerb = {model.geom(a if b == model.geom("test_kerb").id else b).name
+                 for a, b in pairs if model.geom("test_kerb").id in (a, b)}
+    with_wall = {model.geom(a if b == model.geom(WALL.name).id else b).name
+                 for a, b in pairs if model.geom(WALL.name).id in (a, b)}
+    assert with_kerb == set(robot.geom_names(("chassis",)))
+    assert with_wall == set(robot.geom_names(config.obstacle_groups))
+    assert "head" in config.obstacle_groups  # the head turns with the gaze: it is kept off walls too
+    with pytest.raises(ConfigError, match="unknown groups"):
+        ControllerConfig(obstacles=(Obstacle(name="x", pos=(1, 0, 0), size=(0.1, 0.1, 0.1), groups=("legs",)),))
+    with pytest.raises(ConfigError, match="groups must be"):
+        Obstacle(name="x", pos=(1, 0, 0), size=(0.1, 0.1, 0.1), groups="chassis")
+
+
+def test_rest_pose_obstacle_takes_a_moving_geom_where_it_rests():
+    xml = """<mujoco><worldbody>
+      <body name="door" pos="1 0 0"><joint type="hinge" axis="0 0 1" ref="0"/>
+        <geom name="leaf" type="box" pos="0 0.4 1" size="0.02 0.4 1"/></body>
+      <geom name="ball" type="sphere" size="0.1"/>
+    </worldbody></mujoco>"""
+    from dele_wbc.controller.obstacles import rest_pose_obstacle
+
+    model = mujoco.MjModel.from_xml_string(xml)
+    leaf = rest_pose_obstacle(model, "leaf", "leaf_closed", ("chassis", "torso"))
+    assert leaf.name == "leaf_closed" and leaf.groups == ("chassis", "torso")
+    assert leaf.pos == pytest.approx((1.0, 0.4, 1.0)) and leaf.size == pytest.approx((0.02, 0.4, 1.0))
+    assert obstacles_from_model(model, ("leaf",)) == ()  # it moves: not a static obstacle
+    with pytest.raises(ConfigError, match="not a box"):
+        rest_pose_obstacle(model, "ball", "b", ("chassis",))

@@ -189,11 +189,18 @@ class CollisionPairs:
         return bool(keeps_apart(before, after, self.margin - self.tolerance))
 
 
+def _obstacles_by_groups(config: ControllerConfig) -> list[tuple[tuple[str, ...], tuple[str, ...]]]:
+    """The obstacles' names per robot-group set (an obstacle's own groups, else the config's)."""
+    by_groups: dict[tuple[str, ...], list[str]] = {}
+    for o in config.obstacles:
+        by_groups.setdefault(o.groups or tuple(config.obstacle_groups), []).append(o.name)
+    return [(groups, tuple(names)) for groups, names in by_groups.items()]
+
+
 def collision_limit(robot: RobotModel, config: ControllerConfig, model: mujoco.MjModel):
     """mink's collision limit over the self-collision and obstacle pairs, or None."""
     pairs = list(robot.collision_pairs) if config.collision_avoidance else []
-    if config.obstacles:
-        pairs.append((robot.geom_names(config.obstacle_groups), tuple(o.name for o in config.obstacles)))
+    pairs += [(robot.geom_names(groups), names) for groups, names in _obstacles_by_groups(config)]
     if not pairs:
         return None
     return mink.CollisionAvoidanceLimit(
@@ -206,7 +213,8 @@ def collision_limit(robot: RobotModel, config: ControllerConfig, model: mujoco.M
 def collision_pairs(robot: RobotModel, config: ControllerConfig, model: mujoco.MjModel) -> CollisionPairs | None:
     """The pairs of mink's collision limit (its pair rules, gain and relaxation), or None.
 
-    Every robot geom of ``config.obstacle_groups`` is paired with every obstacle,
+    Every robot geom of an obstacle's groups (``config.obstacle_groups`` by default)
+    is paired with that obstacle,
     including the pairs mink's rules drop: the obstacles are static geoms of the
     world body, and the chassis hangs from the world by its planar joints, so
     mink's parent-child rule left the chassis unconstrained against every wall.
@@ -215,13 +223,14 @@ def collision_pairs(robot: RobotModel, config: ControllerConfig, model: mujoco.M
     if limit is None:
         return None
     pairs = [tuple(int(g) for g in pair) for pair in limit.geom_id_pairs]
-    if config.obstacles:
-        known = set(pairs) | {(b, a) for a, b in pairs}
-        for name in robot.geom_names(config.obstacle_groups):
-            for obstacle in config.obstacles:
-                pair = (model.geom(name).id, model.geom(obstacle.name).id)
+    known = set(pairs) | {(b, a) for a, b in pairs}
+    for groups, names in _obstacles_by_groups(config):
+        for name in robot.geom_names(groups):
+            for obstacle in names:
+                pair = (model.geom(name).id, model.geom(obstacle).id)
                 if pair not in known:
                     pairs.append(pair)
+                    known.add(pair)
     return CollisionPairs(
         model, pairs, margin=limit.minimum_distance_from_collisions,
         detection=limit.collision_detection_distance, gain=limit.gain, relaxation=limit.bound_relaxation,

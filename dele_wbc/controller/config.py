@@ -66,7 +66,7 @@ class ControllerConfig:
     collision_margin: float = 0.02
     collision_detection: float = 0.08
     obstacles: tuple = ()
-    obstacle_groups: tuple[str, ...] = ("chassis", "torso", "arm_left", "arm_right")
+    obstacle_groups: tuple[str, ...] = ("chassis", "torso", "head", "arm_left", "arm_right")
     max_iterations: int = 3
     position_tolerance: float = 1e-3
     orientation_tolerance: float = float(np.radians(0.5))
@@ -101,9 +101,14 @@ class ControllerConfig:
 
         if not all(isinstance(o, Obstacle) for o in self.obstacles):
             raise ConfigError("ControllerConfig.obstacles must hold Obstacle records")
-        bad_groups = set(self.obstacle_groups) - {"chassis", "torso", "head", "arm_left", "arm_right"}
+        known_groups = {"chassis", "torso", "head", "arm_left", "arm_right"}
+        bad_groups = set(self.obstacle_groups) - known_groups
         if bad_groups:
             raise ConfigError(f"ControllerConfig.obstacle_groups has unknown groups {sorted(bad_groups)}")
+        for o in self.obstacles:
+            if o.groups is not None and set(o.groups) - known_groups:
+                raise ConfigError(f"ControllerConfig.obstacles: obstacle {o.name!r} has unknown groups "
+                                  f"{sorted(set(o.groups) - known_groups)}")
         unknown = set(self.posture_cost) - {"chassis", "torso", "head", "arm_left", "arm_right"}
         if unknown:
             raise ConfigError(f"ControllerConfig.posture_cost has unknown groups {sorted(unknown)}")

@@ -2,13 +2,17 @@
 
 An ``Obstacle`` is a box fixed in the world frame. The controller adds each one
 to its kinematic model as a static geom and constrains every pair
-(robot geom of ``obstacle_groups``, obstacle) like a self-collision pair:
+(robot geom of the obstacle's ``groups``, or of ``ControllerConfig.obstacle_groups``
+when it names none; obstacle) like a self-collision pair:
 
     d_ij + n_ij^T J_i dq >= d_min.
 
 ``obstacles_from_model`` reads them from a scene's compiled model (static box
 geoms whose names start with given prefixes), so an environment can hand its
-walls to the controller without describing them twice.
+walls to the controller without describing them twice. ``rest_pose_obstacle``
+takes a geom that moves (a door leaf) at the model's reference configuration,
+for the parts of the robot that should never push it there (the chassis against
+a closed door: only the hands open it).
 """
 
 from __future__ import annotations
@@ -30,12 +34,14 @@ class Obstacle:
         pos: (3,) box centre [m].
         size: (3,) half sizes [m].
         quat: (4,) orientation, wxyz.
+        groups: robot groups kept away from it; None: ``ControllerConfig.obstacle_groups``.
     """
 
     name: str
     pos: tuple[float, float, float]
     size: tuple[float, float, float]
     quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+    groups: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -47,6 +53,11 @@ class Obstacle:
             object.__setattr__(self, field, tuple(float(v) for v in value))
         if min(self.size) <= 0:
             raise ConfigError(f"Obstacle {self.name!r}: half sizes must be positive, got {self.size}")
+        if self.groups is not None:
+            if isinstance(self.groups, str) or not all(isinstance(g, str) for g in self.groups) or not self.groups:
+                raise ConfigError(f"Obstacle {self.name!r}: groups must be a non-empty tuple of group names "
+                                  f"or None, got {self.groups!r}")
+            object.__setattr__(self, "groups", tuple(self.groups))
 
 
 def obstacles_from_model(model: mujoco.MjModel, prefixes: tuple[str, ...]) -> tuple[Obstacle, ...]:
@@ -65,6 +76,26 @@ def obstacles_from_model(model: mujoco.MjModel, prefixes: tuple[str, ...]) -> tu
         out.append(Obstacle(name=name, pos=tuple(data.geom_xpos[g]), size=tuple(model.geom_size[g]),
                             quat=tuple(quat)))
     return tuple(out)
+
+
+def rest_pose_obstacle(model: mujoco.MjModel, geom: str, name: str, groups: tuple[str, ...]) -> Obstacle:
+    """The box geom ``geom`` where it is at the reference configuration ``qpos0``, as an obstacle.
+
+    For a part that moves (a door leaf, a drawer front) but that some of the robot
+    should treat as a wall where it rests: ``groups`` are those robot groups.
+
+    Raises:
+        ConfigError: ``geom`` is absent or not a box.
+    """
+    g = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, geom)
+    if g < 0 or model.geom_type[g] != mujoco.mjtGeom.mjGEOM_BOX:
+        raise ConfigError(f"rest_pose_obstacle: {geom!r} is not a box geom of the model")
+    data = mujoco.MjData(model)  # qpos = qpos0
+    mujoco.mj_kinematics(model, data)
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, data.geom_xmat[g])
+    return Obstacle(name=name, pos=tuple(data.geom_xpos[g]), size=tuple(model.geom_size[g]),
+                    quat=tuple(quat), groups=tuple(groups))
 
 
 def add_obstacles(spec: mujoco.MjSpec, obstacles: tuple[Obstacle, ...]) -> None:

@@ -6,7 +6,8 @@ waypoint), TOPP-RA retiming (joined to the previous chunk with continuous
 velocity), then ``n_exec`` action steps of the trajectory at the physics rate
 in MuJoCo, while the ``DoorMonitor`` watches the stages every
 ``monitor_period`` seconds. The wall and the door frame are handed to the
-controller as static obstacles, so no chunk can drive the robot into them.
+controller as static obstacles, so no chunk can drive the robot into them, and
+so is the closed leaf for the chassis, torso and head (only the hands open it).
 
 Observation (what a learned policy sees): ``images`` (head, left and right wrist
 cameras, uint8 H x W x 3, EGL rendering, shadows off), ``q`` and ``qd`` (the
@@ -44,7 +45,7 @@ import numpy as np
 from ...actions import ActionChunk, ActionSpec
 from ...controller import ControllerConfig, WholeBodyController
 from ...controller.config import BACKENDS
-from ...controller.obstacles import obstacles_from_model
+from ...controller.obstacles import obstacles_from_model, rest_pose_obstacle
 from ...errors import ActionError, ConfigError, DeleWbcError
 from ...execution import MujocoRobot, execute
 from ...retiming import retime
@@ -58,7 +59,10 @@ INSTRUCTION = "open the door"
 CAMERAS = {"head": "astribot_head", "left_wrist": "astribot_arm_left_effector",
            "right_wrist": "astribot_arm_right_effector"}
 OVERVIEW_CAMERA = "door_overview"
-OBSTACLE_PREFIXES = ("door_frame", "door_wall")  # static; the moving leaf is the task, not an obstacle
+OBSTACLE_PREFIXES = ("door_frame", "door_wall")  # static, for the whole robot
+CLOSED_LEAF = ("door_leaf_panel", "door_leaf_closed", ("chassis", "torso", "head"))
+"""The leaf where it is closed, as an obstacle for the body (geom, obstacle name, groups): the
+hands open the door; the base, torso and head never push on it (nor into the doorway)."""
 
 
 def _look_at(eye, target) -> tuple[np.ndarray, np.ndarray]:
@@ -172,7 +176,8 @@ class DoorEnv(gym.Env):
         self.data = mujoco.MjData(self.model)
         self.sim = MujocoRobot(self.robot, self.model, self.data)
         # the wall and the door frame (this seed's) become the controller's obstacles
-        obstacles = self.controller_config.obstacles + obstacles_from_model(self.model, OBSTACLE_PREFIXES)
+        obstacles = (self.controller_config.obstacles + obstacles_from_model(self.model, OBSTACLE_PREFIXES)
+                     + (rest_pose_obstacle(self.model, *CLOSED_LEAF),))
         if self.controller is None or obstacles != self.controller.config.obstacles:
             config = replace(self.controller_config, obstacles=obstacles)
             self.controller = WholeBodyController(self.robot, backend=self.backend, config=config)

@@ -1,0 +1,129 @@
+"""The Pepsi task's stages, unsafe rules and budget, as a generic :class:`StageMonitor`.
+
+The paper's five ordered stages for Pepsi retrieval, each a predicate over one
+:class:`~.state.PepsiState` (physics only; the commanded gripper bits play no part):
+
+1. **handle interaction**: the pull bar held between both pads of either
+   gripper (the door's grasp rule, :mod:`dele_wbc.tasks.grasp`) for ``handle_hold_s``;
+2. **door open**: the door open beyond ``open_angle``;
+3. **can extracted**: the target can wholly outside the cabinet's interior,
+   held between the right gripper's pads and touching nothing but the right hand;
+4. **left-hand handoff**: the target can held between the left gripper's pads,
+   the right gripper open and off the can, for ``handoff_hold_s``;
+5. **door closed** (full success): the seal engaged with the left gripper
+   still holding the can, for ``closed_hold_s`` (the paper's "the left gripper
+   retains the target can while the refrigerator is closed").
+
+Stages count in order only (:class:`~dele_wbc.tasks.stages.StageMonitor`): a
+can already in the left hand before the door was ever opened credits nothing.
+
+Unsafe (the trial ends as a failure): a can on the floor or below ``drop_height``
+(a can that falls is a failure path, never reset), or a robot-fridge contact
+whose force, summed over a geom pair's points, exceeds ``max_contact_force``.
+The trial is truncated after ``budget_s`` of simulated time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any
+
+from ...errors import ConfigError
+from ..stages import Stage, StageMonitor
+from .state import PepsiState
+
+__all__ = ["STAGE_NAMES", "PepsiMonitorConfig", "pepsi_monitor", "pepsi_stages", "pepsi_unsafe"]
+
+STAGE_NAMES = ("handle interaction", "door open", "can extracted", "left-hand handoff", "door closed")
+"""Names of the Pepsi task's ordered stages 1..5 (the paper's table)."""
+
+
+@dataclass(frozen=True)
+class PepsiMonitorConfig:
+    """Thresholds of the Pepsi stages and unsafe rules.
+
+    Attributes:
+        open_angle: door angle beyond which the door is open [rad] (0.2-1.9;
+            default 60 degrees: the arm then reaches past the door's edge into
+            the cabinet).
+        handle_hold_s: how long the bar must be held for stage 1 [s] (>= 0).
+        handoff_hold_s: how long the left-hand-only grasp must hold for stage 4 [s].
+        closed_hold_s: how long the closed, can-in-left-hand state must hold for stage 5 [s].
+        drop_height: a can whose centre falls below this height has fallen [m].
+        max_contact_force: largest robot-fridge pair force before the trial is unsafe [N].
+        budget_s: simulated time budget [s].
+    """
+
+    open_angle: float = math.radians(60.0)
+    handle_hold_s: float = 0.2
+    handoff_hold_s: float = 0.3
+    closed_hold_s: float = 1.0
+    drop_height: float = 0.5
+    max_contact_force: float = 400.0
+    budget_s: float = 180.0
+
+    def __post_init__(self) -> None:
+        limits = {
+            "open_angle": (0.2, 1.9),
+            "handle_hold_s": (0.0, 10.0),
+            "handoff_hold_s": (0.0, 10.0),
+            "closed_hold_s": (0.0, 10.0),
+            "drop_height": (0.0, 0.9),
+            "max_contact_force": (50.0, 5000.0),
+            "budget_s": (1.0, 3600.0),
+        }
+        for f in fields(self):
+            value = getattr(self, f.name)
+            lo, hi = limits[f.name]
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
+                raise ConfigError(f"PepsiMonitorConfig.{f.name} = {value!r} is outside its range [{lo}, {hi}]")
+            object.__setattr__(self, f.name, float(value))
+
+    @classmethod
+    def with_overrides(cls, overrides: dict[str, Any] | None) -> PepsiMonitorConfig:
+        """The default config with ``overrides`` (a mapping of field names).
+
+        Raises:
+            ConfigError: an unknown field.
+        """
+        overrides = dict(overrides or {})
+        known = {f.name for f in fields(cls)}
+        for name in overrides:
+            if name not in known:
+                raise ConfigError(f"unknown PepsiMonitorConfig field {name!r}; known fields: {sorted(known)}")
+        return cls(**overrides)
+
+
+def pepsi_stages(config: PepsiMonitorConfig) -> tuple[Stage[PepsiState], ...]:
+    """The five ordered stages (see the module docstring)."""
+    return (
+        Stage(STAGE_NAMES[0], lambda s: s.handle_held[0] or s.handle_held[1], config.handle_hold_s),
+        Stage(STAGE_NAMES[1], lambda s: s.door_angle > config.open_angle),
+        Stage(STAGE_NAMES[2], lambda s: s.can_outside and s.can_held[1] and not s.can_other_contact),
+        Stage(
+            STAGE_NAMES[3], lambda s: s.can_held[0] and s.gripper_open(1) and not s.can_touch[1], config.handoff_hold_s
+        ),
+        Stage(STAGE_NAMES[4], lambda s: s.seal_engaged and s.can_held[0], config.closed_hold_s),
+    )
+
+
+def pepsi_unsafe(config: PepsiMonitorConfig):
+    """The unsafe rule: ``state -> reason | None`` (see the module docstring)."""
+
+    def unsafe(s: PepsiState) -> str | None:
+        if s.can_on_floor or float(s.can_positions[:, 2].min()) < config.drop_height:
+            return "a can fell"
+        if s.fridge_force > config.max_contact_force:
+            return f"robot-fridge contact force {s.fridge_force:.0f} N > {config.max_contact_force:.0f} N"
+        return None
+
+    return unsafe
+
+
+def pepsi_monitor(config: PepsiMonitorConfig | None = None) -> StageMonitor[PepsiState]:
+    """A :class:`StageMonitor` over :class:`PepsiState` with the Pepsi stages and rules."""
+    config = config or PepsiMonitorConfig()
+    return StageMonitor(
+        pepsi_stages(config), config.budget_s, unsafe=pepsi_unsafe(config), force=lambda s: s.fridge_force
+    )

@@ -1,4 +1,5 @@
-"""Tests of dele.collect: a collected two-episode door dataset loads back; labels, padding, flags, seeds.
+"""Tests of dele.collect.collection: a collected two-episode door dataset loads back; labels, padding, flags,
+seeds.
 
 The episodes are short (two chunks of the expert, 32 px views): the trials end at
 ``max_chunks`` and count as failed, which is what a failed episode looks like.
@@ -10,7 +11,7 @@ import json
 
 import numpy as np
 import pytest
-from dele.collect import EVAL_SEEDS, CollectError, EpisodeRecorder, collect, door_features, main
+from dele.collect import EVAL_SEEDS, CollectError, collect, door_features
 from dele.labels import base_poses, label_targets
 from dele.lerobot_v3 import LeRobotV3Dataset
 
@@ -121,17 +122,6 @@ def test_refuses_evaluation_seeds_and_a_used_folder(tmp_path, collected):
         collect("door", 1, collected[2].root, progress=False)
     with pytest.raises(CollectError, match="unknown task"):
         collect("window", 1, tmp_path / "y", progress=False)
-    assert main(["--episodes", "2", "--out", str(tmp_path / "z"), "--seed", "18"]) == 2
-
-
-def test_recorder_needs_a_directory_and_recorded_steps():
-    recorder = EpisodeRecorder()
-
-    class Trial:
-        directory = None
-
-    with pytest.raises(CollectError, match="record_dir"):
-        recorder.start(Trial(), {}, {})
 
 
 def test_an_interrupted_collection_keeps_the_merged_episodes(tmp_path):

@@ -1,0 +1,44 @@
+"""Demonstrations: ``python -m dele.collect --task door --episodes N --out DIR``.
+
+The command line of :func:`~dele.collect.collection.collect` (see the package
+docstring, :mod:`dele.collect`); exit status 2 on a ``DatasetError`` (evaluation
+seeds, a used folder, an unknown task), with the reason on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ..errors import DatasetError
+from .collection import collect
+from .config import DEFAULT_START_SEED, HORIZON, TASKS
+
+__all__ = ["main"]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m dele.collect", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--task", default="door", choices=sorted(TASKS))
+    parser.add_argument("--episodes", type=int, required=True, help="number of demonstrations (trials)")
+    parser.add_argument("--out", type=Path, required=True, help="the dataset folder (new or empty)")
+    parser.add_argument("--workers", type=int, default=1, help="local worker processes (default 1: this one)")
+    parser.add_argument("--seed", type=int, default=DEFAULT_START_SEED,
+                        help=f"seed of trial 0; trial i uses seed + i (default {DEFAULT_START_SEED})")
+    parser.add_argument("--image-size", type=int, default=96, help="side of the square views [px] (default 96)")
+    parser.add_argument("--n-exec", type=int, default=None, help="action steps per chunk (default: the task's)")
+    parser.add_argument("--max-chunks", type=int, default=None, help="end each trial after this many chunks")
+    parser.add_argument("--backend", default="mink", choices=("mink", "placo"))
+    parser.add_argument("--horizon", type=int, default=HORIZON, help=f"H of the label chunks (default {HORIZON})")
+    parser.add_argument("--allow-eval-seeds", action="store_true", help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    try:
+        result = collect(args.task, args.episodes, args.out, workers=args.workers, start_seed=args.seed,
+                         image_size=args.image_size, n_exec=args.n_exec, max_chunks=args.max_chunks,
+                         backend=args.backend, horizon=args.horizon, allow_eval_seeds=args.allow_eval_seeds)
+    except DatasetError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(result.summary())
+    return 0

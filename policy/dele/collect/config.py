@@ -1,0 +1,43 @@
+"""What a collection is set to: rates, seeds, views, the collectable tasks; and its error.
+
+The seeds are the one rule with teeth: the evaluation's seeds (``EVAL_SEEDS``)
+are never collected on (:func:`check_seeds`), so no demonstration shares an
+initial state with a scored trial.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..errors import DatasetError
+
+__all__ = ["CAMERAS", "DEFAULT_START_SEED", "EVAL_SEEDS", "FPS", "HORIZON", "TASKS", "CollectError", "check_seeds"]
+
+FPS = 30
+"""Frames per second: the action rate (``ControllerConfig.action_rate``)."""
+HORIZON = 60
+"""H, steps per label chunk (the design's chunk)."""
+DEFAULT_START_SEED = 10000
+"""Collection seeds start here, clear of the evaluation's."""
+EVAL_SEEDS = frozenset([*range(0, 20), *range(100, 120), *range(1000, 1020)])
+"""Seeds the evaluation uses (DESIGN section 10 and issue 10): never collected on."""
+CAMERAS = ("head", "left_wrist", "right_wrist")
+"""The policy's views, in the model's view order (``DeleConfig.views``)."""
+
+TASKS: dict[str, dict[str, Any]] = {
+    "door": {"expert": "dele_wbc.experts:DoorExpert", "n_exec": 15, "robot_type": "astribot_s1"},
+}
+"""Collectable tasks: the expert that demonstrates each, its re-planning period, the robot."""
+
+
+class CollectError(DatasetError):
+    """Collection cannot run as asked (seeds, output folder, environment)."""
+
+
+def check_seeds(start_seed: int, episodes: int, allow_eval_seeds: bool) -> None:
+    """Refuse seeds ``start_seed .. start_seed + episodes - 1`` that include the evaluation's, unless allowed."""
+    clash = sorted(EVAL_SEEDS & set(range(start_seed, start_seed + episodes)))
+    if clash and not allow_eval_seeds:
+        raise CollectError(f"seeds {start_seed} .. {start_seed + episodes - 1} include the evaluation's seeds "
+                           f"{clash[:5]}{' ...' if len(clash) > 5 else ''}; collect elsewhere (default start "
+                           f"{DEFAULT_START_SEED})")

@@ -1,0 +1,105 @@
+"""``EpisodeRecorder``: the trial observer that records each trial as one episode on disk.
+
+Each trial's recorder (a ``dele_wbc.eval.TrialObserver``, built in the worker
+that runs the trial) computes the trial's frames and labels where the trial ran
+(:func:`~dele.collect.frames.episode_arrays`) and writes them, with the trial's
+outcome, to the trial's own directory (``EPISODE_FILE``, ``EPISODE_META``);
+:func:`read_episode` reads them back in the collecting process.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dele_wbc.actions import ActionChunk, ActionSpec
+
+from .config import HORIZON, CollectError
+from .frames import episode_arrays
+
+__all__ = ["EPISODE_FILE", "EPISODE_META", "EpisodeRecorder", "read_episode"]
+
+EPISODE_FILE = "episode.npz"
+"""A recorded trial's arrays in its temporary directory."""
+EPISODE_META = "episode.json"
+
+
+class EpisodeRecorder:
+    """A ``dele_wbc.eval.TrialObserver`` that records each trial as one episode.
+
+    Built in each worker (``Factory("dele.collect:EpisodeRecorder", {...})``).
+    It collects ``info["steps"]`` after every chunk and, when the trial ends,
+    writes the episode's arrays (``episode_arrays``, labels included) and the
+    trial's outcome to ``EPISODE_FILE`` / ``EPISODE_META`` in the trial's
+    directory. ``finish`` returns ``{"directory", "length"}`` (length 0 when
+    the trial recorded nothing). The expert's own chunks and their first
+    frames are kept too (``expert_chunks``, ``chunk_starts``): a check of
+    the labels, not part of the dataset.
+
+    Args:
+        horizon: H of the labels.
+        delta_mode: the labels' ``ActionSpec.delta_mode``.
+    """
+
+    def __init__(self, horizon: int = HORIZON, delta_mode: str = "incremental") -> None:
+        self.horizon = int(horizon)
+        self.spec = ActionSpec(delta_mode=delta_mode)
+        self._trial = None
+        self._steps: list[dict] = []
+        self._chunks: list[np.ndarray] = []
+        self._starts: list[int] = []
+        self._instruction = ""
+
+    def start(self, trial, obs: dict, info: dict) -> None:
+        if trial.directory is None:
+            raise CollectError("EpisodeRecorder needs the rollout's record_dir (each trial writes its episode there)")
+        self._trial, self._steps, self._chunks, self._starts = trial, [], [], []
+        self._instruction = str(obs.get("instruction", ""))
+
+    def chunk(self, chunk: Any, obs: dict, reward: float, info: dict) -> None:
+        steps = info.get("steps")
+        if steps is None:
+            raise CollectError("the environment does not record its steps: build it with record_steps=True")
+        a = chunk.to_array() if isinstance(chunk, ActionChunk) else np.asarray(chunk, dtype=float)
+        self._starts.append(len(self._steps))
+        self._chunks.append(a)
+        self._steps.extend(steps)
+
+    def finish(self, record) -> dict[str, Any]:
+        directory = Path(self._trial.directory)
+        meta = {"seed": int(record.seed), "episode_ix": int(record.episode_ix), "success": bool(record.success),
+                "end": str(record.end), "highest_stage": int(record.highest_stage),
+                "completion_time": float("nan") if record.completion_time is None else float(record.completion_time),
+                "sim_time": float(record.sim_time), "unsafe": bool(record.unsafe), "error": record.error,
+                "n_chunks": int(record.n_chunks), "wall_s": float(record.wall_s), "instruction": self._instruction,
+                "length": len(self._steps), "label_violations": 0}
+        if self._steps:
+            arrays = episode_arrays(self._steps, self.horizon, self.spec)
+            meta["label_violations"] = int(arrays["label_violations"].sum())
+            arrays["expert_chunks"] = np.stack(self._chunks) if len({c.shape for c in self._chunks}) == 1 \
+                else np.zeros((0, self.horizon, 14))
+            arrays["chunk_starts"] = np.asarray(self._starts, dtype=np.int64)
+            np.savez(directory / EPISODE_FILE, **arrays)
+        (directory / EPISODE_META).write_text(json.dumps(meta))
+        self._steps, self._chunks = [], []
+        return {"directory": str(directory), "length": meta["length"]}
+
+
+def read_episode(directory: str | Path) -> tuple[dict[str, Any], dict[str, np.ndarray] | None]:
+    """What an ``EpisodeRecorder`` wrote: ``(meta, arrays)`` (arrays None for an empty trial).
+
+    Raises:
+        CollectError: the files are missing or unreadable.
+    """
+    directory = Path(directory)
+    try:
+        meta = json.loads((directory / EPISODE_META).read_text())
+        if meta["length"] == 0:
+            return meta, None
+        with np.load(directory / EPISODE_FILE) as data:
+            return meta, {k: data[k] for k in data.files}
+    except (OSError, ValueError, KeyError) as exc:
+        raise CollectError(f"{directory}: the recorded episode is unreadable ({type(exc).__name__}: {exc})") from exc

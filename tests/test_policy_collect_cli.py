@@ -1,0 +1,32 @@
+"""Tests of dele.collect.cli: the command line, its help and its exit status on a refused collection."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+from dele.collect import main
+
+
+def test_refused_seeds_exit_with_status_2_and_the_reason(tmp_path, capsys):
+    assert main(["--episodes", "2", "--out", str(tmp_path / "z"), "--seed", "18"]) == 2
+    assert "include the evaluation's seeds [18, 19]" in capsys.readouterr().err
+    assert not (tmp_path / "z").exists()
+
+
+def test_help_names_the_module_command(capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["--help"])
+    assert stop.value.code == 0
+    out = capsys.readouterr().out
+    assert out.startswith("usage: python -m dele.collect")
+    assert "Demonstrations: ``python -m dele.collect --task door --episodes N --out DIR``." in out
+    assert "--allow-eval-seeds" not in out  # never offered
+
+
+def test_python_dash_m_runs_the_command_line():
+    done = subprocess.run([sys.executable, "-m", "dele.collect", "--help"], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "--episodes EPISODES" in done.stdout and "--image-size IMAGE_SIZE" in done.stdout

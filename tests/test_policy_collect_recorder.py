@@ -1,0 +1,53 @@
+"""Tests of dele.collect.recorder: the observer's preconditions, and an episode written and read back."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from collect_helpers import HORIZON, N_STEPS, steps
+from dele.collect import EpisodeRecorder
+from dele.collect.config import CollectError
+from dele.collect.recorder import EPISODE_FILE, EPISODE_META, read_episode
+
+RECORD = dict(seed=10003, episode_ix=3, success=False, end="max_chunks", highest_stage=1, completion_time=None,
+              sim_time=0.2, unsafe=False, error=None, n_chunks=2, wall_s=1.5)
+
+
+def test_recorder_needs_a_directory_and_recorded_steps(tmp_path):
+    recorder = EpisodeRecorder()
+
+    class Trial:
+        directory = None
+
+    with pytest.raises(CollectError, match="record_dir"):
+        recorder.start(Trial(), {}, {})
+    recorder.start(SimpleNamespace(directory=str(tmp_path)), {"instruction": "open the door"}, {})
+    with pytest.raises(CollectError, match="record_steps=True"):
+        recorder.chunk(np.zeros((HORIZON, 14)), {}, 0.0, {})
+
+
+def test_an_episode_is_written_and_read_back(tmp_path):
+    recorder = EpisodeRecorder(horizon=HORIZON)
+    recorder.start(SimpleNamespace(directory=str(tmp_path)), {"instruction": "open the door"}, {})
+    records = steps()
+    recorder.chunk(np.zeros((HORIZON, 14)), {}, 0.0, {"steps": records[:3]})
+    recorder.chunk(np.ones((HORIZON, 14)), {}, 0.0, {"steps": records[3:]})
+    assert recorder.finish(SimpleNamespace(**RECORD)) == {"directory": str(tmp_path), "length": N_STEPS}
+    meta, arrays = read_episode(tmp_path)
+    assert meta["seed"] == 10003 and meta["instruction"] == "open the door" and np.isnan(meta["completion_time"])
+    np.testing.assert_array_equal(arrays["chunk_starts"], [0, 3])
+    np.testing.assert_array_equal(arrays["expert_chunks"][1], np.ones((HORIZON, 14)))
+    assert arrays["action"].shape == (N_STEPS, HORIZON, 14)
+
+
+def test_an_empty_trial_writes_its_outcome_only(tmp_path):
+    recorder = EpisodeRecorder()
+    recorder.start(SimpleNamespace(directory=str(tmp_path)), {}, {})
+    assert recorder.finish(SimpleNamespace(**RECORD))["length"] == 0
+    assert (tmp_path / EPISODE_META).is_file() and not (tmp_path / EPISODE_FILE).exists()
+    meta, arrays = read_episode(tmp_path)
+    assert meta["length"] == 0 and arrays is None
+    with pytest.raises(CollectError, match="unreadable"):
+        read_episode(tmp_path / "missing")

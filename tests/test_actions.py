@@ -295,6 +295,22 @@ def test_non_finite_reported_even_in_clip_mode():
         ActionChunk.from_array(a, ActionSpec(on_violation="clip"))
 
 
+@pytest.mark.parametrize("on_violation", ["reject", "clip"])
+@pytest.mark.parametrize("mode", list(DeltaMode))
+@pytest.mark.parametrize("value", [np.nan, np.inf, -np.inf])
+@pytest.mark.parametrize("column", range(14))
+def test_every_non_finite_component_raises_in_every_mode(column, value, mode, on_violation):
+    """A non-finite value in any of the 14 components (rotations and gripper bits included)
+    raises, also where clipping would otherwise repair an out-of-range value."""
+    a = raw(3)
+    a[2, column] = value
+    spec = ActionSpec(on_violation=on_violation, delta_mode=mode, strict_gripper=column % 7 != 6)
+    with pytest.raises(ActionError) as exc:
+        ActionChunk.from_array(a, spec)
+    arm, comp = ("left", "right")[column // 7], COMPONENTS[column % 7]
+    assert_message(exc, "step 2", f"{arm} arm", comp)
+
+
 def test_translation_out_of_bounds():
     a = raw(4)
     a[1, col("left", "dz")] = 0.06

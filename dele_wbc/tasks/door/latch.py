@@ -18,6 +18,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from ..articulated.hinge import CloserParams
+from ..articulated.hinge import add_closer as hinge_closer
 from .config import BOLT_PROTRUSION, DoorConfig
 
 __all__ = ["BOLT_HALF", "LATCH_COLLISION_BIT", "add_closer", "add_latch", "bolt_wedge_vertices"]
@@ -112,18 +114,7 @@ def add_latch(spec: mujoco.MjSpec, leaf: mujoco.MjsBody, config: DoorConfig, pos
 def add_closer(spec: mujoco.MjSpec, config: DoorConfig) -> None:
     """Add ``door_closer`` on ``door_hinge``: force ``-(closer_torque + closer_rate * angle)``,
     independent of ctrl; force-limited like every actuator (a closer only closes)."""
-    closer = spec.add_actuator(
-        name="door_closer",
-        trntype=mujoco.mjtTrn.mjTRN_JOINT,
-        target="door_hinge",
-        gaintype=mujoco.mjtGain.mjGAIN_FIXED,
-        biastype=mujoco.mjtBias.mjBIAS_AFFINE,
-    )
-    closer.gainprm[0] = 0.0
-    closer.biasprm[:3] = [-config.closer_torque, -config.closer_rate, 0.0]
-    # force-limited like every actuator: a closer only closes, at most its closed moment
-    closer.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
-    closer.forcerange = [-config.closer_torque, 0.0]
+    hinge_closer(spec, "door_hinge", "door_closer", CloserParams(config.closer_torque, config.closer_rate))
 
 
 def bolt_wedge_vertices() -> np.ndarray:

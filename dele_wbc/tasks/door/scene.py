@@ -82,6 +82,7 @@ import math
 import mujoco
 import numpy as np
 
+from ..articulated.hinge import HingeParams, add_hinge
 from ..physics import configure_physics
 from .config import BOLT_PROTRUSION, LATCH_ENGAGEMENT, LATCH_GAP, LEVER_RANGE, DoorConfig
 from .latch import (
@@ -202,16 +203,14 @@ def add_door(spec: mujoco.MjSpec, config: DoorConfig) -> None:
 
     # Leaf: body frame on the hinge axis (far face, hinge edge), axes as world.
     leaf = spec.worldbody.add_body(name="door_leaf", pos=[config.wall_x + t, hinge_y, 0.0])
-    leaf.add_joint(
-        name="door_hinge",
-        type=mujoco.mjtJoint.mjJNT_HINGE,
-        axis=[0.0, 0.0, 1.0],
-        limited=mujoco.mjtLimited.mjLIMITED_TRUE,
-        range=[angle(HINGE_RANGE[0]), angle(HINGE_RANGE[1])],
-        damping=[config.hinge_damping, 0.0, 0.0],
+    hinge = HingeParams(
+        axis=(0.0, 0.0, 1.0),
+        range=HINGE_RANGE,
+        damping=config.hinge_damping,
         frictionloss=config.hinge_frictionloss,
         armature=HINGE_ARMATURE,
     )
+    add_hinge(leaf, "door_hinge", hinge, degree=spec.compiler.degree)
     leaf.add_geom(
         name="door_leaf_panel",
         type=mujoco.mjtGeom.mjGEOM_BOX,

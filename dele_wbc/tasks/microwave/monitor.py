@@ -1,0 +1,111 @@
+"""The microwave popcorn task's five ordered stages, on the generic :class:`StageMonitor`.
+
+The paper's stages for "put the popcorn in the microwave and start it", each a
+predicate over :class:`~.state.MicrowaveState`:
+
+1. **door open**: the door beyond ``open_angle`` (60 degrees: from there the
+   leaf no longer stands in front of the cavity's opening along the package's path);
+2. **package pickup**: the package held between both pads of one gripper
+   (:mod:`~dele_wbc.tasks.grasp`) and lifted (its lowest corner 1 cm above the
+   counter, not touching it), for ``pickup_hold_s``;
+3. **insertion**: the package wholly inside the cavity and released (no robot
+   geom touching it), for ``insert_hold_s`` (it rests there);
+4. **door closed**: the catch engaged;
+5. **heating started** (full success): the appliance's heating state on, with
+   the package inside the cavity.
+
+Order, holds and the budget are :class:`~dele_wbc.tasks.stages.StageMonitor`'s
+rules: a stage counts only after all earlier ones, a later state does not
+credit a skipped stage, a hold's clock starts no earlier than its predecessor.
+
+Unsafe (a failure that ends the trial): a robot geom pressing on any part of
+the scene (counter, cabinet, door, button, package) with more than
+``max_contact_force`` summed over the geom pair (400 N, the door task's figure:
+what the shoulder can push at full reach); a robot geom that is not a hand
+striking the counter, the cabinet or the panel with more than ``strike_force``
+(50 N, the door's figure).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+
+from ...errors import ConfigError
+from ..stages import Stage, StageMonitor
+from .state import MicrowaveState
+
+__all__ = ["STAGE_NAMES", "MicrowaveMonitorConfig", "microwave_monitor", "microwave_stages"]
+
+STAGE_NAMES = ("door open", "package pickup", "insertion", "door closed", "heating started")
+
+
+@dataclass(frozen=True)
+class MicrowaveMonitorConfig:
+    """Thresholds of the microwave monitor (radians, seconds, newtons); reasons in the module docstring.
+
+    Raises:
+        ConfigError: a threshold that is not a finite number >= 0 (``budget_s`` > 0).
+    """
+
+    open_angle: float = math.radians(60.0)
+    pickup_hold_s: float = 0.2
+    insert_hold_s: float = 0.3
+    budget_s: float = 180.0
+    max_contact_force: float = 400.0
+    strike_force: float = 50.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+                raise ConfigError(f"MicrowaveMonitorConfig.{f.name} = {value!r} must be a finite number >= 0")
+            object.__setattr__(self, f.name, float(value))
+        if self.budget_s <= 0.0:
+            raise ConfigError(f"MicrowaveMonitorConfig.budget_s = {self.budget_s} must be > 0")
+        if not 0.0 < self.open_angle < math.radians(115.0):
+            raise ConfigError(
+                f"MicrowaveMonitorConfig.open_angle = {self.open_angle} must lie in (0, 115 deg) (the hinge's range)"
+            )
+
+
+def microwave_stages(config: MicrowaveMonitorConfig) -> tuple[Stage, ...]:
+    """The five stages as data."""
+    return (
+        Stage(STAGE_NAMES[0], lambda s: s.door_angle > config.open_angle),
+        Stage(STAGE_NAMES[1], lambda s: any(s.package_held) and s.package_lifted, config.pickup_hold_s),
+        Stage(STAGE_NAMES[2], lambda s: s.package_inside and not s.package_touched, config.insert_hold_s),
+        Stage(STAGE_NAMES[3], lambda s: s.catch_engaged),
+        Stage(STAGE_NAMES[4], lambda s: s.heating and s.package_inside),
+    )
+
+
+def unsafe_reason(state: MicrowaveState, config: MicrowaveMonitorConfig) -> str | None:
+    """Why ``state`` is unsafe (module docstring), or None."""
+    if state.robot_force > config.max_contact_force:
+        return (
+            f"excessive contact force: {state.robot_force:.0f} N between the robot and the scene "
+            f"(max_contact_force {config.max_contact_force:.0f} N)"
+        )
+    if state.strike is not None and state.strike[2] > config.strike_force:
+        a, b, force = state.strike
+        return f"robot struck the scene: {a} hit {b} with {force:.0f} N (strike_force {config.strike_force:.0f} N)"
+    return None
+
+
+def microwave_monitor(overrides: Mapping[str, float] | None = None) -> StageMonitor:
+    """A :class:`StageMonitor` over the five stages; ``overrides`` replace
+    :class:`MicrowaveMonitorConfig` fields (unknown names raise ConfigError)."""
+    overrides = dict(overrides or {})
+    known = {f.name for f in fields(MicrowaveMonitorConfig)}
+    unknown = set(overrides) - known
+    if unknown:
+        raise ConfigError(f"unknown MicrowaveMonitorConfig fields {sorted(unknown)}; known: {sorted(known)}")
+    config = MicrowaveMonitorConfig(**overrides)
+    return StageMonitor(
+        microwave_stages(config),
+        budget_s=config.budget_s,
+        unsafe=lambda s: unsafe_reason(s, config),
+        force=lambda s: s.robot_force,
+    )

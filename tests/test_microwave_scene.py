@@ -1,0 +1,84 @@
+"""The microwave scene: it compiles, the package rests on the counter, the door stays put, the catch holds."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from dele_wbc.tasks.microwave.config import MicrowaveConfig
+from dele_wbc.tasks.microwave.scene import (
+    CAVITY,
+    DOOR_WIDTH,
+    OBSTACLE_PREFIXES,
+    PACKAGE_HALF,
+    TURNTABLE_SPEED,
+    TURNTABLE_TOP,
+    microwave_scene_spec,
+)
+
+
+def _scene(**overrides):
+    config = MicrowaveConfig(**overrides)
+    model = microwave_scene_spec(config).compile()
+    return config, model, mujoco.MjData(model)
+
+
+def test_every_element_is_prefixed_and_obstacles_are_static():
+    _, model, _ = _scene()
+    for g in range(model.ngeom):
+        name = model.geom(g).name
+        assert name == "floor" or name.startswith("microwave_"), name
+        if name.startswith(OBSTACLE_PREFIXES):
+            assert model.body_weldid[model.geom_bodyid[g]] == 0, name
+
+
+def test_package_rests_stably_on_the_counter_for_5_s():
+    config, model, data = _scene(package_yaw=0.2)
+    body = model.body("microwave_package").id
+    mujoco.mj_forward(model, data)
+    start = data.xpos[body].copy()
+    for _ in range(2500):  # 5 s
+        mujoco.mj_step(model, data)
+    moved = np.linalg.norm(data.xpos[body] - start)
+    tilt = math.degrees(math.acos(np.clip(data.xmat[body].reshape(3, 3)[2, 2], -1.0, 1.0)))
+    assert moved < 0.001  # it settles less than 1 mm
+    assert tilt < 0.2
+    assert data.xpos[body][2] == pytest.approx(config.counter_height + PACKAGE_HALF[2], abs=5e-4)
+    assert np.linalg.norm(data.qvel[:6]) < 1e-3
+
+
+def test_open_door_stays_where_it_is_let_go():
+    _, model, data = _scene(hinge_frictionloss=0.05)
+    hinge = model.joint("microwave_door_hinge")
+    data.qpos[hinge.qposadr[0]] = 1.4
+    for _ in range(1000):
+        mujoco.mj_step(model, data)
+    assert data.qpos[hinge.qposadr[0]] == pytest.approx(1.4, abs=1e-4)
+
+
+def test_open_door_leaves_the_cavity_opening_clear():
+    # at 80 degrees the leaf's inner face stays left of the cavity's right 90 % up to 0.3 m in front
+    _, model, data = _scene()
+    data.qpos[model.joint("microwave_door_hinge").qposadr[0]] = math.radians(80.0)
+    mujoco.mj_forward(model, data)
+    panel = model.geom("microwave_door_panel").id
+    R = data.geom_xmat[panel].reshape(3, 3)
+    inner = data.geom_xpos[panel] - R[:, 1] * 0.0  # the panel's centre line
+    cab = data.xpos[model.body("microwave_cabinet").id]
+    y_inner_face = (inner - cab)[1] - model.geom_size[panel][0] / math.sin(math.radians(80.0))
+    assert y_inner_face > CAVITY[1][1] - 0.1 * (CAVITY[1][1] - CAVITY[1][0])
+    assert DOOR_WIDTH > CAVITY[1][1] - CAVITY[1][0]  # the door covers the opening
+
+
+def test_turntable_turns_at_its_speed_when_driven():
+    _, model, data = _scene()
+    free = model.joint("microwave_package_free")
+    q, v = free.qposadr[0], free.dofadr[0]
+    data.qpos[q : q + 3] = [0.62 + 0.155, 0.07, 0.86 + TURNTABLE_TOP + PACKAGE_HALF[2] + 0.001]  # on it
+    data.ctrl[model.actuator("microwave_turntable_motor").id] = TURNTABLE_SPEED
+    for _ in range(1000):
+        mujoco.mj_step(model, data)
+    speed = data.qvel[model.joint("microwave_turntable_hinge").dofadr[0]]
+    assert speed == pytest.approx(TURNTABLE_SPEED, rel=0.05)
+    assert data.qvel[v + 5] == pytest.approx(TURNTABLE_SPEED, rel=0.1)  # the package turns with it

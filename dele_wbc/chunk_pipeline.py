@@ -23,7 +23,7 @@ action_rate`` s, and the next chunk starts from rest. ``run`` returns a
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -35,7 +35,7 @@ from .execution import RobotInterface, execute
 from .retiming import retime
 from .robot import RobotModel
 
-__all__ = ["ChunkOutcome", "ChunkPipeline", "OnStep", "OnWaypoint"]
+__all__ = ["ChunkOutcome", "ChunkPipeline", "Latency", "OnStep", "OnWaypoint"]
 
 OnStep = Callable[[float, np.ndarray], bool]
 """``on_step(t, gripper_bits) -> stop``: ``t`` [s] since the chunk's start, the (2,) int8
@@ -46,6 +46,36 @@ OnWaypoint = Callable[[int, np.ndarray, np.ndarray], None]
 reached action step k's waypoint (k = 0 at the chunk's start)."""
 
 
+class Latency(Mapping[str, float]):
+    """Wall-clock figures of one chunk [ms], read like a dict (``latency["controller_ms"]``).
+
+    Two ``Latency`` objects compare equal when they time the same stages: the values
+    are measurements of the machine, not state of the simulation, and differ from
+    run to run; a seeded rerun of an episode is the same episode (gymnasium's
+    determinism check compares ``info`` with ``==``).
+    """
+
+    def __init__(self, values: Mapping[str, float]) -> None:
+        self._values = {str(k): float(v) for k, v in values.items()}
+
+    def __getitem__(self, key: str) -> float:
+        return self._values[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._values)
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Latency) and self._values.keys() == other._values.keys()
+
+    __hash__ = None
+
+    def __repr__(self) -> str:
+        return f"Latency({self._values})"
+
+
 @dataclass(frozen=True)
 class ChunkOutcome:
     """What running one chunk did.
@@ -53,9 +83,9 @@ class ChunkOutcome:
     Attributes:
         fault: why the chunk was held instead of executed (rejected by validation, or
             a plan that failed), None when it ran.
-        latency: ``controller_ms``, ``retiming_ms`` (0 when held) and ``physics_ms``
-            (execution, callbacks included) [ms].
-        plan: the controller's ``Plan.summary()``, None when there was no plan.
+        latency: ``controller_ms``, ``retiming_ms`` (0 when the plan failed) and
+            ``physics_ms`` (execution, callbacks included) [ms].
+        plan: the controller's ``Plan.summary()`` (one line), None when there was no plan.
         plan_reached: whether every waypoint reached its target, None without a plan.
         stopped: ``on_step`` returned True and ended the chunk early.
         physics_steps: physics steps executed.
@@ -64,8 +94,8 @@ class ChunkOutcome:
     """
 
     fault: str | None
-    latency: dict[str, float]
-    plan: dict[str, Any] | None
+    latency: Latency
+    plan: str | None
     plan_reached: bool | None
     stopped: bool
     physics_steps: int
@@ -173,7 +203,7 @@ class ChunkPipeline:
         latency["physics_ms"] = 1e3 * (time.perf_counter() - t3)
         return ChunkOutcome(
             fault=fault,
-            latency=latency,
+            latency=Latency(latency),
             plan=None if plan is None else plan.summary(),
             plan_reached=None if plan is None else bool(plan.all_reached),
             stopped=stopped,

@@ -1,21 +1,11 @@
-"""MuJoCo tasks with the chunk interface, created by name with ``make_env``."""
+"""MuJoCo tasks with the chunk interface, created by name with ``make_env``.
+
+Every task is registered in :mod:`.registry` and built on :class:`~.task_env.TaskEnv`
+(see ``docs/task_layer.md``).
+"""
 
 from __future__ import annotations
 
-from ..errors import UnknownTaskError
+from .registry import TASKS, expert_path, make_env, register_task, task_names
 
-TASKS = ("door",)
-
-
-def make_env(task: str, seed: int | None = None, **kwargs):
-    """Create a task environment by name (gymnasium API; ``step`` takes an action chunk).
-
-    Raises:
-        UnknownTaskError: ``task`` is not one of ``TASKS``.
-        ConfigError: an override is unknown or outside its documented range.
-    """
-    if task == "door":
-        from .door.env import DoorEnv
-
-        return DoorEnv(seed=seed, **kwargs)
-    raise UnknownTaskError(f"unknown task {task!r}; available tasks: {list(TASKS)}")
+__all__ = ["TASKS", "expert_path", "make_env", "register_task", "task_names"]

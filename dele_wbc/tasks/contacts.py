@@ -8,15 +8,35 @@ resolved on every call).
 from __future__ import annotations
 
 from collections.abc import Collection
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+from typing import Any
 
 import mujoco
 import numpy as np
 
-__all__ = ["Contact", "contacts_with", "geoms_with_prefix"]
+__all__ = ["Contact", "contacts_with", "equal_by_value", "geoms_with_prefix"]
 
 
-@dataclass(frozen=True)
+def equal_by_value(a: Any, b: Any) -> bool:
+    """Whether two dataclasses of one type hold equal fields, arrays compared elementwise.
+
+    The ``__eq__`` of a state dataclass with array fields (``dataclass``'s own compares
+    the arrays' truth value and raises); states in ``info`` must compare by value so
+    that a seeded rerun is seen to be the same episode.
+    """
+    if type(a) is not type(b):
+        return NotImplemented
+    for f in fields(a):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
+            if not np.array_equal(x, y):
+                return False
+        elif x != y:
+            return False
+    return True
+
+
+@dataclass(frozen=True, eq=False)
 class Contact:
     """One active contact between two geoms, oriented ``first`` -> ``second``.
 
@@ -36,6 +56,8 @@ class Contact:
     normal_force: float
     pos: np.ndarray
     normal: np.ndarray
+
+    __eq__ = equal_by_value
 
 
 def geoms_with_prefix(model: mujoco.MjModel, prefix: str) -> frozenset[int]:

@@ -127,6 +127,8 @@ class StageMonitor(Generic[S]):
         unsafe: ``unsafe(state) -> reason | None``; None: nothing is unsafe.
         force: ``force(state) -> N``, the largest contact force at this instant, for
             ``peak_force``; None reports 0.
+        on_reset: called by :meth:`reset`, for a task's own memory of the trial (a
+            tracker that feeds the predicates).
 
     Raises:
         ConfigError: no stages, a duplicate name, a bad budget.
@@ -138,6 +140,7 @@ class StageMonitor(Generic[S]):
         budget_s: float,
         unsafe: Callable[[S], str | None] | None = None,
         force: Callable[[S], float] | None = None,
+        on_reset: Callable[[], None] | None = None,
     ) -> None:
         stages = tuple(stages)
         if not stages or not all(isinstance(s, Stage) for s in stages):
@@ -153,6 +156,7 @@ class StageMonitor(Generic[S]):
         self.budget_s = float(budget_s)
         self._unsafe = unsafe
         self._force = force
+        self._on_reset = on_reset
         self.reset()
 
     @property
@@ -177,6 +181,8 @@ class StageMonitor(Generic[S]):
 
     def reset(self, start_time: float = 0.0) -> None:
         """Start a trial at simulated time ``start_time`` [s]."""
+        if self._on_reset is not None:
+            self._on_reset()
         self._start = float(start_time)
         self._last_t = 0.0
         self._stage = 0

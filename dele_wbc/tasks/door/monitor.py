@@ -321,12 +321,12 @@ def door_stages(tracker: DoorTracker) -> tuple[Stage[DoorSnapshot], ...]:
 def door_stage_monitor(config: MonitorConfig, roles: HandRoles | None = None) -> StageMonitor[DoorSnapshot]:
     """The door's :class:`StageMonitor` (stages, budget, unsafe rules, peak force).
 
-    Its tracker is ``monitor.tracker``; :meth:`StageMonitor.reset` does not reset
-    it, so reset both (:class:`DoorMonitor` does).
+    Its tracker is ``monitor.tracker``; the monitor's ``reset`` resets it.
     """
     tracker = DoorTracker(config, roles if roles is not None else _default_roles())
     monitor = StageMonitor(
-        door_stages(tracker), config.budget_s, unsafe=tracker.unsafe, force=tracker.peak_force
+        door_stages(tracker), config.budget_s, unsafe=tracker.unsafe, force=tracker.peak_force,
+        on_reset=tracker.reset,
     )
     monitor.tracker = tracker
     return monitor
@@ -356,7 +356,6 @@ class DoorMonitor:
 
     def reset(self, start_time: float = 0.0) -> None:
         """Start a trial at simulated time ``start_time`` [s]."""
-        self.tracker.reset()
         self.stages.reset(start_time)
 
     @property

@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 
 from ...errors import DeleWbcError
-from ..contacts import Contact, contacts_with, geoms_with_prefix
+from ..contacts import Contact, contacts_with, equal_by_value, geoms_with_prefix
 from .config import LATCH_ENGAGEMENT
 
 __all__ = [
@@ -54,7 +54,7 @@ class DoorIds:
     handle_site: int
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class DoorState:
     """The door's state at one instant.
 
@@ -81,6 +81,8 @@ class DoorState:
     bolt_pushed: float
     latched: bool
     handle_pose: np.ndarray
+
+    __eq__ = equal_by_value
 
 
 def door_ids(model: mujoco.MjModel) -> DoorIds:

@@ -1,0 +1,386 @@
+"""``TaskEnv``: one gymnasium environment for every task, driven by action chunks.
+
+A task supplies only what is its own, in a :class:`Task`: its config (ranges and
+seeded sampling), its scene, the robot's start, its stage monitor and the state
+the monitor reads, its privileged info and observation extras. ``TaskEnv``
+holds everything else: the robot, the whole-body controller (with the task's
+static geoms as obstacles), the :class:`~dele_wbc.chunk_pipeline.ChunkPipeline`,
+the cameras and the observation.
+
+``step(chunk)`` runs the chunk through the pipeline (validation, plan, TOPP-RA
+joined to the previous chunk's velocity, ``n_exec`` action steps in MuJoCo)
+while the monitor is updated every ``monitor_period`` seconds with
+``task.monitor_state(env)`` (the commanded gripper bits of that physics step are
+``env.gripper_command``). A chunk that fails validation, or a plan that fails,
+never ends the episode: the robot holds and ``info["fault"]`` says why. Reward
+is the stage progress gained in the step (stages / K), so an episode's return is
+its progress.
+
+Observation (what a learned policy sees; :attr:`TaskEnv.observation_space`
+declares exactly these keys): ``q``, ``qd`` (nq,) the controlled joints,
+``ee_poses`` (2, 4, 4) world tool poses, ``gripper`` (2,) finger closure [m],
+``instruction`` (text), ``images`` (``head``, ``left_wrist``, ``right_wrist``:
+uint8 H x W x 3, EGL rendering, shadows off; absent with ``image_size=None``)
+and the task's extras. ``info`` carries the stages and the task's privileged
+state for experts and monitors only; the evaluation never hands it to a learned
+policy. ``video_fps`` records ``render_frame()`` at that rate into
+``info["frames"]``; ``record_steps`` records at every executed action step the
+observation, the commanded EE targets and gripper bits into ``info["steps"]``
+(dicts with ``time``, ``observation``, ``target_poses`` (2, 4, 4), ``gripper_command`` (2,)).
+"""
+
+from __future__ import annotations
+
+import os
+import string
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+from ..actions import ACTION_DIM, ARM_DIM, GRIPPER, ROTATION, TRANSLATION, ActionSpec, DeltaMode
+from ..chunk_pipeline import ChunkPipeline
+from ..controller import ControllerConfig, WholeBodyController
+from ..controller.config import BACKENDS
+from ..controller.obstacles import obstacles_from_model
+from ..errors import ConfigError, DeleWbcError
+from ..execution import MujocoRobot
+from ..robot import RobotModel, load_robot
+from .physics import add_floor, add_look_at_camera, configure_physics
+
+__all__ = ["CAMERA_KEYS", "INSTRUCTION_CHARSET", "Task", "TaskEnv", "action_bounds"]
+
+CAMERA_KEYS = ("head", "left_wrist", "right_wrist")
+"""The policy's cameras, by role (``RobotModel.camera(role)``), in observation order."""
+
+INSTRUCTION_CHARSET = string.ascii_letters + string.digits + string.punctuation + " "
+INSTRUCTION_MAX_LENGTH = 256
+
+
+@dataclass(frozen=True)
+class Task:
+    """What one task supplies to :class:`TaskEnv` (a task module defines one instance).
+
+    Attributes:
+        name: the registry's name ("door").
+        instruction: the language instruction in every observation.
+        config_type: the task's config dataclass, with ``sample(seed, **overrides)``
+            raising ConfigError for an unknown field or a value outside its range.
+        build_scene: ``(spec, config) -> None``: add the task's bodies, lights and
+            cameras to the robot's spec (floor, physics options and the overview
+            camera are added by the environment).
+        robot_start: ``config -> (x, y, yaw)``, the chassis start [m, m, rad].
+        make_monitor: ``(config, monitor_overrides, robot) -> monitor`` with
+            ``reset(start_time)``, ``update(sim_time, state) -> MonitorStatus``,
+            ``status``, ``stage_names``, ``num_stages`` (a ``StageMonitor``).
+        monitor_state: ``env -> state``, what the monitor reads now.
+        privileged_info: ``env -> dict`` merged into ``info`` (values compare by value).
+        resolve_ids: ``env -> ids`` resolved once per reset, as ``env.task_ids``.
+        obstacle_prefixes: static geoms handed to the controller as obstacles.
+        extra_obstacles: ``model -> tuple[Obstacle, ...]``, further obstacles (a closed
+            leaf for the body, say), after the static ones.
+        overview_eye, overview_target, overview_fovy: the video camera [m, m, deg].
+        observation_extras: ``env -> dict`` added to the observation, with
+            ``extra_spaces`` their spaces.
+    """
+
+    name: str
+    instruction: str
+    config_type: type
+    build_scene: Callable[[mujoco.MjSpec, Any], None]
+    robot_start: Callable[[Any], tuple[float, float, float]]
+    make_monitor: Callable[[Any, Mapping[str, Any], RobotModel], Any]
+    monitor_state: Callable[[TaskEnv], Any]
+    privileged_info: Callable[[TaskEnv], dict]
+    resolve_ids: Callable[[TaskEnv], Any] | None = None
+    obstacle_prefixes: tuple[str, ...] = ()
+    extra_obstacles: Callable[[mujoco.MjModel], tuple] | None = None
+    overview_eye: tuple[float, float, float] = (-0.5, -1.4, 2.6)
+    overview_target: tuple[float, float, float] = (1.1, 0.0, 0.6)
+    overview_fovy: float = 55.0
+    observation_extras: Callable[[TaskEnv], dict] | None = None
+    extra_spaces: Mapping[str, gym.Space] = field(default_factory=dict)
+
+    @property
+    def overview_camera(self) -> str:
+        """Name of the overview camera in the scene."""
+        return f"{self.name}_overview"
+
+
+def action_bounds(spec: ActionSpec, horizon: int) -> tuple[np.ndarray, np.ndarray]:
+    """(H, 14) lower and upper bounds of a chunk under ``spec``.
+
+    Per step and arm: translation ``+-max_translation``, Euler ``+-max_rotation``,
+    gripper ``[0, 1]``. In ``CHUNK_RELATIVE`` mode step k is an offset from the
+    chunk start, so its bound is ``(k + 1)`` steps' (rotations at most pi).
+    """
+    steps = np.arange(1, horizon + 1, dtype=float)[:, None]
+    if spec.delta_mode is not DeltaMode.CHUNK_RELATIVE:
+        steps = np.ones_like(steps)
+    high = np.empty((horizon, 2, ARM_DIM))
+    with np.errstate(invalid="ignore"):
+        high[..., TRANSLATION] = (steps * spec.max_translation)[..., None]
+    high[..., ROTATION] = np.minimum(steps * spec.max_rotation, np.pi)[..., None]
+    high[..., GRIPPER] = 1.0
+    low = -high
+    low[..., GRIPPER] = 0.0
+    return low.reshape(horizon, ACTION_DIM), high.reshape(horizon, ACTION_DIM)
+
+
+class TaskEnv(gym.Env):
+    """A task (:class:`Task`) with the chunk interface; see the module docstring.
+
+    Raises:
+        ConfigError: a bad option, or a task or monitor override that is unknown or
+            outside its range (at construction, not at the first reset).
+    """
+
+    metadata = {"render_modes": ["rgb_array"]}
+
+    def __init__(
+        self,
+        task: Task,
+        seed: int | None = None,
+        robot: RobotModel | None = None,
+        backend: str = "mink",
+        controller_config: ControllerConfig | None = None,
+        action_spec: ActionSpec | None = None,
+        horizon: int = 60,
+        n_exec: int = 30,
+        image_size: tuple[int, int] | None = (96, 96),
+        monitor_overrides: Mapping[str, Any] | None = None,
+        monitor_period: float = 0.01,
+        video_fps: float | None = None,
+        record_steps: bool = False,
+        **task_overrides: Any,
+    ):
+        if not (isinstance(n_exec, int) and isinstance(horizon, int) and 1 <= n_exec <= horizon):
+            raise ConfigError(f"need 1 <= n_exec <= horizon (ints), got n_exec={n_exec!r}, horizon={horizon!r}")
+        if video_fps is not None and not (np.isfinite(video_fps) and 0 < video_fps <= 100):
+            raise ConfigError(f"video_fps must be in (0, 100] or None, got {video_fps!r}")
+        if image_size is not None and (len(image_size) != 2 or min(image_size) < 8):
+            raise ConfigError(f"image_size must be (height, width) >= 8 px or None, got {image_size!r}")
+        if backend not in BACKENDS:
+            raise ConfigError(f"unknown controller backend {backend!r}; choose one of {BACKENDS}")
+        if controller_config is not None and not isinstance(controller_config, ControllerConfig):
+            raise ConfigError(f"controller_config must be a ControllerConfig, got {type(controller_config).__name__}")
+        if action_spec is not None and not isinstance(action_spec, ActionSpec):
+            raise ConfigError(f"action_spec must be an ActionSpec, got {type(action_spec).__name__}")
+        self.task = task
+        self.robot = load_robot() if robot is None else robot
+        self.backend = backend
+        # gaze on: the head camera frames the working hand and what it grasps
+        self.controller_config = controller_config or ControllerConfig(gaze=True)
+        self.controller = None  # built at reset, with the scene's static geoms as obstacles
+        self.action_rate = self.controller_config.action_rate
+        self.action_spec = action_spec or ActionSpec()
+        self.horizon = horizon
+        self.n_exec = n_exec
+        self.image_size = None if image_size is None else (int(image_size[0]), int(image_size[1]))
+        self.monitor_overrides = dict(monitor_overrides or {})
+        self.monitor_period = monitor_period
+        self.video_fps = video_fps
+        self.record_steps = bool(record_steps)
+        self._overrides = dict(task_overrides)
+        # validate the overrides once now, so a bad one fails at construction
+        task.make_monitor(task.config_type.sample(0, **self._overrides), self.monitor_overrides, self.robot)
+        self._seed = seed
+        self._frames: list[np.ndarray] = []
+        self._steps: list[dict] = []
+        self.gripper_command = np.zeros(2, dtype=np.int8)
+        self.action_space = gym.spaces.Box(*action_bounds(self.action_spec, horizon), dtype=np.float64)
+        self.observation_space = self._observation_space()
+        self.model = None
+        self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+
+    # ------------------------------------------------------------------ gymnasium API
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        seed = self._seed if seed is None else seed
+        self._seed = 0 if seed is None else int(seed)
+        self.config = self.task.config_type.sample(self._seed, **self._overrides)
+        self._close_renderers()
+        self.model = self._build_scene()
+        self.data = mujoco.MjData(self.model)
+        self.sim = MujocoRobot(self.robot, self.model, self.data)
+        # the task's static geoms (this seed's) become the controller's obstacles
+        obstacles = self.controller_config.obstacles + obstacles_from_model(self.model, self.task.obstacle_prefixes)
+        if self.task.extra_obstacles is not None:
+            obstacles += tuple(self.task.extra_obstacles(self.model))
+        if self.controller is None or obstacles != self.controller.config.obstacles:
+            config = replace(self.controller_config, obstacles=obstacles)
+            self.controller = WholeBodyController(self.robot, backend=self.backend, config=config)
+        q0 = self.robot.home.copy()
+        q0[self.robot.group_index("chassis")] = self.task.robot_start(self.config)
+        self.sim.reset(q0)
+        self.pipeline = ChunkPipeline(
+            self.robot, self.controller, self.sim, action_spec=self.action_spec, horizon=self.horizon,
+            n_exec=self.n_exec, action_rate=self.action_rate,
+        )
+        self.gripper_command = np.zeros(2, dtype=np.int8)
+        self.robot_geoms = self.robot.geom_ids(self.model)
+        self.task_ids = None if self.task.resolve_ids is None else self.task.resolve_ids(self)
+        self.monitor = self.task.make_monitor(self.config, self.monitor_overrides, self.robot)
+        self.monitor.reset(0.0)
+        self._status = self.monitor.update(0.0, self.task.monitor_state(self))
+        return self._observe(), self._info({})
+
+    def step(self, action):
+        if self.model is None:
+            raise DeleWbcError("call reset() before step()")
+        stage_before = self._status.stage
+        on_waypoint = self._take_step if self.record_steps else None
+        outcome = self.pipeline.run(action, on_step=self._on_step(), on_waypoint=on_waypoint)
+        reward = (self._status.stage - stage_before) / self.num_stages
+        extra: dict[str, Any] = {"latency": outcome.latency, "fault": outcome.fault}
+        if self.video_fps is not None:
+            extra["frames"], self._frames = self._frames, []
+        if self.record_steps:
+            extra["steps"], self._steps = self._steps, []
+        if outcome.plan is not None:
+            extra["plan"] = outcome.plan
+            extra["plan_reached"] = outcome.plan_reached
+        return self._observe(), reward, self._status.terminated, self._status.truncated, self._info(extra)
+
+    @property
+    def stage_names(self) -> tuple[str, ...]:
+        """Names of stages 1..K, in order (read-only; the evaluation reads them here)."""
+        return tuple(self._monitor_for_names().stage_names)
+
+    @property
+    def num_stages(self) -> int:
+        """K."""
+        return int(self._monitor_for_names().num_stages)
+
+    @property
+    def status(self):
+        """The monitor's status after the last update."""
+        return self._status
+
+    def render(self):
+        return self.render_frame()
+
+    def close(self):
+        self._close_renderers()
+
+    # ------------------------------------------------------------------ internals
+
+    def _monitor_for_names(self):
+        if getattr(self, "monitor", None) is None:
+            self.monitor = self.task.make_monitor(
+                self.task.config_type.sample(0, **self._overrides), self.monitor_overrides, self.robot
+            )
+        return self.monitor
+
+    def _build_scene(self) -> mujoco.MjModel:
+        """Robot + floor + the task's scene + the overview camera, compiled."""
+        spec = self.robot.build_mujoco_spec()
+        configure_physics(spec)
+        spec.visual.global_.offwidth = 1280
+        spec.visual.global_.offheight = 960
+        add_floor(spec)
+        self.task.build_scene(spec, self.config)
+        add_look_at_camera(spec, self.task.overview_camera, self.task.overview_eye, self.task.overview_target,
+                           self.task.overview_fovy)
+        return spec.compile()
+
+    def _on_step(self):
+        """The per-physics-step callback of one chunk: video frames and the monitor."""
+        every = max(1, int(round(self.monitor_period / self.sim.servo_dt)))
+        frame_every = None if self.video_fps is None else max(1, int(round(1.0 / (self.video_fps * self.sim.servo_dt))))
+        counter = {"n": 0}
+
+        def on_step(t: float, bits: np.ndarray) -> bool:
+            counter["n"] += 1
+            self.gripper_command = bits
+            if frame_every is not None and round(self.data.time / self.sim.servo_dt) % frame_every == 0:
+                self._frames.append(self.render_frame())
+            if counter["n"] % every:
+                return False
+            self._status = self.monitor.update(float(self.data.time), self.task.monitor_state(self))
+            return self._status.terminated or self._status.truncated
+
+        return on_step
+
+    def _take_step(self, k: int, target_poses: np.ndarray, gripper_command: np.ndarray) -> None:
+        self._steps.append({
+            "time": float(self.data.time), "observation": self._observe(),
+            "target_poses": target_poses, "gripper_command": gripper_command,
+        })
+
+    def _info(self, extra: dict) -> dict:
+        s = self._status
+        info = {
+            "stage": s.stage, "num_stages": self.num_stages, "stage_names": self.stage_names,
+            "success": s.success, "unsafe": s.unsafe, "unsafe_reason": s.unsafe_reason,
+            "completion_time": s.completion_time, "sim_time": float(self.data.time), "status": s,
+            "seed": self._seed, "task": self.task.name,
+        }
+        info.update(self.task.privileged_info(self))
+        info.update(extra)
+        return info
+
+    def _observation_space(self) -> gym.spaces.Dict:
+        nq = self.robot.nq
+        stroke = self.robot.gripper_stroke
+        spaces: dict[str, gym.Space] = {
+            "q": gym.spaces.Box(-np.inf, np.inf, shape=(nq,), dtype=np.float64),
+            "qd": gym.spaces.Box(-np.inf, np.inf, shape=(nq,), dtype=np.float64),
+            "ee_poses": gym.spaces.Box(-np.inf, np.inf, shape=(2, 4, 4), dtype=np.float64),
+            # the fingers' travel, with 5 mm for the soft travel stops
+            "gripper": gym.spaces.Box(-0.005, stroke + 0.005, shape=(2,), dtype=np.float64),
+            "instruction": gym.spaces.Text(INSTRUCTION_MAX_LENGTH, min_length=0, charset=INSTRUCTION_CHARSET),
+        }
+        if self.image_size is not None:
+            image = gym.spaces.Box(0, 255, shape=(*self.image_size, 3), dtype=np.uint8)
+            spaces["images"] = gym.spaces.Dict({key: image for key in CAMERA_KEYS})
+        spaces.update(self.task.extra_spaces)
+        return gym.spaces.Dict(spaces)
+
+    def _renderer(self, size: tuple[int, int]) -> mujoco.Renderer:
+        if size not in self._renderers:
+            try:
+                renderer = mujoco.Renderer(self.model, height=size[0], width=size[1])
+            except mujoco.FatalError as exc:
+                raise DeleWbcError(
+                    f"cannot render ({exc}); without a display set MUJOCO_GL=egl before mujoco is "
+                    "imported (importing dele_wbc first does it)"
+                ) from exc
+            self._renderers[size] = renderer
+        return self._renderers[size]
+
+    def _render(self, camera: str, size: tuple[int, int]) -> np.ndarray:
+        renderer = self._renderer(size)
+        renderer.update_scene(self.data, camera=camera)
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0  # 10x faster on llvmpipe
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+        return renderer.render().copy()
+
+    def render_frame(self, size: tuple[int, int] = (240, 320)) -> np.ndarray:
+        """Head view beside the overview camera, for videos (uint8 H x 2W x 3)."""
+        return np.concatenate(
+            [self._render(self.robot.camera("head"), size), self._render(self.task.overview_camera, size)], axis=1
+        )
+
+    def _observe(self) -> dict:
+        state = self.sim.read_state()
+        obs = {
+            "q": state.q, "qd": state.qd, "ee_poses": self.sim.ee_poses(),
+            "gripper": state.gripper, "instruction": self.task.instruction,
+        }
+        if self.image_size is not None:
+            obs["images"] = {key: self._render(self.robot.camera(key), self.image_size) for key in CAMERA_KEYS}
+        if self.task.observation_extras is not None:
+            obs.update(self.task.observation_extras(self))
+        return obs
+
+    def _close_renderers(self) -> None:
+        for renderer in self._renderers.values():
+            renderer.close()
+        self._renderers = {}

@@ -75,7 +75,7 @@ def test_turntable_turns_at_its_speed_when_driven():
     _, model, data = _scene()
     free = model.joint("microwave_package_free")
     q, v = free.qposadr[0], free.dofadr[0]
-    data.qpos[q : q + 3] = [0.62 + 0.155, 0.07, 0.86 + TURNTABLE_TOP + PACKAGE_HALF[2] + 0.001]  # on it
+    data.qpos[q : q + 3] = [0.70 + 0.155, 0.07, 0.86 + TURNTABLE_TOP + PACKAGE_HALF[2] + 0.001]  # on it
     data.ctrl[model.actuator("microwave_turntable_motor").id] = TURNTABLE_SPEED
     for _ in range(1000):
         mujoco.mj_step(model, data)

@@ -61,7 +61,7 @@ class MicrowaveConfig:
     """
 
     counter_height: float = param(0.86, 0.84, 0.90, "m")
-    microwave_x: float = param(0.62, 0.60, 0.64, "m")
+    microwave_x: float = param(0.70, 0.68, 0.72, "m")
     microwave_y: float = param(0.0, -0.03, 0.03, "m")
     door_mass: float = param(1.2, 0.9, 1.5, "kg")
     hinge_damping: float = param(0.1, 0.05, 0.3, "N m s/rad")

@@ -77,6 +77,7 @@ __all__ = [
     "HINGE_RANGE",
     "OBSTACLE_PREFIXES",
     "PACKAGE_HALF",
+    "STATIC_PREFIXES",
     "add_microwave",
     "button_params",
     "catch_params",
@@ -89,6 +90,9 @@ CABINET_HALF_WIDTH = 0.25
 CABINET_HEIGHT = 0.28
 CAVITY = ((0.0, 0.31), (-0.09, 0.23), (0.04, 0.25))  # x, y, z intervals of the cavity
 PANEL_Y = (-CABINET_HALF_WIDTH, -0.11)
+# The control panel's front slab, not an obstacle: the controller keeps its 2 cm
+# margin from the panel block behind it, so a fingertip can reach the button.
+FASCIA_DEPTH = 0.03
 COUNTER_SETBACK = 0.14  # the counter's front edge in front of the cabinet's face
 COUNTER_DEPTH = 0.65
 COUNTER_Y = (-0.75, 0.55)
@@ -122,10 +126,11 @@ PACKAGE_HALF = (0.075, 0.015, 0.06)
 PACKAGE_FRICTION = (0.8, 0.01, 0.0001)
 
 OBSTACLE_PREFIXES = ("microwave_counter", "microwave_shell", "microwave_panel")
-"""Static geoms the controller keeps the robot away from (the cavity's inside is
-not among them: the hand carries the package in)."""
-
-SHADOWLESS = 0  # castshadow off on the cavity light (the renderer disables shadows anyway)
+"""Static geoms the controller keeps the robot away from. The panel's front
+slab (``microwave_fascia``) is not among them (the fingertips press the button
+on it); the cavity is open (the hand carries the package in)."""
+STATIC_PREFIXES = (*OBSTACLE_PREFIXES, "microwave_fascia")
+"""Every static geom of the appliance and the counter (for the strike rule)."""
 
 
 def catch_params(config: MicrowaveConfig) -> CatchParams:
@@ -180,7 +185,8 @@ def add_microwave(spec: mujoco.MjSpec, config: MicrowaveConfig) -> None:
         ("microwave_shell_left", (0.0, d), (y1, hw), (z0, z1)),
         ("microwave_shell_back", (x1, d), (y0, y1), (z0, z1)),
         ("microwave_shell_partition", (0.0, d), (PANEL_Y[1], y0), (z0, z1)),
-        ("microwave_panel", (0.0, d), PANEL_Y, (0.0, ht)),
+        ("microwave_fascia", (0.0, FASCIA_DEPTH), PANEL_Y, (0.0, ht)),
+        ("microwave_panel", (FASCIA_DEPTH, d), PANEL_Y, (0.0, ht)),
     ):
         _box(cab, name, xs, ys, zs, shell)
     # the cavity's inside faces, a visual lining (no collision)
@@ -196,7 +202,7 @@ def add_microwave(spec: mujoco.MjSpec, config: MicrowaveConfig) -> None:
         group=1,
     )
     _box(cab, "microwave_lamp", (0.12, 0.18), (0.19, 0.225), (z1 - 0.006, z1), LAMP_OFF_RGBA, contype=0, conaffinity=0)
-    _box(cab, "microwave_panel_display", (-0.001, 0.0), (-0.23, -0.13), (0.19, 0.24), dark, contype=0, conaffinity=0)
+    _box(cab, "microwave_display", (-0.001, 0.0), (-0.23, -0.13), (0.19, 0.24), dark, contype=0, conaffinity=0)
     cavity_centre = [(x0 + x1) / 2, (y0 + y1) / 2, (z0 + z1) / 2]
     spec_light = cab.add_light(
         name="microwave_cavity_light",

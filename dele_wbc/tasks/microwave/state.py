@@ -35,7 +35,7 @@ from ..articulated.catch import CatchParams, catch_engaged
 from ..contacts import geoms_with_prefix
 from ..grasp import PadLoad, held_between_pads
 from .config import MicrowaveConfig
-from .scene import CAVITY, PACKAGE_HALF, catch_params
+from .scene import CAVITY, PACKAGE_HALF, STATIC_PREFIXES, catch_params
 
 __all__ = [
     "GRASP_FORCE",
@@ -154,9 +154,7 @@ def microwave_ids(model: mujoco.MjModel, robot: RobotModel, config: MicrowaveCon
     hinge = find(J, "microwave_door_hinge")
     strike = find(G, "microwave_catch_strike")
     gripper = [model.jnt_qposadr[find(J, j)] for j in robot.gripper_joints]
-    static = frozenset(
-        g for p in ("microwave_counter", "microwave_shell", "microwave_panel") for g in geoms_with_prefix(model, p)
-    )
+    static = frozenset(g for p in STATIC_PREFIXES for g in geoms_with_prefix(model, p))
     return MicrowaveIds(
         hinge_qpos=int(model.jnt_qposadr[hinge]),
         hinge_dof=int(model.jnt_dofadr[hinge]),

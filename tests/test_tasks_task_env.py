@@ -1,0 +1,66 @@
+"""TaskEnv with a scripted task: the monitor sees per-step gripper commands, records, bounds."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from dele_wbc.actions import ActionSpec, DeltaMode
+from dele_wbc.controller import ControllerConfig
+from dele_wbc.tasks.door.env import DOOR_TASK
+from dele_wbc.tasks.stages import Stage, StageMonitor
+from dele_wbc.tasks.task_env import TaskEnv, action_bounds
+
+RATE = 30.0
+STILL = ControllerConfig(gaze=False)  # a zero chunk then plans no motion at all (no head turn)
+
+
+def closing_task():
+    """The door's scene with one stage: the right gripper commanded closed."""
+    stage = Stage("right close commanded", lambda bits: bool(bits[1] == 1))
+    return replace(
+        DOOR_TASK,
+        name="closing",
+        make_monitor=lambda config, overrides, robot: StageMonitor([stage], budget_s=10.0),
+        monitor_state=lambda env: env.gripper_command.copy(),
+    )
+
+
+def test_the_monitor_sees_a_gripper_bit_that_changes_mid_chunk_at_its_step(robot):
+    env = TaskEnv(closing_task(), robot=robot, controller_config=STILL, image_size=None, n_exec=30, monitor_period=0.002,
+                  record_steps=True)
+    env.reset(seed=0)
+    a = np.zeros((60, 14))
+    a[10:, 13] = 1.0  # the right gripper closes from action step 10
+    _, reward, terminated, _, info = env.step(a)
+    assert info["fault"] is None and terminated and reward == 1.0
+    t_seen = info["status"].stage_times[0]
+    # the bit is commanded when the trajectory reaches waypoint 11: about 11 action steps in
+    # (a zero chunk is not slowed by the retimer), within the chunk, not one chunk later
+    assert t_seen == pytest.approx(11 / RATE, abs=0.004)
+    # the chunk stopped there (the task ended): the step records end at that time too
+    steps = info["steps"]
+    assert [s["gripper_command"][1] for s in steps] == [0] * 10 + [1] * (len(steps) - 10)
+    assert steps[-1]["time"] <= t_seen + 1e-9
+
+
+def test_step_records_follow_the_action_steps(robot):
+    task = replace(closing_task(), monitor_state=lambda env: np.zeros(2, dtype=np.int8))
+    env = TaskEnv(task, robot=robot, controller_config=STILL, image_size=(16, 16), n_exec=15, record_steps=True)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.zeros((60, 14)))
+    times = np.array([s["time"] for s in info["steps"]])
+    assert len(times) == 15 and np.allclose(np.diff(times), 1 / RATE, atol=0.0021)
+    assert set(info["steps"][0]["observation"]) == set(env.observation_space.spaces)
+    assert info["latency"].keys() == {"controller_ms", "retiming_ms", "physics_ms"}
+
+
+def test_action_bounds_in_each_delta_mode():
+    low, high = action_bounds(ActionSpec(max_translation=0.02, max_rotation=0.1), 4)
+    assert high.shape == (4, 14) and np.all(high[:, 0] == 0.02) and np.all(low[:, 10] == -0.1)
+    low, high = action_bounds(ActionSpec(max_rotation=2.0, delta_mode=DeltaMode.CHUNK_RELATIVE), 3)
+    assert list(high[:, 7]) == pytest.approx([0.05, 0.10, 0.15])  # offsets from the chunk start
+    assert list(high[:, 3]) == pytest.approx([2.0, np.pi, np.pi])
+    assert np.all(low[:, 6] == 0.0) and np.all(high[:, 13] == 1.0)

@@ -126,4 +126,6 @@ TASKS: Sequence[str] = _TaskNames()
 
 
 register_task("door", "dele_wbc.tasks.door.env:DoorEnv", expert="dele_wbc.experts.door:DoorExpert")
-register_task("microwave", "dele_wbc.tasks.microwave.env:MicrowaveEnv", expert="dele_wbc.experts.microwave:MicrowaveExpert")
+register_task(
+    "microwave", "dele_wbc.tasks.microwave.env:MicrowaveEnv", expert="dele_wbc.experts.microwave:MicrowaveExpert"
+)

@@ -85,6 +85,8 @@ def test_macro_summary():
     assert summary["tasks"] == ["task", "pepsi"]
     assert summary["macro_progress"] == pytest.approx((43.75 + 60.0) / 2)
     assert summary["macro_success"] == pytest.approx((25.0 + 50.0) / 2)
+    # overall: all successes over all trials (1 of 4 and 1 of 2: 2 of 6), not the mean of rates
+    assert summary["overall_success"] == pytest.approx(100.0 * 2 / 6) and summary["n_success"] == 2
     assert summary["n_trials"] == 6
     with pytest.raises(ValueError):
         macro_summary([])

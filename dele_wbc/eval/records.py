@@ -192,7 +192,13 @@ class EvalResult:
 
 
 def macro_summary(results: Sequence[EvalResult]) -> dict[str, Any]:
-    """Macro progress and overall success over tasks, each task with equal weight [%]."""
+    """The paper's aggregate columns over tasks [%].
+
+    ``macro_progress``: the mean of the tasks' Prog., each task with equal weight
+    whatever its K; ``overall_success``: all successes over all trials (the paper's
+    "Overall", 50/80); ``macro_success``: the mean of the tasks' Succ. (equal to
+    ``overall_success`` when every task has as many trials).
+    """
     if not results:
         raise ValueError("macro_summary needs at least one EvalResult")
     return {
@@ -201,5 +207,7 @@ def macro_summary(results: Sequence[EvalResult]) -> dict[str, Any]:
         "pc_success": {r.task: r.success_rate for r in results},
         "macro_progress": float(np.mean([r.progress for r in results])),
         "macro_success": float(np.mean([r.success_rate for r in results])),
+        "overall_success": 100.0 * sum(r.n_success for r in results) / max(1, sum(r.n_trials for r in results)),
+        "n_success": sum(r.n_success for r in results),
         "n_trials": sum(r.n_trials for r in results),
     }

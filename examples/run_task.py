@@ -1,0 +1,194 @@
+"""Run a task (or every registered task) with a policy and report the paper's metrics.
+
+    python examples/run_task.py --task door                 # the door's scripted expert, 20 trials
+    python examples/run_task.py --task pepsi --workers 2    # trials on 2 local worker processes
+    python examples/run_task.py --task all                  # every registered task, then the macro table
+    python examples/run_task.py --task door --policy dele   # the learned DELE-w0.5 policy
+
+The options are ``run_door.py``'s (it stays, for the door alone). Each trial runs
+the chunk interface end to end (60-step chunks, whole-body QP, TOPP-RA, MuJoCo,
+``--n-exec`` steps per chunk); trial i runs on seed ``--seed + i``. Per task it
+prints each trial and the summary table (Prog., Succ., stage reach, latency);
+with ``--task all`` it ends with the macro table: each task's Prog. and Succ.,
+its mean completion time, and the paper's two aggregate columns, Macro Prog.
+(the mean of the tasks' Prog., each task with equal weight whatever its number
+of stages) and Overall Succ. (all successes over all trials), beside the paper's
+DELE-w0.5 figures. A task that is not registered is not in ``all``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+# small (23-dof) QPs and splines: BLAS threads only contend with the physics loop
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+from dele_wbc.errors import ConfigError  # noqa: E402
+from dele_wbc.eval import EnvSpec, EvalResult, Factory, evaluate, macro_summary  # noqa: E402
+from dele_wbc.tasks import expert_path, make_env, task_names  # noqa: E402
+
+POLICIES = ("expert", "dele")
+DELE_POLICY = "dele.runner:DeleChunkPolicy"
+VIDEO_FPS = 15.0  # frames per simulated second in the videos
+
+PAPER_DELE = {  # DELE-w0.5 on the real robot (the paper's main table and completion times)
+    "door": (95.0, 80.0, 16.66),
+    "pepsi": (82.0, 65.0, 45.92),
+    "microwave": (85.0, 60.0, 39.50),
+}
+"""task: (Prog. %, Succ. %, mean completion time of the successes [s])."""
+PAPER_MACRO = (81.3, 62.5)
+"""The paper's Macro Prog. and Overall Succ. over its four tasks (door, Pepsi, add ice, microwave)."""
+
+
+def policy_factory(name: str, task: str, checkpoint: Path | None = None) -> Factory:
+    if name == "dele":
+        return Factory(DELE_POLICY, {"checkpoint": None if checkpoint is None else str(checkpoint)})
+    if checkpoint is not None:
+        raise SystemExit(f"--checkpoint is for --policy dele, not {name!r}")
+    path = expert_path(task)
+    if path is None:
+        raise SystemExit(f"task {task!r} has no scripted expert")
+    return Factory(path)
+
+
+def run_viewer(task: str, args) -> None:
+    """One trial in MuJoCo's passive viewer (needs a display)."""
+    if not os.environ.get("DISPLAY"):
+        print("--viewer needs a display (DISPLAY is not set); running headless instead", file=sys.stderr)
+        return
+    import mujoco.viewer
+
+    env = make_env(task, image_size=None, n_exec=args.n_exec, backend=args.backend)
+    policy = policy_factory(args.policy, task, args.checkpoint).build()
+    obs, info = env.reset(seed=args.seed)
+    policy.reset(args.seed)
+    with mujoco.viewer.launch_passive(env.model, env.data) as viewer:
+        done = False
+        while viewer.is_running() and not done:
+            obs, _, terminated, truncated, info = env.step(policy.act(obs, info))
+            viewer.sync()
+            done = terminated or truncated
+    print(f"viewer trial: stage {info['stage']}, success {info['success']}")
+
+
+def run_one(task: str, args, video: Path | None) -> EvalResult:
+    """Evaluate the policy on one task; videos to ``video`` (trial i > 0: ``<stem>_<i>``)."""
+    env = EnvSpec(task, n_exec=args.n_exec, backend=args.backend, image_size=(args.image_size, args.image_size),
+                  video_fps=VIDEO_FPS if video else None)
+    video_dir = Path(tempfile.mkdtemp(prefix="dele_wbc_video_")) if video else None
+    result = evaluate(
+        policy_factory(args.policy, task, args.checkpoint), env, n_trials=args.trials, start_seed=args.seed,
+        task=task, video_dir=video_dir, video_fps=VIDEO_FPS if video else None, max_chunks=args.max_chunks,
+        workers=args.workers, ray=args.ray,
+    )
+    if video_dir is not None:
+        video.parent.mkdir(parents=True, exist_ok=True)
+        for i in range(args.trials):
+            src = video_dir / f"eval_episode_{i}.mp4"
+            if src.exists():
+                dst = video if i == 0 else video.with_name(f"{video.stem}_{i}{video.suffix}")
+                shutil.move(str(src), dst)
+                print(f"wrote {dst}")
+        shutil.rmtree(video_dir, ignore_errors=True)
+    return result
+
+
+def macro_table(results: list[EvalResult]) -> str:
+    """Per task Prog., Succ., mean completion time; then Macro Prog. and Overall Succ.; the paper's beside."""
+    summary = macro_summary(results)
+    lines = [
+        f"{'task':<11} {'Prog. %':>8} {'Succ. %':>8} {'succ':>7} {'time [s]':>9}   "
+        f"{'paper Prog.':>11} {'Succ.':>6} {'time [s]':>9}",
+    ]
+    for r in results:
+        ct = r.completion_time_mean
+        time_s = f"{ct:9.2f}" if ct is not None else f"{'-':>9}"
+        paper = PAPER_DELE.get(r.task)
+        ref = f"{paper[0]:11.1f} {paper[1]:6.1f} {paper[2]:9.2f}" if paper else f"{'-':>11} {'-':>6} {'-':>9}"
+        count = f"{r.n_success}/{r.n_trials}"
+        lines.append(f"{r.task:<11} {r.progress:8.1f} {r.success_rate:8.1f} {count:>7} {time_s}   {ref}")
+    count = f"{summary['n_success']}/{summary['n_trials']}"
+    lines += [
+        f"{'Macro Prog.':<11} {summary['macro_progress']:8.1f} {'':>8} {'':>7} {'':>9}   "
+        f"{PAPER_MACRO[0]:11.1f}   (paper: its 4 tasks)",
+        f"{'Overall':<11} {'':>8} {summary['overall_success']:8.1f} {count:>7} {'':>9}   "
+        f"{'':>11} {PAPER_MACRO[1]:6.1f}",
+    ]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    names = task_names()
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--task", required=True, choices=(*names, "all"),
+                        help=f"the task to run, or all of them (registered: {', '.join(names)})")
+    parser.add_argument("--policy", default="expert", choices=POLICIES,
+                        help="policy to run (default: the task's scripted expert); dele: the learned DELE-w0.5")
+    parser.add_argument("--checkpoint", type=Path,
+                        help="DELE checkpoint folder for --policy dele (default: the committed door checkpoint)")
+    parser.add_argument("--trials", type=int, default=20, help="trials per task (default: 20, the paper's)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the first trial; trial i uses seed + i")
+    parser.add_argument("--video", type=Path,
+                        help="write trial 0's mp4 here (trial i>0: <stem>_<i>.mp4; with all: <stem>_<task>...)")
+    parser.add_argument("--viewer", action="store_true", help="watch one trial in MuJoCo's viewer first")
+    parser.add_argument("--json", type=Path,
+                        help="write the evaluation record (eval_info.json fields; with all: one per task and the macro)")
+    parser.add_argument("--n-exec", type=int, default=15,
+                        help="action steps executed per chunk before re-planning (default: 15)")
+    parser.add_argument("--backend", default="mink", choices=("mink", "placo"), help="controller backend")
+    parser.add_argument("--image-size", type=int, default=96, help="policy camera resolution (square)")
+    parser.add_argument("--workers", type=int, default=1,
+                        help="run the trials on N local worker processes (default: 1, serially)")
+    parser.add_argument("--ray", nargs="?", const=True, default=None, metavar="ADDRESS",
+                        help="run the trials as Ray tasks: alone, on a local Ray instance; with 'auto' or "
+                             "HOST:PORT, on that cluster (needs pip install 'dele-wbc[ray]')")
+    parser.add_argument("--max-chunks", type=int, help="stop each trial after this many chunks (smoke tests)")
+    args = parser.parse_args(argv)
+
+    tasks = names if args.task == "all" else (args.task,)
+    several = len(tasks) > 1 or args.task == "all"
+    if args.viewer:
+        run_viewer(tasks[0], args)
+    results = []
+    start = time.perf_counter()
+    for task in tasks:
+        video = args.video
+        if video is not None and several:
+            video = video.with_name(f"{video.stem}_{task}{video.suffix}")
+        try:
+            result = run_one(task, args, video)
+        except ConfigError as exc:
+            parser.error(str(exc))
+        print(result.table())
+        print()
+        results.append(result)
+    wall = time.perf_counter() - start
+    if several:
+        print(macro_table(results))
+    how = "serially" if args.workers == 1 else f"on {args.workers} worker processes"
+    if args.ray:
+        how = "on Ray" + ("" if args.ray is True else f" ({args.ray})")
+    print(f"Wall time {wall:.1f} s {how}")
+    if args.json:
+        if several:
+            args.json.parent.mkdir(parents=True, exist_ok=True)
+            record = {"tasks": {r.task: r.to_json() for r in results}, "macro": macro_summary(results)}
+            args.json.write_text(json.dumps(record, indent=2))
+        else:
+            results[0].write_json(args.json)
+        print(f"wrote {args.json}")
+    return 0 if all(r.n_success == r.n_trials for r in results) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -142,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="write trial 0's mp4 here (trial i>0: <stem>_<i>.mp4; with all: <stem>_<task>...)")
     parser.add_argument("--viewer", action="store_true", help="watch one trial in MuJoCo's viewer first")
     parser.add_argument("--json", type=Path,
-                        help="write the evaluation record (eval_info.json fields; with all: one per task and the macro)")
+                        help="write the evaluation record (eval_info.json fields; all: each task's and the macro)")
     parser.add_argument("--n-exec", type=int, default=15,
                         help="action steps executed per chunk before re-planning (default: 15)")
     parser.add_argument("--backend", default="mink", choices=("mink", "placo"), help="controller backend")

@@ -10,7 +10,8 @@ from dele_wbc.errors import ConfigError
 from dele_wbc.tasks.articulated.hinge import CloserParams, HingeParams, add_closer, add_hinge
 
 
-def leaf_model(closer: CloserParams | None, hinge: HingeParams = HingeParams()):
+def leaf_model(closer: CloserParams | None, hinge: HingeParams | None = None):
+    hinge = HingeParams() if hinge is None else hinge
     spec = mujoco.MjSpec()
     spec.compiler.degree = False
     spec.option.timestep = 0.002

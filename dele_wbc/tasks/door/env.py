@@ -20,9 +20,9 @@ from collections.abc import Mapping
 from dataclasses import fields
 from typing import Any
 
+from ...actions import ActionSpec
 from ...controller import ControllerConfig
 from ...controller.obstacles import rest_pose_obstacle
-from ...actions import ActionSpec
 from ...errors import ConfigError
 from ...robot import RobotModel
 from ..contacts import contacts_with, geoms_with_prefix
@@ -130,7 +130,9 @@ class DoorEnv(TaskEnv):
         overrides = dict(monitor_overrides or {})
         if monitor_config is not None:
             overrides = {
-                f.name: getattr(monitor_config, f.name) for f in fields(monitor_config) if f.name != "lever_release_angle"
+                f.name: getattr(monitor_config, f.name)
+                for f in fields(monitor_config)
+                if f.name != "lever_release_angle"  # each door's own
             } | overrides
         super().__init__(
             DOOR_TASK, seed=seed, robot=robot, backend=backend, controller_config=controller_config,

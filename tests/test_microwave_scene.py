@@ -10,6 +10,7 @@ from dele_wbc.tasks.microwave.config import MicrowaveConfig
 from dele_wbc.tasks.microwave.scene import (
     CAVITY,
     DOOR_WIDTH,
+    GRIP,
     OBSTACLE_PREFIXES,
     PACKAGE_HALF,
     TURNTABLE_SPEED,
@@ -58,17 +59,29 @@ def test_open_door_stays_where_it_is_let_go():
 
 
 def test_open_door_leaves_the_cavity_opening_clear():
-    # at 80 degrees the leaf's inner face stays left of the cavity's right 90 % up to 0.3 m in front
+    # at 80 degrees no part of the door lies in front of the cavity's opening (its
+    # y span, less 10 % on the hinge side) within 0.3 m of the front face
     _, model, data = _scene()
     data.qpos[model.joint("microwave_door_hinge").qposadr[0]] = math.radians(80.0)
     mujoco.mj_forward(model, data)
-    panel = model.geom("microwave_door_panel").id
-    R = data.geom_xmat[panel].reshape(3, 3)
-    inner = data.geom_xpos[panel] - R[:, 1] * 0.0  # the panel's centre line
     cab = data.xpos[model.body("microwave_cabinet").id]
-    y_inner_face = (inner - cab)[1] - model.geom_size[panel][0] / math.sin(math.radians(80.0))
-    assert y_inner_face > CAVITY[1][1] - 0.1 * (CAVITY[1][1] - CAVITY[1][0])
+    door = model.body("microwave_door").id
+    signs = np.array([(a, b, c) for a in (-1, 1) for b in (-1, 1) for c in (-1, 1)])
+    y_clear = CAVITY[1][1] - 0.1 * (CAVITY[1][1] - CAVITY[1][0])
+    for g in np.flatnonzero(model.geom_bodyid == door):
+        corners = data.geom_xpos[g] + (signs * model.geom_size[g]) @ data.geom_xmat[g].reshape(3, 3).T - cab
+        in_front = corners[:, 0] > -0.3
+        assert np.all(corners[in_front, 1] > y_clear), model.geom(g).name
     assert DOOR_WIDTH > CAVITY[1][1] - CAVITY[1][0]  # the door covers the opening
+
+
+def test_door_mass_is_the_configured_one():
+    config, model, _ = _scene(door_mass=1.3)
+    # the leaf's boxes (the catch's strike adds 10 g)
+    assert model.body("microwave_door").mass[0] == pytest.approx(
+        1.3 - GRIP.pocket_depth * GRIP.pocket_width * GRIP.pocket_height * 1.3 / (0.045 * 0.27 * DOOR_WIDTH) + 0.01,
+        rel=1e-6,
+    )
 
 
 def test_turntable_turns_at_its_speed_when_driven():

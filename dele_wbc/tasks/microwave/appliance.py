@@ -18,7 +18,9 @@ State machine, updated at every monitored physics step (:meth:`MicrowaveElectron
 
 Outputs (:func:`apply_outputs`): while heating, the turntable servo's target is
 ``TURNTABLE_SPEED`` (else 0, and the servo holds the disc still), the lamp geom
-glows (``LAMP_ON_RGBA``) and the cavity light is on (``model.light_active``).
+glows (``LAMP_ON_RGBA``), the cavity light is on (``model.light_active``) and
+the panel's display lights (``DISPLAY_ON_RGBA``); the door's glass shows the
+inside.
 The outputs are written into the compiled model and data of one environment,
 which builds its model anew at every reset.
 """
@@ -30,7 +32,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from .scene import LAMP_OFF_RGBA, LAMP_ON_RGBA, TURNTABLE_SPEED
+from .scene import DISPLAY_OFF_RGBA, DISPLAY_ON_RGBA, LAMP_OFF_RGBA, LAMP_ON_RGBA, TURNTABLE_SPEED
 
 __all__ = ["COOK_TIME_S", "ApplianceIds", "MicrowaveElectronics", "apply_outputs", "appliance_ids"]
 
@@ -40,11 +42,12 @@ COOK_TIME_S = 90.0
 
 @dataclass(frozen=True)
 class ApplianceIds:
-    """The actuator, light and lamp geom the electronics drive."""
+    """The actuator, light, lamp and display geoms the electronics drive."""
 
     motor: int
     light: int
     lamp: int
+    display: int
 
 
 def appliance_ids(model: mujoco.MjModel) -> ApplianceIds:
@@ -53,6 +56,7 @@ def appliance_ids(model: mujoco.MjModel) -> ApplianceIds:
         motor=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "microwave_turntable_motor"),
         light=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_LIGHT, "microwave_cavity_light"),
         lamp=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "microwave_lamp"),
+        display=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "microwave_display"),
     )
 
 
@@ -91,3 +95,4 @@ def apply_outputs(model: mujoco.MjModel, data: mujoco.MjData, ids: ApplianceIds,
     data.ctrl[ids.motor] = TURNTABLE_SPEED if heating else 0.0
     model.light_active[ids.light] = 1 if heating else 0
     model.geom_rgba[ids.lamp] = np.asarray(LAMP_ON_RGBA if heating else LAMP_OFF_RGBA)
+    model.geom_rgba[ids.display] = np.asarray(DISPLAY_ON_RGBA if heating else DISPLAY_OFF_RGBA)

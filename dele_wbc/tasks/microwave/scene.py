@@ -104,6 +104,8 @@ DOOR_Z = (0.005, 0.275)
 DOOR_GAP = 0.001  # the closed door's back face in front of the cabinet's
 GRIP_HEIGHT = 0.14  # the pocket's middle above the counter
 GRIP = RecessedGripParams()
+WINDOW_MARGIN = (0.035, 0.045)  # the door's frame round its window, along y and z [m]
+GLASS_RGBA = (0.15, 0.17, 0.17, 0.35)
 HINGE_RANGE = (0.0, math.radians(115.0))
 HINGE_ARMATURE = 0.01
 
@@ -120,6 +122,8 @@ TURNTABLE_KV = 2.0  # N m s/rad
 TURNTABLE_TORQUE = 0.5  # N m
 LAMP_OFF_RGBA = (0.35, 0.35, 0.30, 1.0)
 LAMP_ON_RGBA = (1.0, 0.92, 0.55, 1.0)
+DISPLAY_OFF_RGBA = (0.12, 0.12, 0.13, 1.0)
+DISPLAY_ON_RGBA = (0.2, 0.85, 0.45, 1.0)  # the panel's display lit: seen from the front
 
 # Package: half sizes (x along its 150 mm side, y the 30 mm thickness, z the 120 mm height).
 PACKAGE_HALF = (0.075, 0.015, 0.06)
@@ -160,7 +164,6 @@ def add_microwave(spec: mujoco.MjSpec, config: MicrowaveConfig) -> None:
     angle = math.degrees if spec.compiler.degree else float
     c = config
     shell = (*c.cabinet_rgb, 1.0)
-    dark = (0.12, 0.12, 0.13, 1.0)
     h = c.counter_height
 
     # Counter: a block from the floor to its top.
@@ -202,7 +205,16 @@ def add_microwave(spec: mujoco.MjSpec, config: MicrowaveConfig) -> None:
         group=1,
     )
     _box(cab, "microwave_lamp", (0.12, 0.18), (0.19, 0.225), (z1 - 0.006, z1), LAMP_OFF_RGBA, contype=0, conaffinity=0)
-    _box(cab, "microwave_display", (-0.001, 0.0), (-0.23, -0.13), (0.19, 0.24), dark, contype=0, conaffinity=0)
+    _box(
+        cab,
+        "microwave_display",
+        (-0.001, 0.0),
+        (-0.23, -0.13),
+        (0.19, 0.24),
+        DISPLAY_OFF_RGBA,
+        contype=0,
+        conaffinity=0,
+    )
     cavity_centre = [(x0 + x1) / 2, (y0 + y1) / 2, (z0 + z1) / 2]
     spec_light = cab.add_light(
         name="microwave_cavity_light",
@@ -275,24 +287,29 @@ def add_microwave(spec: mujoco.MjSpec, config: MicrowaveConfig) -> None:
     panel_width = DOOR_WIDTH - GRIP.width
     volume = t * door_height * DOOR_WIDTH
     density = c.door_mass / volume
-    door.add_geom(
-        name="microwave_door_panel",
-        type=mujoco.mjtGeom.mjGEOM_BOX,
-        pos=[-t / 2, -panel_width / 2, (DOOR_Z[0] + DOOR_Z[1]) / 2],
-        size=[t / 2, panel_width / 2, door_height / 2],
-        mass=density * t * door_height * panel_width,
-        rgba=shell,
+    # The leaf between the hinge and the grip: a frame round a glass pane (full
+    # thickness, collides like the frame; see-through, so a camera sees the
+    # cavity's light and turntable with the door shut).
+    y_in, y_out = -panel_width, 0.0
+    z_lo, z_hi = DOOR_Z
+    wy, wz = WINDOW_MARGIN
+    pieces = (
+        ("microwave_door_frame_bottom", (y_in, y_out), (z_lo, z_lo + wz), shell),
+        ("microwave_door_frame_top", (y_in, y_out), (z_hi - wz, z_hi), shell),
+        ("microwave_door_frame_latch", (y_in, y_in + wy), (z_lo + wz, z_hi - wz), shell),
+        ("microwave_door_frame_hinge", (y_out - wy, y_out), (z_lo + wz, z_hi - wz), shell),
+        ("microwave_door_glass", (y_in + wy, y_out - wy), (z_lo + wz, z_hi - wz), GLASS_RGBA),
     )
-    door.add_geom(
-        name="microwave_door_window",
-        type=mujoco.mjtGeom.mjGEOM_BOX,
-        pos=[-t - 0.0005, -panel_width / 2 - 0.01, (DOOR_Z[0] + DOOR_Z[1]) / 2],
-        size=[0.0005, panel_width / 2 - 0.04, door_height / 2 - 0.045],
-        rgba=[0.08, 0.09, 0.1, 1.0],
-        contype=0,
-        conaffinity=0,
-        mass=0.0,
-    )
+    for name, ys, zs, rgba in pieces:
+        size = np.array([t, ys[1] - ys[0], zs[1] - zs[0]]) / 2
+        door.add_geom(
+            name=name,
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=[-t / 2, (ys[0] + ys[1]) / 2, (zs[0] + zs[1]) / 2],
+            size=size.tolist(),
+            mass=float(density * 8 * np.prod(size)),
+            rgba=rgba,
+        )
     grip_origin = [-t, -DOOR_WIDTH, GRIP_HEIGHT]  # front face, free edge, pocket middle
     add_recessed_grip(
         door,

@@ -2,5 +2,13 @@
 
 from .door import DoorExpert, DoorExpertConfig
 from .microwave import MicrowaveExpert, MicrowaveExpertConfig
+from .pepsi import PepsiExpert, PepsiExpertConfig
 
-__all__ = ["DoorExpert", "DoorExpertConfig", "MicrowaveExpert", "MicrowaveExpertConfig"]
+__all__ = [
+    "DoorExpert",
+    "DoorExpertConfig",
+    "MicrowaveExpert",
+    "MicrowaveExpertConfig",
+    "PepsiExpert",
+    "PepsiExpertConfig",
+]

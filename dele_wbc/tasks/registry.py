@@ -129,3 +129,4 @@ register_task("door", "dele_wbc.tasks.door.env:DoorEnv", expert="dele_wbc.expert
 register_task(
     "microwave", "dele_wbc.tasks.microwave.env:MicrowaveEnv", expert="dele_wbc.experts.microwave:MicrowaveExpert"
 )
+register_task("pepsi", "dele_wbc.tasks.pepsi.env:PepsiEnv", expert="dele_wbc.experts.pepsi:PepsiExpert")

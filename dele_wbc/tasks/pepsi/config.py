@@ -13,9 +13,11 @@ World layout (fixed; see :mod:`.scene`): the robot starts near the world origin
 facing +x; the refrigerator stands ahead of it and to its right, its front
 (gasket) plane at x = ``fridge_x``, its cabinet centred on y = ``fridge_y``;
 the door is hinged on the cabinet's right side (y < 0) and opens towards the
-robot, swinging to the right, out of the way of both arms; the vertical pull
-bar is on the door's left edge, in front of the right hand. The target can
-stands on the can shelf among two distractors, one on each side of it.
+robot, swinging to the right, out of the way of both arms (its free edge passes
+the chassis' front-right corner 7 cm to its right); the vertical pull bar is on
+the door's left edge, in front of the right hand. The target can
+stands at the front of the can shelf, on its left, among two distractors: one
+in the front row to its right, one in the back row behind and to its right.
 
 Derived figures, for the nominal fridge: the pull bar sits 0.49 m from the
 hinge axis, so the seal's 9-13 N m hold (``seal_moment``) plus the hinge's
@@ -60,23 +62,28 @@ class PepsiConfig:
             it (and the damping) keep an opened door where it was left.
         seal_moment: the gasket seal's holding moment on the closed door [N m]
             (:class:`~dele_wbc.tasks.articulated.seal.SealParams` ``holding_moment``).
-        target_offset_y: the target can's y relative to ``fridge_y`` [m].
+        target_offset_y: the target can's y relative to ``fridge_y`` [m] (left of
+            centre, a finger's width clear of the cabinet's left wall).
         target_depth: the target can's centre behind the front plane [m].
-        left_gap, right_gap: y distance from the target to the left (+y) and
-            right (-y) distractor [m]; wide enough for an open gripper's finger
-            between two cans (the open pads clear 17 mm of a can's side).
-        left_depth, right_depth: the distractors' centres behind the front plane [m].
+        right_gap: y distance from the target to the front distractor on its
+            right (-y) [m]; wide enough for an open gripper's finger between two
+            cans (the open pads clear 17 mm of a can's side).
+        right_depth: the front distractor's centre behind the front plane [m].
+        back_gap: y distance from the target to the back-row distractor on its
+            right [m].
+        back_depth: the back-row distractor's centre behind the front plane [m]
+            (behind the target's fingertips' reach).
         can_mass: mass of each can [kg] (a full 330 ml can).
         robot_start_x, robot_start_y: offset of the robot's start [m].
         robot_start_yaw: yaw of the robot's start about +z [rad].
         light_intensity: diffuse intensity of the scene light [-].
         cabinet_rgb: colour of the cabinet and door, RGB in [0, 1].
         target_rgb: the target (Pepsi) can's colour: blues.
-        left_rgb, right_rgb: the distractors' colours: reds and greens (never blue).
+        back_rgb, right_rgb: the distractors' colours: reds and greens (never blue).
     """
 
     fridge_x: float = param(0.80, 0.78, 0.82, "m")
-    fridge_y: float = param(-0.17, -0.19, -0.15, "m")
+    fridge_y: float = param(-0.32, -0.34, -0.30, "m")
     door_width: float = param(0.54, 0.52, 0.56, "m")
     door_mass: float = param(7.5, 6.0, 9.0, "kg")
     handle_height: float = param(1.02, 0.95, 1.10, "m")
@@ -84,12 +91,12 @@ class PepsiConfig:
     hinge_damping: float = param(1.5, 1.0, 2.5, "N m s/rad")
     hinge_frictionloss: float = param(0.5, 0.3, 0.8, "N m")
     seal_moment: float = param(11.0, 9.0, 13.0, "N m")
-    target_offset_y: float = param(0.0, -0.03, 0.03, "m")
-    target_depth: float = param(0.12, 0.10, 0.14, "m")
-    left_gap: float = param(0.135, 0.125, 0.145, "m")
+    target_offset_y: float = param(0.14, 0.12, 0.15, "m")
+    target_depth: float = param(0.14, 0.13, 0.15, "m")
+    back_gap: float = param(0.08, 0.075, 0.09, "m")
     right_gap: float = param(0.135, 0.125, 0.145, "m")
-    left_depth: float = param(0.12, 0.09, 0.16, "m")
-    right_depth: float = param(0.12, 0.09, 0.16, "m")
+    back_depth: float = param(0.28, 0.26, 0.32, "m")
+    right_depth: float = param(0.17, 0.15, 0.20, "m")
     can_mass: float = param(0.35, 0.33, 0.37, "kg")
     robot_start_x: float = param(0.0, -0.05, 0.05, "m")
     robot_start_y: float = param(0.0, -0.05, 0.05, "m")
@@ -97,7 +104,7 @@ class PepsiConfig:
     light_intensity: float = param(0.8, 0.5, 1.0, "-")
     cabinet_rgb: tuple[float, float, float] = param((0.90, 0.91, 0.92), (0.80, 0.80, 0.80), (0.97, 0.97, 0.97), "RGB")
     target_rgb: tuple[float, float, float] = param((0.05, 0.20, 0.65), (0.02, 0.10, 0.50), (0.12, 0.30, 0.85), "RGB")
-    left_rgb: tuple[float, float, float] = param((0.80, 0.08, 0.08), (0.65, 0.02, 0.02), (0.95, 0.20, 0.15), "RGB")
+    back_rgb: tuple[float, float, float] = param((0.80, 0.08, 0.08), (0.65, 0.02, 0.02), (0.95, 0.20, 0.15), "RGB")
     right_rgb: tuple[float, float, float] = param((0.15, 0.65, 0.20), (0.05, 0.50, 0.10), (0.35, 0.85, 0.35), "RGB")
 
     def __post_init__(self) -> None:

@@ -5,8 +5,8 @@ Layout, seen from above (world frame: the robot starts near the origin facing
 
           +x ^       back wall
              |   +---------------------+
-             |   |  (L)    (T)    (R)  |   can shelf: distractor, target, distractor
-             |   |                     |
+             |   |            (B)      |   can shelf: back-row distractor B,
+             |   |      (T)     (R)    |   target T and front distractor R
              |   +=====================+   front (gasket) plane x = fridge_x
              |    |]  door, closed    o    o: hinge axis (the cabinet's right side)
              |     ^ pull bar                  the door swings open towards the robot,
@@ -35,7 +35,14 @@ Layout, seen from above (world frame: the robot starts near the origin facing
   ``HANDLE.length`` long, on the door's outer face ``HANDLE_INSET`` from its
   free edge, its middle at ``handle_height``. Its site ``pepsi_handle_site``:
   x up along the bar, z out of the door towards the robot (closed: -x world).
-- Cans (``pepsi_can_target``, ``pepsi_can_left``, ``pepsi_can_right``): free
+- Grab rail (``pepsi_door_rail_*``): a vertical bar on the door's inner face,
+  ``RAIL_RADIUS`` from the hinge, standing ``RAIL.standoff`` (75 mm) off the
+  face, as a door bin's front rail does: room for an open gripper's finger
+  behind it, so a hand can take the opened door from its inner side along the
+  leaf (the only side it can reach once the door is wide open) to swing it
+  further or back. Closed, it sits inside the cabinet's opening, in front of
+  the shelves (which start ``SHELF_SETBACK`` behind the front plane).
+- Cans (``pepsi_can_target``, ``pepsi_can_back``, ``pepsi_can_right``): free
   bodies (cylinders 66 x 122 mm, ``can_mass``) standing on the can shelf,
   held there by gravity and friction only. The target is blue (Pepsi), the
   others red and green. Their contacts are stiff enough (``CAN_SOLREF``) that a
@@ -65,6 +72,8 @@ __all__ = [
     "HANDLE",
     "HANDLE_INSET",
     "HINGE_RANGE",
+    "RAIL",
+    "RAIL_RADIUS",
     "WALL",
     "add_fridge",
     "can_positions",
@@ -85,10 +94,13 @@ DOOR_GAP = 0.003
 DOOR_FLOOR_GAP = 0.01
 HANDLE_INSET = 0.05  # bar axis to the door's free edge
 HANDLE = PullHandleParams()
+RAIL = PullHandleParams(length=0.25, standoff=0.075, mass=0.15)
+RAIL_RADIUS = 0.40  # grab rail axis to the hinge axis, along the door
+SHELF_SETBACK = 0.10  # the shelves start this far behind the front plane, clear of the rail
 HINGE_RANGE = (0.0, math.radians(110.0))
 HINGE_ARMATURE = 0.05
 STOP_SOLREF = (0.005, 1.0)
-CAN_NAMES = ("pepsi_can_target", "pepsi_can_left", "pepsi_can_right")
+CAN_NAMES = ("pepsi_can_target", "pepsi_can_back", "pepsi_can_right")
 CAN_FRICTION = (0.8, 0.01, 0.0001)
 CAN_SOLREF = (0.005, 1.0)
 CAN_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
@@ -127,7 +139,7 @@ def can_positions(config: PepsiConfig) -> dict[str, np.ndarray]:
     x = config.fridge_x
     return {
         "pepsi_can_target": np.array([x + config.target_depth, y_t, z]),
-        "pepsi_can_left": np.array([x + config.left_depth, y_t + config.left_gap, z]),
+        "pepsi_can_back": np.array([x + config.back_depth, y_t - config.back_gap, z]),
         "pepsi_can_right": np.array([x + config.right_depth, y_t - config.right_gap, z]),
     }
 
@@ -159,7 +171,7 @@ def add_fridge(spec: mujoco.MjSpec, config: PepsiConfig) -> None:
         shelf = _box(
             cab,
             f"pepsi_fridge_shelf_{i}",
-            (0.01, D - WALL),
+            (SHELF_SETBACK, D - WALL),
             (-W / 2 + WALL, W / 2 - WALL),
             (top - SHELF_THICKNESS, top),
             SHELF_RGBA,
@@ -196,12 +208,16 @@ def add_fridge(spec: mujoco.MjSpec, config: PepsiConfig) -> None:
         normal=[-1.0, 0.0, 0.0],
         axis=[0.0, 0.0, 1.0],
     )
+    add_pull_handle(
+        door, "pepsi_door_rail", RAIL, pos=[DOOR_THICKNESS, RAIL_RADIUS, config.handle_height],
+        normal=[1.0, 0.0, 0.0], axis=[0.0, 0.0, 1.0],
+    )
     add_seal(spec, "pepsi_door_hinge", "pepsi_door_seal", seal_params(config))
 
     # Cans: free bodies standing on the can shelf.
     colours = {
         "pepsi_can_target": config.target_rgb,
-        "pepsi_can_left": config.left_rgb,
+        "pepsi_can_back": config.back_rgb,
         "pepsi_can_right": config.right_rgb,
     }
     for name, pos in can_positions(config).items():

@@ -35,6 +35,7 @@ import numpy as np
 from ...errors import DeleWbcError
 from ...robot import RobotModel
 from ..articulated.seal import seal_engaged
+from ..contacts import equal_by_value
 from ..grasp import PadLoad, held_between_pads
 from .config import CAN_HALF_HEIGHT, CAN_RADIUS, PepsiConfig
 from .scene import CAN_NAMES, interior_box
@@ -66,7 +67,7 @@ class PepsiModelError(DeleWbcError, LookupError):
     """A model lacks an element of the Pepsi scene or of the robot."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PepsiIds:
     """Addresses in one compiled model: the door, the cans, the robot's pads and hands."""
 
@@ -85,7 +86,7 @@ class PepsiIds:
     interior: tuple[np.ndarray, np.ndarray]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PepsiState:
     """The task's state at one instant (what the stage predicates read).
 
@@ -99,7 +100,7 @@ class PepsiState:
         can_other_contact: the target can touches a geom that is not the right hand's.
         can_outside: the target can lies wholly outside the cabinet's interior.
         gripper_closure: ``(left, right)`` finger closure [m], 0 open.
-        can_positions: (3, 3) world centres of the target, left and right cans [m].
+        can_positions: (3, 3) world centres of the target, back and right cans [m].
         can_on_floor: some can touches the floor.
         fridge_force: largest robot-fridge contact force, summed per geom pair [N].
         handle_pose: 4x4 world pose of ``pepsi_handle_site`` (x up the bar, z out of the door).
@@ -118,6 +119,8 @@ class PepsiState:
     can_on_floor: bool
     fridge_force: float
     handle_pose: np.ndarray
+
+    __eq__ = equal_by_value
 
     def gripper_open(self, side: int) -> bool:
         """Whether gripper ``side`` (0 left, 1 right) is open (closure below ``OPEN_CLOSURE``)."""

@@ -32,7 +32,7 @@ import numpy as np
 from ...errors import DeleWbcError
 from ...robot import RobotModel
 from ..articulated.catch import CatchParams, catch_engaged
-from ..contacts import geoms_with_prefix
+from ..contacts import equal_by_value, geoms_with_prefix
 from ..grasp import PadLoad, held_between_pads
 from .config import MicrowaveConfig
 from .scene import CAVITY, PACKAGE_HALF, STATIC_PREFIXES, catch_params
@@ -91,7 +91,7 @@ class MicrowaveIds:
     catch: CatchParams
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class MicrowaveState:
     """The task's state at one instant (what the stage predicates read).
 
@@ -135,6 +135,8 @@ class MicrowaveState:
     strike: tuple[str, str, float] | None
     grip_pose: np.ndarray
     button_pos: np.ndarray
+
+    __eq__ = equal_by_value  # arrays compare by value (gymnasium's determinism check)
 
 
 def microwave_ids(model: mujoco.MjModel, robot: RobotModel, config: MicrowaveConfig) -> MicrowaveIds:

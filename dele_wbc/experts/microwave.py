@@ -325,8 +325,10 @@ class MicrowaveExpert:
         if phase == "pull":
             phi = min(mw.door_angle + cfg.lead_angle, cfg.open_angle + 0.02)
             return _door_motion(self._hinge, phi) @ self._grip0, 1
-        if phase in ("release", "retreat", "back_off"):
-            return (self._left_hold if phase != "release" else self._left_hold_or(mw)), 0
+        if phase == "release":  # the grip where the door is now
+            return _door_motion(self._hinge, mw.door_angle) @ self._grip0, 0
+        if phase in ("retreat", "back_off"):
+            return self._left_hold, 0
         if phase == "wait":
             return self._push_goal(mw.door_angle, cfg.wait_standoff), 0
         if phase in ("push", "press"):
@@ -334,10 +336,6 @@ class MicrowaveExpert:
             phi = max(mw.door_angle - cfg.lead_angle, limit)
             return self._push_goal(phi, cfg.fingertip_standoff - cfg.push_depth), 0
         return base @ self._rest[0], 0
-
-    def _left_hold_or(self, mw) -> np.ndarray:
-        """While releasing, the grip where the door is now."""
-        return _door_motion(self._hinge, mw.door_angle) @ self._grip0
 
     def _right_goal(self, mw, base: np.ndarray) -> tuple[np.ndarray, int]:
         phase = self.right

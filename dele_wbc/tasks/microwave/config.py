@@ -14,11 +14,12 @@ towards the robot by a recessed grip at its right edge; the control panel with
 the start button is right of the door; the popcorn package stands on its
 150 x 30 mm edge on the counter to the right of the microwave.
 
-Measured figures for the ranges (``tests/test_microwave_scene.py``,
-``tests/test_articulated_catch.py``): the catch lets the door go under a pull
-at the grip of about ``catch_spring`` / 70 N per N/m (11-20 N over the range),
-and engages from a push of a few newtons; the button closes its switch under
-``button_spring * (preload + threshold)`` = 2.4-4 N.
+Figures for the ranges (``tests/test_articulated_catch.py``, docs/decisions.md):
+the catch lets the door go under a pull at the grip of about ``catch_spring /
+70`` N (11-20 N over the range; measured with a 10 N/s ramp in this scene:
+12.2, 16.3 and 20.5 N at 800, 1100 and 1400 N/m) and engages from a push of a
+few newtons; the button closes its switch under ``button_spring * (preload +
+threshold)`` = 2.4-4 N.
 """
 
 from __future__ import annotations

@@ -25,8 +25,8 @@ only face the hand can reach is the inner one, where the grab rail is. So the
 hand pulls the door to ``pull_angle`` by the bar, goes round the free edge
 (still far from the robot there), swings the door to ``open_angle`` by the
 rail, takes the can, and after the handoff swings it back by the rail to
-``back_angle``, goes round the free edge again and pushes the outer face shut;
-the seal draws it onto its stop.
+``back_angle``, goes round the free edge again and pushes the door shut by
+its bar; the seal draws it onto its stop.
 
 Phases (right hand unless named): reach, approach, grasp (the bar), pull,
 release, retreat, round_out, round_in (round the free edge), rail_reach,
@@ -35,8 +35,9 @@ the inner face, the hand turned forward so the forearm leaves the door), can_rea
 can_approach, can_grasp, lift, extract, carry (to the handoff point),
 left_reach, left_approach, left_grasp (left hand), right_release,
 right_retreat, rail2_reach, rail2_approach, rail2_grasp, swing_back,
-rail2_release, rail2_retreat, round2_in, round2_out, push_reach, push,
-push_retreat, done. Every door-following target leads the measured door angle
+rail2_release, rail2_retreat, round2_in, round2_out, bar2_reach,
+bar2_approach, bar2_grasp (the bar again), push (the door shut by its bar),
+bar2_release, bar2_retreat, done. Every door-following target leads the measured door angle
 by at most ``lead_angle``, so a door that does not follow (sealed, blocked)
 never builds up force.
 """
@@ -55,12 +56,47 @@ from .door import path_towards
 __all__ = ["PHASES", "PepsiExpert", "PepsiExpertConfig", "grasp_pose"]
 
 PHASES = (
-    "reach", "approach", "grasp", "pull", "release", "retreat", "round_out", "round_in",
-    "rail_reach", "rail_approach", "rail_grasp", "swing", "rail_release", "rail_retreat", "rail_clear",
-    "can_reach", "can_approach", "can_grasp", "lift", "extract", "carry",
-    "left_reach", "left_approach", "left_grasp", "right_release", "right_retreat",
-    "rail2_reach", "rail2_approach", "rail2_grasp", "swing_back", "rail2_release", "rail2_retreat",
-    "round2_in", "round2_out", "push_reach", "push", "push_retreat", "done",
+    "reach",
+    "approach",
+    "grasp",
+    "pull",
+    "release",
+    "retreat",
+    "round_out",
+    "round_in",
+    "rail_reach",
+    "rail_approach",
+    "rail_grasp",
+    "swing",
+    "rail_release",
+    "rail_retreat",
+    "rail_clear",
+    "can_reach",
+    "can_approach",
+    "can_grasp",
+    "lift",
+    "extract",
+    "carry",
+    "left_reach",
+    "left_approach",
+    "left_grasp",
+    "right_release",
+    "right_retreat",
+    "rail2_reach",
+    "rail2_approach",
+    "rail2_grasp",
+    "swing_back",
+    "rail2_release",
+    "rail2_retreat",
+    "round2_in",
+    "round2_out",
+    "bar2_reach",
+    "bar2_approach",
+    "bar2_grasp",
+    "push",
+    "bar2_release",
+    "bar2_retreat",
+    "done",
 )
 
 
@@ -70,29 +106,28 @@ class PepsiExpertConfig:
 
     horizon: int = 60
     action_rate: float = 30.0
-    speed: float = 0.25  # hand speed [m/s]
+    speed: float = 0.3  # hand speed [m/s]
     angular_speed: float = 0.8  # hand rotation speed [rad/s]
     pregrasp_distance: float = 0.10
     can_pregrasp_distance: float = 0.14
-    grasp_time: float = 0.8  # closed-gripper dwell [s]: the fingers' stroke and squeeze
-    release_time: float = 0.7  # open-gripper dwell [s]
-    pull_angle: float = np.radians(45.0)  # the bar is let go here
+    grasp_time: float = 0.6  # closed-gripper dwell [s]: the fingers' stroke and squeeze
+    release_time: float = 0.5  # open-gripper dwell [s]
+    pull_angle: float = np.radians(35.0)  # the bar is let go here
     open_angle: float = np.radians(70.0)  # the rail is let go here
-    back_angle: float = np.radians(45.0)  # the rail is let go here on the way back
+    back_angle: float = np.radians(35.0)  # the rail is let go here on the way back
     lead_angle: float = 0.12  # door-following targets lead the door by at most this
-    round_along: float = 0.12  # round-the-edge waypoints: beyond the free edge, along the leaf
-    round_out: float = 0.07  # ... and off its outer face
+    round_along: float = 0.08  # round-the-edge waypoints: beyond the free edge, along the leaf
+    round_out: float = 0.06  # ... and off its outer face
     round_in: float = 0.10  # ... and off its inner face
     clear_distance: float = 0.12  # off the door's inner face after the rail, before the can
-    push_radius: float = 0.40  # outer-face push point from the hinge
-    push_standoff: float = 0.025  # tool site off the outer face while pushing (fingertips 5 mm in)
     close_past: float = np.radians(4.0)  # the push aims this far past closed
     lift: float = 0.02  # can lift off the shelf
     extract_clearance: float = 0.12  # can centre in front of the cabinet's front plane
-    right_can_dz: float = 0.028  # right grasp above the can centre
-    left_can_dz: float = -0.032  # left grasp below the can centre
-    handoff_point: tuple[float, float, float] = (0.45, 0.10, 1.02)  # can centre, start base frame
+    right_can_dz: float = 0.040  # right grasp above the can centre
+    left_can_dz: float = -0.042  # left grasp below the can centre
+    handoff_point: tuple[float, float, float] = (0.45, -0.02, 1.02)  # can centre, start base frame
     left_pregrasp: float = 0.14  # left hand's start beside the can
+    stow_offset: tuple[float, float, float] = (-0.08, 0.22, 0.0)  # the left hand with the can, off the door's way
     reach_tolerance: float = 0.012
     waypoint_tolerance: float = 0.03
 
@@ -151,11 +186,6 @@ class PepsiExpert:
         """Rail grasp: along the leaf from its free edge, at the rail's middle."""
         local = (DOOR_THICKNESS + RAIL.standoff, RAIL_RADIUS, fridge.handle_height)
         return grasp_pose(self._door_point(fridge, local, angle), angle - np.pi / 2)
-
-    def _push(self, fridge, angle: float, standoff: float) -> np.ndarray:
-        """Fingertips square to the outer face, ``push_radius`` from the hinge."""
-        local = (-standoff, self.config.push_radius, fridge.handle_height)
-        return grasp_pose(self._door_point(fridge, local, angle), angle)
 
     def _round(self, fridge, angle: float, side: str, heading: float) -> np.ndarray:
         """A waypoint beyond the free edge, off its outer (``side="out"``) or inner face."""
@@ -224,11 +254,13 @@ class PepsiExpert:
 
         if phase == "reach" and at(_backed(self._bar(fridge, 0.0), cfg.pregrasp_distance), 2 * tol):
             self._next(t)
-        elif phase in ("approach", "rail_approach", "rail2_approach"):
-            grasp = self._bar(fridge, angle) if phase == "approach" else self._rail(fridge, angle)
+        elif phase in ("approach", "rail_approach", "rail2_approach", "bar2_approach"):
+            grasp = self._bar(fridge, angle) if phase in ("approach", "bar2_approach") else self._rail(fridge, angle)
             if at(grasp, 0.5 * tol):
                 self._next(t)
-        elif phase in ("grasp", "rail_grasp", "rail2_grasp", "can_grasp", "left_grasp") and dwell >= cfg.grasp_time:
+        elif phase in ("grasp", "rail_grasp", "rail2_grasp", "can_grasp", "left_grasp", "bar2_grasp") and (
+            dwell >= cfg.grasp_time
+        ):
             self._next(t)
             if phase == "can_grasp":
                 goal = ee[1].copy()
@@ -236,9 +268,13 @@ class PepsiExpert:
                 self._goal = goal
         elif phase == "pull" and angle >= cfg.pull_angle:
             self._next(t, ee[1].copy())
-        elif phase in ("release", "rail_release", "rail2_release", "right_release") and dwell >= cfg.release_time:
+        elif phase in ("release", "rail_release", "rail2_release", "right_release", "bar2_release") and (
+            dwell >= cfg.release_time
+        ):
             self._next(t, _backed(ee[1], cfg.pregrasp_distance))
-        elif phase in ("retreat", "rail_retreat", "rail2_retreat", "right_retreat") and at(self._goal, 2 * tol):
+        elif phase in ("retreat", "rail_retreat", "rail2_retreat", "right_retreat", "bar2_retreat") and at(
+            self._goal, 2 * tol
+        ):
             if phase == "retreat":
                 self._next(t, self._round(fridge, angle, "out", 0.0))
             elif phase == "rail2_retreat":
@@ -257,16 +293,20 @@ class PepsiExpert:
         elif phase == "round2_in" and at(self._goal, wtol):
             self._next(t, self._round(fridge, angle, "out", 0.0))
         elif phase == "round2_out" and at(self._goal, wtol):
-            self._next(t, self._push(fridge, angle, cfg.pregrasp_distance))
-        elif phase in ("rail_reach", "rail2_reach") and at(_backed(self._rail(fridge, angle), cfg.pregrasp_distance),
-                                                           2 * tol):
+            self._next(t)
+        elif phase == "bar2_reach" and at(_backed(self._bar(fridge, angle), cfg.pregrasp_distance), 2 * tol):
+            self._next(t)
+        elif phase in ("rail_reach", "rail2_reach") and at(
+            _backed(self._rail(fridge, angle), cfg.pregrasp_distance), 2 * tol
+        ):
             self._next(t)
         elif phase == "swing" and angle >= cfg.open_angle:
             self._next(t, ee[1].copy())
         elif phase == "swing_back" and angle <= cfg.back_angle:
             self._next(t, ee[1].copy())
-        elif phase == "can_reach" and at(_backed(self._can(state, cfg.right_can_dz, 0.0), cfg.can_pregrasp_distance),
-                                         2 * tol):
+        elif phase == "can_reach" and at(
+            _backed(self._can(state, cfg.right_can_dz, 0.0), cfg.can_pregrasp_distance), 2 * tol
+        ):
             self._next(t)
         elif phase == "can_approach" and at(self._can(state, cfg.right_can_dz, 0.0), 0.5 * tol):
             self._next(t)
@@ -280,15 +320,11 @@ class PepsiExpert:
             self._next(t, ee[1].copy())
         elif phase == "left_reach" and at(self._left_pregrasp(state), 2 * tol, left):
             self._next(t)
-        elif phase == "left_approach" and at(self._can(state, cfg.left_can_dz, -np.pi / 2), 0.5 * tol, left):
+        elif phase == "left_approach" and at(self._can(state, cfg.left_can_dz, -np.pi / 2), tol, left):
             self._left_hold = self._can(state, cfg.left_can_dz, -np.pi / 2)
             self._next(t)
-        elif phase == "push_reach" and at(self._goal, 2 * tol):
-            self._next(t)
         elif phase == "push" and state.seal_engaged and dwell > 0.3:
-            self._next(t, _backed(ee[1], cfg.pregrasp_distance))
-        elif phase == "push_retreat" and at(self._goal, 2 * tol):
-            self._next(t)
+            self._next(t, ee[1].copy())
 
     def _left_pregrasp(self, state) -> np.ndarray:
         return _backed(self._can(state, self.config.left_can_dz, -np.pi / 2), self.config.left_pregrasp)
@@ -301,8 +337,10 @@ class PepsiExpert:
         lead = cfg.lead_angle
         if phase == "reach":
             right = _backed(self._bar(fridge, 0.0), cfg.pregrasp_distance), 0
-        elif phase in ("approach", "grasp"):
-            right = self._bar(fridge, angle), int(phase == "grasp")
+        elif phase in ("approach", "grasp", "bar2_approach", "bar2_grasp"):
+            right = self._bar(fridge, angle), int(phase.endswith("grasp"))
+        elif phase == "bar2_reach":
+            right = _backed(self._bar(fridge, angle), cfg.pregrasp_distance), 0
         elif phase == "pull":
             right = self._bar(fridge, min(angle + lead, cfg.pull_angle + 0.03)), 1
         elif phase in ("rail_reach", "rail2_reach"):
@@ -324,15 +362,9 @@ class PepsiExpert:
         elif phase in ("left_reach", "left_approach", "left_grasp"):
             right = self._goal, 1
         elif phase == "push":
-            right = self._push(fridge, max(angle - lead, -cfg.close_past), cfg.push_standoff), 1
-        elif phase == "push_reach":
-            right = self._goal, 1
-        elif phase == "done":
+            right = self._bar(fridge, max(angle - lead, -cfg.close_past)), 1
+        else:  # releases, retreats, round-the-edge waypoints, done
             right = self._goal, 0
-        else:  # releases, retreats, round-the-edge waypoints
-            right = self._goal, 0
-        if phase == "push_retreat":
-            right = self._goal, 1
         i = PHASES.index(phase)
         if i < PHASES.index("extract"):
             left = self._left_rest, 0
@@ -343,6 +375,10 @@ class PepsiExpert:
             left = self._left_pregrasp(state), 0
         elif phase == "left_approach":
             left = self._can(state, cfg.left_can_dz, -np.pi / 2), 0
-        else:
+        elif i < PHASES.index("right_retreat"):
             left = self._left_hold, 1
+        else:  # the can to the left, out of the right arm's and the door's way
+            stow = self._left_hold.copy()
+            stow[:3, 3] += np.asarray(cfg.stow_offset)
+            left = stow, 1
         return left, right

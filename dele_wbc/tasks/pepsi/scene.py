@@ -95,7 +95,7 @@ DOOR_FLOOR_GAP = 0.01
 HANDLE_INSET = 0.05  # bar axis to the door's free edge
 HANDLE = PullHandleParams()
 RAIL = PullHandleParams(length=0.25, standoff=0.075, mass=0.15)
-RAIL_RADIUS = 0.40  # grab rail axis to the hinge axis, along the door
+RAIL_RADIUS = 0.44  # grab rail axis to the hinge axis, along the door
 SHELF_SETBACK = 0.10  # the shelves start this far behind the front plane, clear of the rail
 HINGE_RANGE = (0.0, math.radians(110.0))
 HINGE_ARMATURE = 0.05
@@ -209,8 +209,12 @@ def add_fridge(spec: mujoco.MjSpec, config: PepsiConfig) -> None:
         axis=[0.0, 0.0, 1.0],
     )
     add_pull_handle(
-        door, "pepsi_door_rail", RAIL, pos=[DOOR_THICKNESS, RAIL_RADIUS, config.handle_height],
-        normal=[1.0, 0.0, 0.0], axis=[0.0, 0.0, 1.0],
+        door,
+        "pepsi_door_rail",
+        RAIL,
+        pos=[DOOR_THICKNESS, RAIL_RADIUS, config.handle_height],
+        normal=[1.0, 0.0, 0.0],
+        axis=[0.0, 0.0, 1.0],
     )
     add_seal(spec, "pepsi_door_hinge", "pepsi_door_seal", seal_params(config))
 

@@ -49,10 +49,7 @@ def main() -> None:
         ("pushed, lever turned", 30.0, 3.0),
     ]:
         rate, ncon = bench(args.steps, push, torque)
-        print(
-            f"  {name:22s} {rate:10.0f} steps/s  {rate * timestep:7.1f} x real time"
-            f"  ({ncon} contacts at the end)"
-        )
+        print(f"  {name:22s} {rate:10.0f} steps/s  {rate * timestep:7.1f} x real time  ({ncon} contacts at the end)")
 
 
 if __name__ == "__main__":

@@ -59,8 +59,12 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--image-size", type=int, default=96)
     parser.add_argument("--no-ray", action="store_true", help="skip the Ray run (ray_speedup=nan)")
-    parser.add_argument("--repeat", type=int, default=1,
-                        help="rounds of serial then local workers (Ray in the first); speedup: the median round's")
+    parser.add_argument(
+        "--repeat",
+        type=int,
+        default=1,
+        help="rounds of serial then local workers (Ray in the first); speedup: the median round's",
+    )
     args = parser.parse_args()
 
     env = EnvSpec("door", n_exec=15, image_size=(args.image_size, args.image_size))
@@ -83,8 +87,12 @@ def main() -> None:
                 import ray as ray_mod  # started here: its daemons would slow the other runs
 
                 t0 = time.perf_counter()
-                ray_mod.init(num_cpus=args.workers, include_dashboard=False,
-                             runtime_env={"env_vars": dict(WORKER_ENV)}, logging_level="warning")
+                ray_mod.init(
+                    num_cpus=args.workers,
+                    include_dashboard=False,
+                    runtime_env={"env_vars": dict(WORKER_ENV)},
+                    logging_level="warning",
+                )
                 ray_start_s = time.perf_counter() - t0
                 on_ray, ray_k = run(ray=True)
                 ray_mod.shutdown()
@@ -103,35 +111,46 @@ def main() -> None:
     ray_speedup = rounds[0][0] / ray_s
     identical = all(r == records[0] for r in records[1:])
     if sources_digest() != digest:
-        print("  warning: dele_wbc/ or robots/ changed during the run (a shared working tree?): "
-              "later runs imported other code, so the records need not agree")
+        print(
+            "  warning: dele_wbc/ or robots/ changed during the run (a shared working tree?): "
+            "later runs imported other code, so the records need not agree"
+        )
     labels = ["serial", f"{args.workers} workers", "Ray"]
-    for label, record in zip(labels[1:len(records)], records[1:], strict=True):
+    for label, record in zip(labels[1 : len(records)], records[1:], strict=True):
         for line in differences(records[0], record):
             print(f"  {label} differs from serial: {line}")
 
     n = args.trials
     sim = sum(t.sim_time for t in serial.trials)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    print(f"door expert, {n} trials (seeds 0..{n - 1}), n_exec 15, {args.image_size} px cameras; "
-          f"{os.cpu_count()} cores, load average {load:.1f} at the end"
-          + (f"; medians of {args.repeat} rounds" if args.repeat > 1 else ""))
+    print(
+        f"door expert, {n} trials (seeds 0..{n - 1}), n_exec 15, {args.image_size} px cameras; "
+        f"{os.cpu_count()} cores, load average {load:.1f} at the end"
+        + (f"; medians of {args.repeat} rounds" if args.repeat > 1 else "")
+    )
     if len(rounds) > 1:
-        print("  rounds (serial s, workers s, speedup): "
-              + "; ".join(f"{a:.1f}, {b:.1f}, {a / b:.2f}" for a, b, _ in rounds))
+        print(
+            "  rounds (serial s, workers s, speedup): "
+            + "; ".join(f"{a:.1f}, {b:.1f}, {a / b:.2f}" for a, b, _ in rounds)
+        )
     print(f"  outcomes: {serial.n_success}/{n} successes, stages {[t.highest_stage for t in serial.trials]}")
     print(f"{'run':34s} {'wall s':>8s} {'s/trial':>8s} {'speedup':>8s}")
     print(f"{'serial (baseline)':34s} {serial_s:8.2f} {serial_s / n:8.2f} {1.0:8.2f}")
     print(f"{f'{args.workers} local workers (spawn incl.)':34s} {pool_s:8.2f} {pool_s / n:8.2f} {speedup:8.2f}")
     if not args.no_ray:
-        print(f"{f'Ray, {args.workers} CPUs (tasks incl. workers)':34s} {ray_s:8.2f} {ray_s / n:8.2f} "
-              f"{ray_speedup:8.2f}")
+        print(
+            f"{f'Ray, {args.workers} CPUs (tasks incl. workers)':34s} {ray_s:8.2f} {ray_s / n:8.2f} {ray_speedup:8.2f}"
+        )
         print(f"{'Ray start-up (ray.init, separate)':34s} {ray_start_s:8.2f}")
-    print(f"cost per trial: {serial_s / n:.2f} core-s for {sim / n:.1f} s simulated "
-          f"({sim / serial_s:.1f}x real time per core); worker process peak RSS {worker_rss_mb:.0f} MB")
+    print(
+        f"cost per trial: {serial_s / n:.2f} core-s for {sim / n:.1f} s simulated "
+        f"({sim / serial_s:.1f}x real time per core); worker process peak RSS {worker_rss_mb:.0f} MB"
+    )
     print(f"records equal apart from timings (serial, workers{', Ray' if not args.no_ray else ''}): {identical}")
-    print(f"parallel_rollouts workers={args.workers} speedup={speedup:.2f} "
-          f"ray_speedup={ray_speedup:.2f} identical={identical}")
+    print(
+        f"parallel_rollouts workers={args.workers} speedup={speedup:.2f} "
+        f"ray_speedup={ray_speedup:.2f} identical={identical}"
+    )
 
 
 if __name__ == "__main__":

@@ -64,14 +64,18 @@ def main() -> None:
         vision = policy.stats.vision.normalize(encode())
         text, mask = policy.encode_instruction(instruction)
         q = policy.stats.state.normalize(torch.as_tensor(state, dtype=torch.float32)[None])
-        model_only = _timed(lambda: sample_actions(policy.model, text, mask, vision, q, steps=args.steps,
-                                                   generator=g.manual_seed(0)), args.calls)
+        model_only = _timed(
+            lambda: sample_actions(policy.model, text, mask, vision, q, steps=args.steps, generator=g.manual_seed(0)),
+            args.calls,
+        )
 
     def row(name, ms):
         print(f"  {name:<34} {np.median(ms):8.2f} {np.percentile(ms, 90):8.2f}")
 
-    print(f"DELE chunk inference: H={cfg.horizon}, {args.steps} Euler steps, {cfg.views} views of "
-          f"{cfg.image_size} px, hidden {cfg.hidden}, {args.threads} torch thread(s), {args.calls} calls")
+    print(
+        f"DELE chunk inference: H={cfg.horizon}, {args.steps} Euler steps, {cfg.views} views of "
+        f"{cfg.image_size} px, hidden {cfg.hidden}, {args.threads} torch thread(s), {args.calls} calls"
+    )
     print(f"  {'stage':<34} {'median':>8} {'p90':>8}   [ms]")
     row("vision encoder (3 views)", enc)
     row("model, condition cache", model_only)

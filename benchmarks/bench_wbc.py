@@ -89,8 +89,13 @@ class RawMink:
         self.dt = 1.0 / (config.action_rate * config.max_iterations)
         nv = self.model.nv
         self.frame_tasks = [
-            mink.FrameTask(site, "site", position_cost=config.position_cost,
-                           orientation_cost=config.orientation_cost, lm_damping=0.0)
+            mink.FrameTask(
+                site,
+                "site",
+                position_cost=config.position_cost,
+                orientation_cost=config.orientation_cost,
+                lm_damping=0.0,
+            )
             for site in robot.ee_sites
         ]
         cost = np.zeros(nv)
@@ -104,10 +109,11 @@ class RawMink:
         self.tasks = [*self.frame_tasks, posture, mink.DampingTask(self.model, damping)]
         self.limits = [
             mink.ConfigurationLimit(self.model),
-            mink.VelocityLimit(self.model, dict(zip(robot.joint_names, robot.limits.velocity,
-                                                    strict=True))),
+            mink.VelocityLimit(self.model, dict(zip(robot.joint_names, robot.limits.velocity, strict=True))),
             mink.CollisionAvoidanceLimit(
-                self.model, list(robot.collision_pairs), gain=0.85 * self.dt,
+                self.model,
+                list(robot.collision_pairs),
+                gain=0.85 * self.dt,
                 minimum_distance_from_collisions=config.collision_margin,
                 collision_detection_distance=config.collision_detection,
             ),
@@ -182,33 +188,37 @@ def main() -> None:
     config = ControllerConfig()
     arrays = random_chunks(args.n, args.seed)
     chunks = [ActionChunk.from_array(a) for a in arrays]
-    state = RobotState(q=robot.home.copy(), qd=np.zeros(robot.nq), gripper=np.zeros(2),
-                       robot=robot.name)
+    state = RobotState(q=robot.home.copy(), qd=np.zeros(robot.nq), gripper=np.zeros(2), robot=robot.name)
     raw = RawMink(robot, config)
     ctrl_mink = WholeBodyController(robot, "mink", config)
     ctrl_placo = WholeBodyController(robot, "placo", config)
     ctrl_default = WholeBodyController(robot, config=config)
 
     rate = config.action_rate
-    names = ("a raw mink loop", "b mink backend plan", "c placo backend plan", "d retime",
-             "e chunk to trajectory")
-    stages, outputs = run_interleaved({
-        names[0]: lambda i, done: raw.plan(chunks[i], robot.home),
-        names[1]: lambda i, done: ctrl_mink.plan(chunks[i], state),
-        names[2]: lambda i, done: ctrl_placo.plan(chunks[i], state),
-        names[3]: lambda i, done: retime(done[names[1]], robot.limits, rate),
-        names[4]: lambda i, done: retime(
-            ctrl_default.plan(ActionChunk.from_array(arrays[i]), state), robot.limits, rate),
-    }, args.n)
+    names = ("a raw mink loop", "b mink backend plan", "c placo backend plan", "d retime", "e chunk to trajectory")
+    stages, outputs = run_interleaved(
+        {
+            names[0]: lambda i, done: raw.plan(chunks[i], robot.home),
+            names[1]: lambda i, done: ctrl_mink.plan(chunks[i], state),
+            names[2]: lambda i, done: ctrl_placo.plan(chunks[i], state),
+            names[3]: lambda i, done: retime(done[names[1]], robot.limits, rate),
+            names[4]: lambda i, done: retime(
+                ctrl_default.plan(ActionChunk.from_array(arrays[i]), state), robot.limits, rate
+            ),
+        },
+        args.n,
+    )
     raw_q, plans, placo_plans = outputs[names[0]], outputs[names[1]], outputs[names[2]]
 
     reached_mink = np.mean([p.all_reached for p in plans])
     reached_placo = np.mean([p.all_reached for p in placo_plans])
     raw_gap = max(float(np.max(np.abs(q - p.q))) for q, p in zip(raw_q, plans, strict=True))
-    print(f"OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}; "
-          f"{args.n} chunks of {HORIZON} steps, seed {args.seed}; chunks fully reached: "
-          f"mink {100 * reached_mink:.0f} %, placo {100 * reached_placo:.0f} %; "
-          f"max |q_raw - q_mink| = {raw_gap:.2e}")
+    print(
+        f"OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}; "
+        f"{args.n} chunks of {HORIZON} steps, seed {args.seed}; chunks fully reached: "
+        f"mink {100 * reached_mink:.0f} %, placo {100 * reached_placo:.0f} %; "
+        f"max |q_raw - q_mink| = {raw_gap:.2e}"
+    )
     print(f"{'stage':26s} {'median ms':>10s} {'p90 ms':>10s}")
     figures = {}
     for name, ms in stages.items():
@@ -222,7 +232,9 @@ def main() -> None:
         "chunk_to_trajectory_p90_ms": float(np.percentile(e, 90)),
         "mink_overhead": med_b / med_a,
         "placo_speedup": med_b / med_c,
-        "n": args.n, "seed": args.seed, "horizon": HORIZON,
+        "n": args.n,
+        "seed": args.seed,
+        "horizon": HORIZON,
         "openblas_num_threads": os.environ["OPENBLAS_NUM_THREADS"],
         "reached_fraction_mink": float(reached_mink),
         "reached_fraction_placo": float(reached_placo),
@@ -231,10 +243,12 @@ def main() -> None:
     }
     if args.json is not None:
         args.json.write_text(json.dumps(summary, indent=2) + "\n")
-    print(f"chunk_to_trajectory_ms median={summary['chunk_to_trajectory_median_ms']:.2f} "
-          f"p90={summary['chunk_to_trajectory_p90_ms']:.2f} "
-          f"mink_overhead={summary['mink_overhead']:.2f} "
-          f"placo_speedup={summary['placo_speedup']:.2f}")
+    print(
+        f"chunk_to_trajectory_ms median={summary['chunk_to_trajectory_median_ms']:.2f} "
+        f"p90={summary['chunk_to_trajectory_p90_ms']:.2f} "
+        f"mink_overhead={summary['mink_overhead']:.2f} "
+        f"placo_speedup={summary['placo_speedup']:.2f}"
+    )
 
 
 if __name__ == "__main__":

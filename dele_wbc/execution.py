@@ -53,8 +53,7 @@ class RobotInterface(Protocol):
 class MujocoRobot:
     """The robot in a MuJoCo model (the bare robot, or any scene that contains it)."""
 
-    def __init__(self, robot: RobotModel, model: mujoco.MjModel | None = None,
-                 data: mujoco.MjData | None = None):
+    def __init__(self, robot: RobotModel, model: mujoco.MjModel | None = None, data: mujoco.MjData | None = None):
         self.robot = robot
         self.model = robot.build_mujoco_model() if model is None else model
         self.data = mujoco.MjData(self.model) if data is None else data
@@ -203,6 +202,12 @@ def execute(
     sl = slice(0, steps)
     ee_cmd = np.full((steps, 2, 4, 4), np.nan) if fk is None else np.stack([fk(q) for q in q_cmd[sl]])
     return ExecutionLog(
-        t=times[sl], q_cmd=q_cmd[sl], qd_cmd=qd_cmd[sl], q_meas=q_meas[sl], qd_meas=qd_meas[sl],
-        ee_cmd=ee_cmd, ee_meas=ee_meas[sl], gripper_cmd=grip[sl],
+        t=times[sl],
+        q_cmd=q_cmd[sl],
+        qd_cmd=qd_cmd[sl],
+        q_meas=q_meas[sl],
+        qd_meas=qd_meas[sl],
+        ee_cmd=ee_cmd,
+        ee_meas=ee_meas[sl],
+        gripper_cmd=grip[sl],
     )

@@ -36,9 +36,7 @@ class JointLimits:
         for field in ("lower", "upper", "velocity", "acceleration"):
             value = np.asarray(getattr(self, field), dtype=float)
             if value.shape != (n,):
-                raise RobotDescriptionError(
-                    f"JointLimits.{field} has shape {value.shape}, expected ({n},)"
-                )
+                raise RobotDescriptionError(f"JointLimits.{field} has shape {value.shape}, expected ({n},)")
             object.__setattr__(self, field, value)
         if np.any(self.lower > self.upper):
             bad = [self.names[i] for i in np.flatnonzero(self.lower > self.upper)]

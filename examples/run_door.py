@@ -76,38 +76,65 @@ def run_viewer(args) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--policy", default=DEFAULT_POLICY, choices=POLICIES,
-                        help=f"policy to run (default: {DEFAULT_POLICY}); dele: the learned DELE-w0.5 policy")
-    parser.add_argument("--checkpoint", type=Path,
-                        help="DELE checkpoint folder for --policy dele (default: the committed door checkpoint)")
+    parser.add_argument(
+        "--policy",
+        default=DEFAULT_POLICY,
+        choices=POLICIES,
+        help=f"policy to run (default: {DEFAULT_POLICY}); dele: the learned DELE-w0.5 policy",
+    )
+    parser.add_argument(
+        "--checkpoint",
+        type=Path,
+        help="DELE checkpoint folder for --policy dele (default: the committed door checkpoint)",
+    )
     parser.add_argument("--trials", type=int, default=20, help="number of trials (default: 20, the paper's)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first trial; trial i uses seed + i")
     parser.add_argument("--video", type=Path, help="write trial 0's mp4 here (trial i>0: <stem>_<i>.mp4)")
     parser.add_argument("--viewer", action="store_true", help="watch one trial in MuJoCo's viewer first")
     parser.add_argument("--json", type=Path, help="write the evaluation record (eval_info.json fields)")
-    parser.add_argument("--n-exec", type=int, default=15,
-                        help="action steps executed per chunk before re-planning (default: 15)")
+    parser.add_argument(
+        "--n-exec", type=int, default=15, help="action steps executed per chunk before re-planning (default: 15)"
+    )
     parser.add_argument("--backend", default="mink", choices=("mink", "placo"), help="controller backend")
     parser.add_argument("--image-size", type=int, default=96, help="policy camera resolution (square)")
-    parser.add_argument("--workers", type=int, default=1,
-                        help="run the trials on N local worker processes (default: 1, serially)")
-    parser.add_argument("--ray", nargs="?", const=True, default=None, metavar="ADDRESS",
-                        help="run the trials as Ray tasks: alone, on a local Ray instance; with 'auto' or "
-                             "HOST:PORT, on that cluster (needs pip install 'dele-wbc[ray]')")
+    parser.add_argument(
+        "--workers", type=int, default=1, help="run the trials on N local worker processes (default: 1, serially)"
+    )
+    parser.add_argument(
+        "--ray",
+        nargs="?",
+        const=True,
+        default=None,
+        metavar="ADDRESS",
+        help="run the trials as Ray tasks: alone, on a local Ray instance; with 'auto' or "
+        "HOST:PORT, on that cluster (needs pip install 'dele-wbc[ray]')",
+    )
     parser.add_argument("--max-chunks", type=int, help="stop each trial after this many chunks (smoke tests)")
     args = parser.parse_args(argv)
 
     if args.viewer:
         run_viewer(args)
-    env = EnvSpec("door", n_exec=args.n_exec, backend=args.backend, image_size=(args.image_size, args.image_size),
-                  video_fps=VIDEO_FPS if args.video else None)
+    env = EnvSpec(
+        "door",
+        n_exec=args.n_exec,
+        backend=args.backend,
+        image_size=(args.image_size, args.image_size),
+        video_fps=VIDEO_FPS if args.video else None,
+    )
     video_dir = Path(tempfile.mkdtemp(prefix="dele_wbc_video_")) if args.video else None
     start = time.perf_counter()
     try:
         result = evaluate(
-            policy_factory(args.policy, args.checkpoint), env, n_trials=args.trials, start_seed=args.seed, task="door",
-            video_dir=video_dir, video_fps=VIDEO_FPS if args.video else None, max_chunks=args.max_chunks,
-            workers=args.workers, ray=args.ray,
+            policy_factory(args.policy, args.checkpoint),
+            env,
+            n_trials=args.trials,
+            start_seed=args.seed,
+            task="door",
+            video_dir=video_dir,
+            video_fps=VIDEO_FPS if args.video else None,
+            max_chunks=args.max_chunks,
+            workers=args.workers,
+            ray=args.ray,
         )
     except ConfigError as exc:
         parser.error(str(exc))

@@ -83,13 +83,25 @@ def run_viewer(task: str, args) -> None:
 
 def run_one(task: str, args, video: Path | None) -> EvalResult:
     """Evaluate the policy on one task; videos to ``video`` (trial i > 0: ``<stem>_<i>``)."""
-    env = EnvSpec(task, n_exec=args.n_exec, backend=args.backend, image_size=(args.image_size, args.image_size),
-                  video_fps=VIDEO_FPS if video else None)
+    env = EnvSpec(
+        task,
+        n_exec=args.n_exec,
+        backend=args.backend,
+        image_size=(args.image_size, args.image_size),
+        video_fps=VIDEO_FPS if video else None,
+    )
     video_dir = Path(tempfile.mkdtemp(prefix="dele_wbc_video_")) if video else None
     result = evaluate(
-        policy_factory(args.policy, task, args.checkpoint), env, n_trials=args.trials, start_seed=args.seed,
-        task=task, video_dir=video_dir, video_fps=VIDEO_FPS if video else None, max_chunks=args.max_chunks,
-        workers=args.workers, ray=args.ray,
+        policy_factory(args.policy, task, args.checkpoint),
+        env,
+        n_trials=args.trials,
+        start_seed=args.seed,
+        task=task,
+        video_dir=video_dir,
+        video_fps=VIDEO_FPS if video else None,
+        max_chunks=args.max_chunks,
+        workers=args.workers,
+        ray=args.ray,
     )
     if video_dir is not None:
         video.parent.mkdir(parents=True, exist_ok=True)
@@ -130,28 +142,49 @@ def macro_table(results: list[EvalResult]) -> str:
 def main(argv: list[str] | None = None) -> int:
     names = task_names()
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--task", required=True, choices=(*names, "all"),
-                        help=f"the task to run, or all of them (registered: {', '.join(names)})")
-    parser.add_argument("--policy", default="expert", choices=POLICIES,
-                        help="policy to run (default: the task's scripted expert); dele: the learned DELE-w0.5")
-    parser.add_argument("--checkpoint", type=Path,
-                        help="DELE checkpoint folder for --policy dele (default: the committed door checkpoint)")
+    parser.add_argument(
+        "--task",
+        required=True,
+        choices=(*names, "all"),
+        help=f"the task to run, or all of them (registered: {', '.join(names)})",
+    )
+    parser.add_argument(
+        "--policy",
+        default="expert",
+        choices=POLICIES,
+        help="policy to run (default: the task's scripted expert); dele: the learned DELE-w0.5",
+    )
+    parser.add_argument(
+        "--checkpoint",
+        type=Path,
+        help="DELE checkpoint folder for --policy dele (default: the committed door checkpoint)",
+    )
     parser.add_argument("--trials", type=int, default=20, help="trials per task (default: 20, the paper's)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first trial; trial i uses seed + i")
-    parser.add_argument("--video", type=Path,
-                        help="write trial 0's mp4 here (trial i>0: <stem>_<i>.mp4; with all: <stem>_<task>...)")
+    parser.add_argument(
+        "--video", type=Path, help="write trial 0's mp4 here (trial i>0: <stem>_<i>.mp4; with all: <stem>_<task>...)"
+    )
     parser.add_argument("--viewer", action="store_true", help="watch one trial in MuJoCo's viewer first")
-    parser.add_argument("--json", type=Path,
-                        help="write the evaluation record (eval_info.json fields; all: each task's and the macro)")
-    parser.add_argument("--n-exec", type=int, default=15,
-                        help="action steps executed per chunk before re-planning (default: 15)")
+    parser.add_argument(
+        "--json", type=Path, help="write the evaluation record (eval_info.json fields; all: each task's and the macro)"
+    )
+    parser.add_argument(
+        "--n-exec", type=int, default=15, help="action steps executed per chunk before re-planning (default: 15)"
+    )
     parser.add_argument("--backend", default="mink", choices=("mink", "placo"), help="controller backend")
     parser.add_argument("--image-size", type=int, default=96, help="policy camera resolution (square)")
-    parser.add_argument("--workers", type=int, default=1,
-                        help="run the trials on N local worker processes (default: 1, serially)")
-    parser.add_argument("--ray", nargs="?", const=True, default=None, metavar="ADDRESS",
-                        help="run the trials as Ray tasks: alone, on a local Ray instance; with 'auto' or "
-                             "HOST:PORT, on that cluster (needs pip install 'dele-wbc[ray]')")
+    parser.add_argument(
+        "--workers", type=int, default=1, help="run the trials on N local worker processes (default: 1, serially)"
+    )
+    parser.add_argument(
+        "--ray",
+        nargs="?",
+        const=True,
+        default=None,
+        metavar="ADDRESS",
+        help="run the trials as Ray tasks: alone, on a local Ray instance; with 'auto' or "
+        "HOST:PORT, on that cluster (needs pip install 'dele-wbc[ray]')",
+    )
     parser.add_argument("--max-chunks", type=int, help="stop each trial after this many chunks (smoke tests)")
     args = parser.parse_args(argv)
 

@@ -54,25 +54,15 @@ def pose(R=None, p=(0.0, 0.0, 0.0)) -> np.ndarray:
 
 def random_anchor(rng: np.random.Generator) -> ChunkAnchor:
     """Random base yaw and position (plus a small tilt) and random EE poses."""
-    base_R = (
-        rz(rng.uniform(-math.pi, math.pi))
-        @ Rotation.from_rotvec(rng.normal(scale=0.05, size=3)).as_matrix()
-    )
+    base_R = rz(rng.uniform(-math.pi, math.pi)) @ Rotation.from_rotvec(rng.normal(scale=0.05, size=3)).as_matrix()
     base = pose(base_R, rng.uniform(-3, 3, size=3))
-    ee = np.stack(
-        [
-            pose(Rotation.random(random_state=rng).as_matrix(), rng.uniform(-2, 2, size=3))
-            for _ in ARMS
-        ]
-    )
+    ee = np.stack([pose(Rotation.random(random_state=rng).as_matrix(), rng.uniform(-2, 2, size=3)) for _ in ARMS])
     return ChunkAnchor(ee_poses=ee, base_pose=base)
 
 
 def random_deltas(rng: np.random.Generator, horizon: int, spec: ActionSpec) -> np.ndarray:
     deltas = np.empty((horizon, 2, 6))
-    deltas[..., TRANSLATION] = rng.uniform(
-        -spec.max_translation, spec.max_translation, size=(horizon, 2, 3)
-    )
+    deltas[..., TRANSLATION] = rng.uniform(-spec.max_translation, spec.max_translation, size=(horizon, 2, 3))
     deltas[..., ROTATION] = rng.uniform(-spec.max_rotation, spec.max_rotation, size=(horizon, 2, 3))
     return deltas
 

@@ -13,12 +13,17 @@ def steps(n: int = N_STEPS, images: bool = True) -> list[dict]:
     """Step records of a robot at rest whose left target moves 1 cm along x per step."""
     out = []
     for t in range(n):
-        obs = {"q": np.zeros(23), "qd": np.zeros(23), "gripper": np.array([0.01, 0.0]),
-               "ee_poses": np.stack([np.eye(4), np.eye(4)])}
+        obs = {
+            "q": np.zeros(23),
+            "qd": np.zeros(23),
+            "gripper": np.array([0.01, 0.0]),
+            "ee_poses": np.stack([np.eye(4), np.eye(4)]),
+        }
         if images:
             obs["images"] = {cam: np.full((8, 8, 3), t, dtype=np.uint8) for cam in CAMERAS}
         target = np.stack([np.eye(4), np.eye(4)])
         target[0, 0, 3] = 0.01 * (t + 1)
-        out.append({"observation": obs, "target_poses": target, "gripper_command": np.array([t >= 3, 0]),
-                    "time": 0.04 * t})
+        out.append(
+            {"observation": obs, "target_poses": target, "gripper_command": np.array([t >= 3, 0]), "time": 0.04 * t}
+        )
     return out

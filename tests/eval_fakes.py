@@ -152,8 +152,17 @@ class Policy:
         pid_dir: reset writes a file named after the process id there.
     """
 
-    def __init__(self, name="fake", privileged=False, output=None, fail_at=None, fail_reset=(),
-                 exit_at=None, delay=0.0, pid_dir=None):
+    def __init__(
+        self,
+        name="fake",
+        privileged=False,
+        output=None,
+        fail_at=None,
+        fail_reset=(),
+        exit_at=None,
+        delay=0.0,
+        pid_dir=None,
+    ):
         self.name = name
         self.privileged = privileged
         self.output = output

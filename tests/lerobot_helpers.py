@@ -26,17 +26,32 @@ def episode(n: int, rng: np.random.Generator, success: bool, task: str = "open t
     for k, cam in enumerate(CAMS):  # textured frames that change over time (a real test of the codec)
         base = rng.integers(0, 256, size=(1, 16, 24, 3))
         videos[cam] = ((base + 7 * k + 3 * np.arange(n)[:, None, None, None]) % 256).astype(np.uint8)
-    return EpisodeBuffer(task=task, frames={
-        "observation.state": rng.normal(size=(n, 25)), "observation.ee_pose": rng.normal(size=(n, 2, 4, 4)),
-        "action": action, "action_is_pad": pad, "sim_time": 0.04 * np.arange(n)},
-        videos=videos, meta={"success": success, "seed": int(rng.integers(10000, 20000))})
+    return EpisodeBuffer(
+        task=task,
+        frames={
+            "observation.state": rng.normal(size=(n, 25)),
+            "observation.ee_pose": rng.normal(size=(n, 2, 4, 4)),
+            "action": action,
+            "action_is_pad": pad,
+            "sim_time": 0.04 * np.arange(n),
+        },
+        videos=videos,
+        meta={"success": success, "seed": int(rng.integers(10000, 20000))},
+    )
 
 
 def write(root, episodes, **kwargs) -> LeRobotV3Dataset:
     """Write ``episodes`` with ``FEATURES`` (success and seed columns, action padded by action_is_pad); open it."""
-    with DatasetWriter(root, FEATURES, 30, "astribot_s1", episode_columns={"success": "bool", "seed": "int64"},
-                       padded_by={"action": "action_is_pad"}, extra_info={"dele": {"delta_mode": "incremental"}},
-                       **kwargs) as writer:
+    with DatasetWriter(
+        root,
+        FEATURES,
+        30,
+        "astribot_s1",
+        episode_columns={"success": "bool", "seed": "int64"},
+        padded_by={"action": "action_is_pad"},
+        extra_info={"dele": {"delta_mode": "incremental"}},
+        **kwargs,
+    ) as writer:
         for ep in episodes:
             writer.add_episode(ep)
     return LeRobotV3Dataset(root)

@@ -9,8 +9,20 @@ from dele.model import DeleModel
 
 def tiny_config(**overrides) -> DeleConfig:
     """A few-thousand-parameter DeleConfig: fast on one CPU thread, every code path present."""
-    values = dict(hidden=32, heads=2, cond_depth=1, depth=2, mlp_ratio=2, horizon=8, views=3, vision_grid=(1, 2),
-                  vision_dim=16, text_dim=12, text_tokens=3, state_dim=5)
+    values = dict(
+        hidden=32,
+        heads=2,
+        cond_depth=1,
+        depth=2,
+        mlp_ratio=2,
+        horizon=8,
+        views=3,
+        vision_grid=(1, 2),
+        vision_dim=16,
+        text_dim=12,
+        text_tokens=3,
+        state_dim=5,
+    )
     values.update(overrides)
     return DeleConfig(**values)
 
@@ -33,7 +45,7 @@ def condition_inputs(cfg: DeleConfig, batch: int = 2, seed: int = 1, pad_text: b
     mask = torch.ones(batch, cfg.text_tokens, dtype=torch.bool)
     if pad_text and cfg.text_tokens > 1:
         for i in range(1, batch):  # sample 0 unpadded; sample i keeps 1 + (i - 1) % (T - 1) positions
-            mask[i, 1 + (i - 1) % (cfg.text_tokens - 1):] = False
+            mask[i, 1 + (i - 1) % (cfg.text_tokens - 1) :] = False
     vision = torch.randn(batch, cfg.vision_tokens, cfg.vision_dim, generator=g)
     state = torch.randn(batch, cfg.state_dim, generator=g)
     return text, mask, vision, state

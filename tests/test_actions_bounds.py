@@ -116,9 +116,7 @@ def test_chunk_relative_matches_incremental_speed_bound():
     inc_spec = ActionSpec()
     inc = ActionChunk(random_deltas(rng, 20, inc_spec), np.zeros((20, 2)), inc_spec)
     poses = np.concatenate([anchor.ee_poses[None], inc.to_targets(anchor)])
-    rel = chunk_from_poses(
-        poses, anchor.base_pose, np.zeros((20, 2)), ActionSpec(delta_mode=DeltaMode.CHUNK_RELATIVE)
-    )
+    rel = chunk_from_poses(poses, anchor.base_pose, np.zeros((20, 2)), ActionSpec(delta_mode=DeltaMode.CHUNK_RELATIVE))
     assert rel.violations() == ()
     ActionChunk.from_array(rel.to_array(), rel.spec)  # does not raise
 

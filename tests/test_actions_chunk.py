@@ -63,9 +63,7 @@ def test_horizon_above_max_horizon():
     assert ActionChunk.from_array(raw(10), ActionSpec(max_horizon=10)).horizon == 10
 
 
-@pytest.mark.parametrize(
-    "value, text", [(float("nan"), "NaN"), (float("inf"), "+inf"), (-float("inf"), "-inf")]
-)
+@pytest.mark.parametrize("value, text", [(float("nan"), "NaN"), (float("inf"), "+inf"), (-float("inf"), "-inf")])
 def test_non_finite_names_step_arm_component(value, text):
     a = raw(5)
     a[2, col("right", "dy")] = value
@@ -291,9 +289,7 @@ objects = st.recursive(
 )
 
 
-ragged = st.lists(
-    st.lists(st.floats(-0.01, 0.01), min_size=13, max_size=15), min_size=1, max_size=4
-)
+ragged = st.lists(st.lists(st.floats(-0.01, 0.01), min_size=13, max_size=15), min_size=1, max_size=4)
 
 
 def check_accepted(chunk: ActionChunk, spec: ActionSpec) -> None:

@@ -17,21 +17,15 @@ from dele_wbc.errors import ActionError
 
 
 def test_roll_maps_y_to_z():
-    np.testing.assert_allclose(
-        euler_to_matrix([math.pi / 2, 0, 0]) @ [0, 1, 0], [0, 0, 1], atol=1e-15
-    )
+    np.testing.assert_allclose(euler_to_matrix([math.pi / 2, 0, 0]) @ [0, 1, 0], [0, 0, 1], atol=1e-15)
 
 
 def test_pitch_maps_z_to_x():
-    np.testing.assert_allclose(
-        euler_to_matrix([0, math.pi / 2, 0]) @ [0, 0, 1], [1, 0, 0], atol=1e-15
-    )
+    np.testing.assert_allclose(euler_to_matrix([0, math.pi / 2, 0]) @ [0, 0, 1], [1, 0, 0], atol=1e-15)
 
 
 def test_yaw_maps_x_to_y():
-    np.testing.assert_allclose(
-        euler_to_matrix([0, 0, math.pi / 2]) @ [1, 0, 0], [0, 1, 0], atol=1e-15
-    )
+    np.testing.assert_allclose(euler_to_matrix([0, 0, math.pi / 2]) @ [1, 0, 0], [0, 1, 0], atol=1e-15)
 
 
 def test_composition_order_is_rz_ry_rx():
@@ -40,9 +34,7 @@ def test_composition_order_is_rz_ry_rx():
     np.testing.assert_allclose(euler_to_matrix([r, p, y]), expected, atol=1e-15)
     assert not np.allclose(euler_to_matrix([r, p, y]), rx(r) @ ry(p) @ rz(y), atol=1e-3)
     # Non-commuting example by hand: roll first (y -> z), then yaw (z stays z).
-    np.testing.assert_allclose(
-        euler_to_matrix([math.pi / 2, 0, math.pi / 2]) @ [0, 1, 0], [0, 0, 1], atol=1e-15
-    )
+    np.testing.assert_allclose(euler_to_matrix([math.pi / 2, 0, math.pi / 2]) @ [0, 1, 0], [0, 0, 1], atol=1e-15)
     # scipy's lowercase 'xyz' is the same extrinsic convention.
     np.testing.assert_allclose(
         euler_to_matrix([r, p, y]),

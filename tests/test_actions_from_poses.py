@@ -86,9 +86,7 @@ unit = st.floats(-1.0, 1.0, allow_nan=False)
 @HYPO
 @given(
     mode=st.sampled_from(MODES),
-    scaled=hnp.arrays(
-        np.float64, st.tuples(st.integers(1, 12), st.just(2), st.just(6)), elements=unit
-    ),
+    scaled=hnp.arrays(np.float64, st.tuples(st.integers(1, 12), st.just(2), st.just(6)), elements=unit),
     base_yaw=st.floats(-math.pi, math.pi),
     base_xy=st.tuples(st.floats(-5, 5), st.floats(-5, 5)),
     ee_rpy=hnp.arrays(np.float64, (2, 3), elements=st.floats(-3.1, 3.1)),
@@ -97,14 +95,10 @@ unit = st.floats(-1.0, 1.0, allow_nan=False)
 def test_round_trip_hypothesis(mode, scaled, base_yaw, base_xy, ee_rpy, ee_p):
     spec = ActionSpec(delta_mode=mode)
     deltas = scaled * np.array([spec.max_translation] * 3 + [spec.max_rotation] * 3)
-    ee = np.stack(
-        [pose(Rotation.from_euler("xyz", ee_rpy[i]).as_matrix(), ee_p[i]) for i in range(2)]
-    )
+    ee = np.stack([pose(Rotation.from_euler("xyz", ee_rpy[i]).as_matrix(), ee_p[i]) for i in range(2)])
     anchor = ChunkAnchor(ee_poses=ee, base_pose=pose(rz(base_yaw), (*base_xy, 0.0)))
     chunk = ActionChunk(deltas, np.zeros((len(deltas), 2)), spec)
     targets = chunk.to_targets(anchor)
-    back = chunk_from_poses(
-        np.concatenate([ee[None], targets]), anchor.base_pose, chunk.gripper, spec
-    )
+    back = chunk_from_poses(np.concatenate([ee[None], targets]), anchor.base_pose, chunk.gripper, spec)
     np.testing.assert_allclose(back.deltas, deltas, rtol=0, atol=1e-9)
     np.testing.assert_allclose(back.to_targets(anchor), targets, rtol=0, atol=1e-9)

@@ -24,9 +24,7 @@ from dele_wbc.actions import (
 
 
 def test_incremental_two_steps_compose():
-    anchor = ChunkAnchor(
-        ee_poses=np.stack([pose(rx(0.2), (0.3, 0.2, 1.0)), pose()]), base_pose=np.eye(4)
-    )
+    anchor = ChunkAnchor(ee_poses=np.stack([pose(rx(0.2), (0.3, 0.2, 1.0)), pose()]), base_pose=np.eye(4))
     a = raw(2)
     a[0, :6] = [0.01, 0.0, -0.02, 0.1, 0.0, 0.0]
     a[1, :6] = [0.0, 0.03, 0.0, 0.0, 0.0, 0.4]
@@ -74,9 +72,7 @@ def test_ee_frame_uses_the_ee_axes():
     np.testing.assert_allclose(targets[1, 1, :3, 3], ee[:3, 3] + 0.02 * R1[:, 2], atol=1e-15)
     # The base pose plays no part in EE-frame mode.
     other = ChunkAnchor(ee_poses=anchor.ee_poses, base_pose=pose(rz(-2.0), (3, -1, 0.2)))
-    np.testing.assert_allclose(
-        ActionChunk.from_array(a, ee_spec).to_targets(other), targets, atol=1e-12
-    )
+    np.testing.assert_allclose(ActionChunk.from_array(a, ee_spec).to_targets(other), targets, atol=1e-12)
     # Contrast: incremental mode with an unyawed base moves along world x.
     flat = ChunkAnchor(ee_poses=anchor.ee_poses, base_pose=np.eye(4))
     inc = ActionChunk.from_array(a).to_targets(flat)
@@ -126,9 +122,7 @@ def test_targets_match_reference_and_round_trip(mode):
         anchor = random_anchor(rng)
         chunk = ActionChunk(random_deltas(rng, 60, spec), rng.integers(0, 2, (60, 2)), spec)
         targets = chunk_to_targets(chunk, anchor)
-        np.testing.assert_allclose(
-            targets, reference_targets(chunk.deltas, mode, anchor), atol=1e-12
-        )
+        np.testing.assert_allclose(targets, reference_targets(chunk.deltas, mode, anchor), atol=1e-12)
         # chunk -> targets -> chunk
         poses = np.concatenate([anchor.ee_poses[None], targets])
         back = chunk_from_poses(poses, anchor.base_pose, chunk.gripper, spec)

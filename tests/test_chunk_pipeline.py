@@ -53,8 +53,7 @@ def make(robot, controller, n_exec=15):
     sim = MujocoRobot(robot)
     sim.reset()
     rec = RecordingRobot(sim)
-    pipe = ChunkPipeline(robot, controller, rec, action_spec=ActionSpec(), horizon=60, n_exec=n_exec,
-                         action_rate=RATE)
+    pipe = ChunkPipeline(robot, controller, rec, action_spec=ActionSpec(), horizon=60, n_exec=n_exec, action_rate=RATE)
     return pipe, rec
 
 

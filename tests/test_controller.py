@@ -53,7 +53,9 @@ BACKEND_Q_TOL = 3e-3  # rad or m, per joint
 BACKEND_EE_TOL = 2e-4  # m
 BACKEND_ROT_TOL = np.radians(0.05)  # rad
 SLOW = settings(
-    max_examples=25, deadline=None, derandomize=True,
+    max_examples=25,
+    deadline=None,
+    derandomize=True,
     suppress_health_check=[HealthCheck.too_slow],
 )
 
@@ -90,20 +92,21 @@ class PairDistances:
             assert i >= 0, name
             return i
 
-        self.pairs = sorted({
-            (min(gid(a), gid(b)), max(gid(a), gid(b)))
-            for left, right in robot.collision_pairs for a in left for b in right
-        })
+        self.pairs = sorted(
+            {
+                (min(gid(a), gid(b)), max(gid(a), gid(b)))
+                for left, right in robot.collision_pairs
+                for a in left
+                for b in right
+            }
+        )
         self._fromto = np.zeros(6)
 
     def __call__(self, q: np.ndarray) -> np.ndarray:
         self.data.qpos[:] = 0.0
         self.data.qpos[self.qidx] = q
         mujoco.mj_kinematics(self.model, self.data)
-        return np.array([
-            mujoco.mj_geomDistance(self.model, self.data, a, b, 1.0, self._fromto)
-            for a, b in self.pairs
-        ])
+        return np.array([mujoco.mj_geomDistance(self.model, self.data, a, b, 1.0, self._fromto) for a, b in self.pairs])
 
     def min_over(self, waypoints: np.ndarray) -> float:
         return float(min(self(q).min() for q in waypoints))
@@ -143,12 +146,12 @@ def full_fk(robot):
 
 def state_at(model, q, **kw) -> RobotState:
     """A RobotState at ``q`` (``model`` is the RobotModel; ``robot=`` names the state's robot)."""
-    return RobotState(q=np.asarray(q, dtype=float), qd=np.zeros(model.nq), gripper=np.zeros(2),
-                      **kw)
+    return RobotState(q=np.asarray(q, dtype=float), qd=np.zeros(model.nq), gripper=np.zeros(2), **kw)
 
 
-def chunk(H: int, left=(0, 0, 0, 0, 0, 0), right=(0, 0, 0, 0, 0, 0), grip=(0, 0),
-          spec: ActionSpec | None = None) -> ActionChunk:
+def chunk(
+    H: int, left=(0, 0, 0, 0, 0, 0), right=(0, 0, 0, 0, 0, 0), grip=(0, 0), spec: ActionSpec | None = None
+) -> ActionChunk:
     """H steps of constant per-step deltas (dx dy dz droll dpitch dyaw) per arm."""
     a = np.zeros((H, 14))
     a[:, 0:6] = left
@@ -205,8 +208,12 @@ def targets_of(ctrl, ch: ActionChunk, q0: np.ndarray, fk=None) -> np.ndarray:
 
 
 small_step = st.tuples(
-    st.floats(-0.005, 0.005), st.floats(-0.005, 0.005), st.floats(-0.005, 0.005),
-    st.floats(-0.02, 0.02), st.floats(-0.02, 0.02), st.floats(-0.02, 0.02),
+    st.floats(-0.005, 0.005),
+    st.floats(-0.005, 0.005),
+    st.floats(-0.005, 0.005),
+    st.floats(-0.02, 0.02),
+    st.floats(-0.02, 0.02),
+    st.floats(-0.02, 0.02),
 )
 
 
@@ -250,8 +257,7 @@ def test_explicit_moves_reached(robot, ctrl, home, full_fk, move):
 
 def test_forward_move_travels_the_commanded_distance(robot, controllers, home, full_fk):
     """10 cm forward: the hands end 10 cm ahead of where they started, orientation kept."""
-    plan = controllers["mink"].plan(chunk(10, left=(0.01, 0, 0, 0, 0, 0),
-                                          right=(0.01, 0, 0, 0, 0, 0)), home)
+    plan = controllers["mink"].plan(chunk(10, left=(0.01, 0, 0, 0, 0, 0), right=(0.01, 0, 0, 0, 0, 0)), home)
     start, end = full_fk(plan.q[0]), full_fk(plan.q[-1])
     np.testing.assert_allclose(end[:, :3, 3] - start[:, :3, 3], [[0.1, 0, 0]] * 2, atol=POS_TOL)
     _, dr = pose_errors(end, start)
@@ -261,7 +267,8 @@ def test_forward_move_travels_the_commanded_distance(robot, controllers, home, f
 @SLOW
 @given(
     H=st.integers(1, 10),
-    left=small_step, right=small_step,
+    left=small_step,
+    right=small_step,
     noise=st.integers(0, 2**32 - 1),
 )
 def test_random_small_chunks_reached(robot, ctrl, home, H, left, right, noise):
@@ -285,8 +292,12 @@ def test_random_small_chunks_reached(robot, ctrl, home, H, left, right, noise):
 
 
 big_step = st.tuples(
-    st.floats(-0.05, 0.05), st.floats(-0.05, 0.05), st.floats(-0.05, 0.05),
-    st.floats(-0.5, 0.5), st.floats(-0.5, 0.5), st.floats(-0.5, 0.5),
+    st.floats(-0.05, 0.05),
+    st.floats(-0.05, 0.05),
+    st.floats(-0.05, 0.05),
+    st.floats(-0.5, 0.5),
+    st.floats(-0.5, 0.5),
+    st.floats(-0.5, 0.5),
 )
 
 
@@ -355,8 +366,7 @@ def test_start_slightly_outside_limits(robot, ctrl):
 CROSS = {  # left hand moves right across the body, right hand moves left
     "cross": dict(left=(0, -0.012, 0, 0, 0, 0), right=(0, 0.012, 0, 0, 0, 0)),
     "cross slowly": dict(left=(0, -0.006, 0, 0, 0, 0), right=(0, 0.006, 0, 0, 0, 0)),
-    "cross low and forward": dict(left=(0.003, -0.015, -0.004, 0, 0, 0),
-                                  right=(0.003, 0.015, -0.004, 0, 0, 0)),
+    "cross low and forward": dict(left=(0.003, -0.015, -0.004, 0, 0, 0), right=(0.003, 0.015, -0.004, 0, 0, 0)),
 }
 
 
@@ -407,8 +417,7 @@ def test_start_in_collision_does_not_get_worse(robot, controllers, home, distanc
             d = distances(q)
             worse = d < floor
             assert not worse.any(), (
-                f"{ctrl.backend_name} waypoint {k}: "
-                f"{[distances.name(i) for i in np.flatnonzero(worse)]} got closer"
+                f"{ctrl.backend_name} waypoint {k}: {[distances.name(i) for i in np.flatnonzero(worse)]} got closer"
             )
 
 
@@ -468,8 +477,7 @@ def test_arms_first(robot, controllers, home):
 
 AGREE = {
     **{name: MOVES[name] for name in ("10cm forward in 10 steps", "roll 0.2 rad, yaw -0.2 rad")},
-    "mixed": dict(left=(0.003, 0.002, -0.002, 0.01, -0.01, 0.01),
-                  right=(-0.002, -0.003, 0.003, -0.01, 0.01, 0.0)),
+    "mixed": dict(left=(0.003, 0.002, -0.002, 0.01, -0.01, 0.01), right=(-0.002, -0.003, 0.003, -0.01, 0.01, 0.0)),
 }
 
 
@@ -486,9 +494,7 @@ def test_backends_agree(robot, controllers, home, full_fk, case):
     pm, pp = (controllers[b].plan(ch, home) for b in BACKENDS)
     assert pm.all_reached and pp.all_reached
     dq = np.abs(pm.q - pp.q)
-    assert dq.max() <= BACKEND_Q_TOL, (
-        f"waypoints differ by {dq.max():.2e} at {robot.joint_names[np.argmax(dq.max(0))]}"
-    )
+    assert dq.max() <= BACKEND_Q_TOL, f"waypoints differ by {dq.max():.2e} at {robot.joint_names[np.argmax(dq.max(0))]}"
     for qm, qp in zip(pm.q, pp.q, strict=True):
         dp, dr = pose_errors(full_fk(qm), full_fk(qp))
         assert (dp <= BACKEND_EE_TOL).all() and (dr <= BACKEND_ROT_TOL).all()
@@ -512,8 +518,12 @@ def test_delta_modes_give_the_same_waypoints(robot, controllers, home):
     """One physical motion written in the three delta modes plans to the same waypoints."""
     ctrl = controllers["mink"]
     anchor = ctrl.anchor(home)
-    ch = chunk(12, left=(0.004, -0.002, 0.003, 0.02, -0.01, 0.015),
-               right=(0.002, 0.003, -0.002, -0.015, 0.02, -0.01), grip=(1, 0))
+    ch = chunk(
+        12,
+        left=(0.004, -0.002, 0.003, 0.02, -0.01, 0.015),
+        right=(0.002, 0.003, -0.002, -0.015, 0.02, -0.01),
+        grip=(1, 0),
+    )
     targets = ch.to_targets(anchor)
     poses = np.concatenate([anchor.ee_poses[None], targets])
     # a base pose that is not the identity, so the chassis frame matters
@@ -536,8 +546,7 @@ def test_delta_modes_give_the_same_waypoints(robot, controllers, home):
         np.testing.assert_allclose(plan.q, ref.q, atol=1e-8, err_msg=str(mode))
         np.testing.assert_array_equal(plan.gripper, ch.gripper)
     # and the deltas really differ between modes (the comparison is not trivial)
-    arrays = [chunk_from_poses(moved, base, ch.gripper, ActionSpec(delta_mode=m)).deltas
-              for m in DeltaMode]
+    arrays = [chunk_from_poses(moved, base, ch.gripper, ActionSpec(delta_mode=m)).deltas for m in DeltaMode]
     assert not np.allclose(arrays[0], arrays[1]) and not np.allclose(arrays[0], arrays[2])
 
 
@@ -555,6 +564,7 @@ def test_qp_infeasible_holds_and_flags(robot, monkeypatch, home):
             if calls["n"] <= n_ok:
                 return real(H, c, G, h, lb, ub)
             return None  # no solution found
+
         return solve
 
     ch = chunk(8, left=(0.005, 0, 0, 0, 0, 0), right=(0.005, 0, 0, 0, 0, 0))
@@ -564,8 +574,7 @@ def test_qp_infeasible_holds_and_flags(robot, monkeypatch, home):
     assert plan.infeasible.all()
     np.testing.assert_array_equal(plan.q, np.tile(robot.home, (9, 1)))
     assert not plan.reached.any()
-    np.testing.assert_allclose(plan.position_error, 0.005 * np.arange(1, 9)[:, None].repeat(2, 1),
-                               atol=1e-9)
+    np.testing.assert_allclose(plan.position_error, 0.005 * np.arange(1, 9)[:, None].repeat(2, 1), atol=1e-9)
     # feasible for a while: the plan holds the last feasible configuration
     calls["n"] = 0
     monkeypatch.setattr(ctrl.backend, "_solve", failing_after(3))
@@ -575,7 +584,7 @@ def test_qp_infeasible_holds_and_flags(robot, monkeypatch, home):
     assert first_bad >= 1
     held = plan.q[first_bad]
     assert not np.allclose(held, robot.home)
-    np.testing.assert_array_equal(plan.q[first_bad + 1:], np.tile(held, (8 - first_bad, 1)))
+    np.testing.assert_array_equal(plan.q[first_bad + 1 :], np.tile(held, (8 - first_bad, 1)))
     monkeypatch.undo()
     # the controller is fine afterwards
     assert ctrl.plan(ch, home).all_reached
@@ -628,15 +637,28 @@ def test_state_errors(robot, ctrl, home):
     assert ctrl.plan(ch, state_at(robot, robot.home, robot=robot.name)).all_reached
 
 
-@pytest.mark.parametrize("field, value", [
-    ("position_cost", 0.0), ("position_cost", -1.0), ("orientation_cost", float("nan")),
-    ("action_rate", 0), ("action_rate", float("inf")), ("position_tolerance", -1e-3),
-    ("orientation_tolerance", 0.0), ("collision_detection", 0.0),
-    ("chassis_damping", -0.1), ("damping", float("nan")), ("collision_margin", -0.01),
-    ("collision_margin", 0.1),  # not below the detection distance
-    ("max_iterations", 0), ("max_iterations", 2.5), ("solver", "quadprog"),
-    ("posture_cost", {"legs": 1.0}), ("position_cost", "1.0"),
-])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("position_cost", 0.0),
+        ("position_cost", -1.0),
+        ("orientation_cost", float("nan")),
+        ("action_rate", 0),
+        ("action_rate", float("inf")),
+        ("position_tolerance", -1e-3),
+        ("orientation_tolerance", 0.0),
+        ("collision_detection", 0.0),
+        ("chassis_damping", -0.1),
+        ("damping", float("nan")),
+        ("collision_margin", -0.01),
+        ("collision_margin", 0.1),  # not below the detection distance
+        ("max_iterations", 0),
+        ("max_iterations", 2.5),
+        ("solver", "quadprog"),
+        ("posture_cost", {"legs": 1.0}),
+        ("position_cost", "1.0"),
+    ],
+)
 def test_config_errors(field, value):
     with pytest.raises(ConfigError):
         ControllerConfig(**{field: value})

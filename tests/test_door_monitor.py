@@ -43,8 +43,9 @@ def door(angle_deg=0.0, lever=0.0, latched=None, pushed=0.0):
 def contact(robot, door_geom, force=5.0, flip=False, normal=UP):
     """A contact whose normal points from the robot geom into the door geom (``normal``)."""
     a, b, n = (door_geom, robot, -normal) if flip else (robot, door_geom, normal)
-    return Contact(geom1=a, geom2=b, geom1_id=0, geom2_id=1, normal_force=force, pos=np.zeros(3),
-                   normal=np.asarray(n, float))
+    return Contact(
+        geom1=a, geom2=b, geom1_id=0, geom2_id=1, normal_force=force, pos=np.zeros(3), normal=np.asarray(n, float)
+    )
 
 
 PAD_L = "astribot_gripper_right_pad_L"
@@ -145,22 +146,18 @@ def _tilted(angle_deg):
         # fingertips of a closed gripper resting on top of the grip: both push down
         [contact(PAD_L, GRIP, 20.0, normal=DOWN), contact(PAD_R, GRIP, 20.0, normal=DOWN)],
         # fingertip edges on the grip's upper flanks (10 mm gap on a 21 mm grip)
-        [contact(PAD_L, GRIP, 20.0, normal=_tilted(180 - 61)),
-         contact(PAD_R, GRIP, 20.0, normal=_tilted(180 + 61))],
+        [contact(PAD_L, GRIP, 20.0, normal=_tilted(180 - 61)), contact(PAD_R, GRIP, 20.0, normal=_tilted(180 + 61))],
         # one pad pressing the grip (the other pad off it, or barely on it)
         [contact(PAD_L, GRIP, 40.0, normal=UP)],
         [contact(PAD_L, GRIP, 40.0, normal=UP), contact(PAD_R, GRIP, 1.0, normal=DOWN)],
         # an open gripper around the grip, pads brushing it
         [contact(PAD_L, GRIP, 0.6, normal=UP), contact(PAD_R, GRIP, 0.6, normal=DOWN)],
         # pinched at the fingertips, 3 mm past their ends: normals 30 degrees apart
-        [contact(PAD_L, GRIP, 20.0, normal=_tilted(15)),
-         contact(PAD_R, GRIP, 20.0, normal=-_tilted(-15))],
+        [contact(PAD_L, GRIP, 20.0, normal=_tilted(15)), contact(PAD_R, GRIP, 20.0, normal=-_tilted(-15))],
         # both pads squeezing, but of different grippers
-        [contact(PAD_L, GRIP, 20.0, normal=UP),
-         contact("astribot_gripper_left_pad_R", GRIP, 20.0, normal=DOWN)],
+        [contact(PAD_L, GRIP, 20.0, normal=UP), contact("astribot_gripper_left_pad_R", GRIP, 20.0, normal=DOWN)],
         # both pads squeezing the leaf, not the lever
-        [contact(PAD_L, "door_leaf_panel", 20.0, normal=UP),
-         contact(PAD_R, "door_leaf_panel", 20.0, normal=DOWN)],
+        [contact(PAD_L, "door_leaf_panel", 20.0, normal=UP), contact(PAD_R, "door_leaf_panel", 20.0, normal=DOWN)],
     ],
 )
 def test_no_stable_grasp_without_the_grip_between_both_pads(contacts):
@@ -280,9 +277,7 @@ def test_highest_stage_never_decreases_and_final_status_is_kept():
     final = clock.run(3.1, door(50.0), [])
     assert final.success
     # after the ending, updates return the final status unchanged
-    later = clock.run(
-        1.0, door(0.0), [contact("astribot_chassis_collision", "door_wall_left", 999)]
-    )
+    later = clock.run(1.0, door(0.0), [contact("astribot_chassis_collision", "door_wall_left", 999)])
     assert later == final
 
 
@@ -310,9 +305,7 @@ def test_contact_force_is_summed_per_geom_pair():
     assert not monitor.update(0.002, door(), [contact("floor", "door_wall_left", 1e4)]).unsafe
 
 
-@pytest.mark.parametrize(
-    "frame_geom", ["door_frame_latch_jamb", "door_frame_head", "door_wall_right", "door_keeper"]
-)
+@pytest.mark.parametrize("frame_geom", ["door_frame_latch_jamb", "door_frame_head", "door_wall_right", "door_keeper"])
 def test_unsafe_by_striking_the_frame(frame_geom):
     monitor = DoorMonitor()
     robot = "astribot_arm_right_link_5_collision"

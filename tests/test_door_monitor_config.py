@@ -26,9 +26,7 @@ def test_config_validation_and_for_door():
     with pytest.raises(ConfigError):
         MonitorConfig(strike_force=500.0)
     cfg = MonitorConfig.for_door(DoorConfig(latch_travel=0.025), budget_s=60)
-    assert cfg.lever_release_angle == pytest.approx(
-        DoorConfig(latch_travel=0.025).lever_release_angle
-    )
+    assert cfg.lever_release_angle == pytest.approx(DoorConfig(latch_travel=0.025).lever_release_angle)
     assert cfg.budget_s == 60.0 and isinstance(cfg.budget_s, float)
 
 

@@ -63,13 +63,14 @@ def _simulate(model, data, seconds, push=0.0, lever=None):
         mujoco.mj_step(model, data)
         state = door_state(model, data, ids)
         depth = max(
-            (-data.contact[i].dist for i in range(data.ncon)
-             if {int(g) for g in data.contact[i].geom} == {bolt, keeper}),
+            (
+                -data.contact[i].dist
+                for i in range(data.ncon)
+                if {int(g) for g in data.contact[i].geom} == {bolt, keeper}
+            ),
             default=0.0,
         )
-        history.append(
-            (state.door_angle, state.lever_angle, state.bolt_position, state.bolt_pushed, depth)
-        )
+        history.append((state.door_angle, state.lever_angle, state.bolt_position, state.bolt_pushed, depth))
     data.xfrc_applied[:] = 0.0
     data.qfrc_applied[:] = 0.0
     return np.array(history)
@@ -116,12 +117,8 @@ def test_physical_parameters_reach_the_model():
     assert closer.gainprm[0] == 0.0
     assert closer.forcelimited[0] and closer.forcerange == pytest.approx([-config.closer_torque, 0.0])
     assert model.jnt_range[hinge.id] == pytest.approx([0.0, 1.7])
-    assert model.jnt_stiffness[model.joint("door_lever_hinge").id] == pytest.approx(
-        config.lever_spring
-    )
-    assert model.jnt_stiffness[model.joint("door_bolt_slide").id] == pytest.approx(
-        config.latch_spring
-    )
+    assert model.jnt_stiffness[model.joint("door_lever_hinge").id] == pytest.approx(config.lever_spring)
+    assert model.jnt_stiffness[model.joint("door_bolt_slide").id] == pytest.approx(config.latch_spring)
     grip = model.geom("door_lever_grip")
     assert grip.condim[0] in (4, 6) and 1.0 <= grip.friction[0] <= 1.5
 
@@ -146,7 +143,7 @@ def test_bolt_is_beveled_on_its_closing_side():
     mujoco.mj_forward(model, data)
     g = model.geom("door_bolt_tip").id
     mesh = model.geom_dataid[g]
-    verts = model.mesh_vert[model.mesh_vertadr[mesh]:model.mesh_vertadr[mesh] + model.mesh_vertnum[mesh]]
+    verts = model.mesh_vert[model.mesh_vertadr[mesh] : model.mesh_vertadr[mesh] + model.mesh_vertnum[mesh]]
     world = data.geom_xpos[g] + verts @ data.geom_xmat[g].reshape(3, 3).T
     tip_y = world[:, 1].min()
     at_tip = world[np.abs(world[:, 1] - tip_y) < 1e-6]
@@ -160,13 +157,10 @@ def test_bolt_can_collide_with_the_keeper_only():
 
     def can_collide(a, b):
         return bool(
-            model.geom_contype[a] & model.geom_conaffinity[b]
-            or model.geom_contype[b] & model.geom_conaffinity[a]
+            model.geom_contype[a] & model.geom_conaffinity[b] or model.geom_contype[b] & model.geom_conaffinity[a]
         )
 
-    partners = {
-        model.geom(g).name for g in range(model.ngeom) if g != bolt and can_collide(bolt, g)
-    }
+    partners = {model.geom(g).name for g in range(model.ngeom) if g != bolt and can_collide(bolt, g)}
     assert partners == {"door_keeper"}
 
 
@@ -269,10 +263,24 @@ def test_closer_returns_the_door_from_90_degrees_and_relatches(seed):
 def test_closer_corners_of_the_ranges_relatch():
     """The slowest corner (weak closer, heavy wide leaf, most damping and friction, stiffest
     latch spring) still closes from 90 degrees in 5 s; the fastest closes under 2.5 rad/s."""
-    slow = DoorConfig(closer_torque=7.0, closer_rate=-2.0, hinge_damping=5.5, leaf_mass=20.0,
-                      door_width=0.9, hinge_frictionloss=1.5, latch_spring=400.0)
-    fast = DoorConfig(closer_torque=10.0, closer_rate=-0.5, hinge_damping=4.0, leaf_mass=10.0,
-                      door_width=0.8, hinge_frictionloss=0.3, latch_spring=100.0)
+    slow = DoorConfig(
+        closer_torque=7.0,
+        closer_rate=-2.0,
+        hinge_damping=5.5,
+        leaf_mass=20.0,
+        door_width=0.9,
+        hinge_frictionloss=1.5,
+        latch_spring=400.0,
+    )
+    fast = DoorConfig(
+        closer_torque=10.0,
+        closer_rate=-0.5,
+        hinge_damping=4.0,
+        leaf_mass=10.0,
+        door_width=0.8,
+        hinge_frictionloss=0.3,
+        latch_spring=100.0,
+    )
     for config, limit in ((slow, 5.0), (fast, 2.0)):
         model, data = _model(config)
         data.qpos[door_ids(model).hinge_qpos] = math.radians(90.0)
@@ -330,9 +338,7 @@ def test_add_door_to_a_spec_in_degrees():
     assert model.jnt_range[model.joint("door_hinge").id] == pytest.approx([0.0, 1.7])
     assert model.jnt_range[model.joint("door_lever_hinge").id] == pytest.approx([0.0, 0.8])
     assert model.qpos_spring[model.joint("door_lever_hinge").qposadr[0]] == pytest.approx(-0.4)
-    assert model.jnt_range[model.joint("astribot_dummy").id] == pytest.approx(
-        [-np.pi / 2, np.pi / 2]
-    )
+    assert model.jnt_range[model.joint("astribot_dummy").id] == pytest.approx([-np.pi / 2, np.pi / 2])
     assert model.opt.timestep == pytest.approx(0.002)
     data = mujoco.MjData(model)
     history = _simulate(model, data, 1.0, push=PUSH)

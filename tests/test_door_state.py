@@ -77,9 +77,7 @@ def test_handle_pose_at_rest(scene):
     model, data, ids = scene
     pose = _set(model, data, ids).handle_pose
     assert pose.shape == (4, 4)
-    assert pose[:3, 3] == pytest.approx(
-        [CONFIG.wall_x - 0.06, -0.35, CONFIG.handle_height], abs=2e-3
-    )
+    assert pose[:3, 3] == pytest.approx([CONFIG.wall_x - 0.06, -0.35, CONFIG.handle_height], abs=2e-3)
     assert pose[:3, 0] == pytest.approx([0.0, 1.0, 0.0])  # along the grip, towards the hinge
     assert pose[:3, 1] == pytest.approx([0.0, 0.0, -1.0])  # the way the grip turns
     assert pose[:3, 2] == pytest.approx([-1.0, 0.0, 0.0])  # door normal, towards the robot
@@ -142,9 +140,7 @@ def test_contacts_with_finds_a_box_touching_the_lever():
     # The order of the arguments orients the pairs; id sets work like prefixes.
     swapped = contacts_with(model, data, "door_", "astribot_")
     assert [(c.geom1, c.geom2) for c in swapped] == [(c.geom2, c.geom1) for c in found]
-    by_ids = contacts_with(
-        model, data, geoms_with_prefix(model, "astribot_"), [model.geom("door_lever_grip").id]
-    )
+    by_ids = contacts_with(model, data, geoms_with_prefix(model, "astribot_"), [model.geom("door_lever_grip").id])
     assert [c.normal_force for c in by_ids] == pytest.approx([c.normal_force for c in found])
     assert contacts_with(model, data, "astribot_", "floor") == []
 

@@ -86,8 +86,9 @@ def test_serial_two_workers_and_ray_give_equal_door_records(ray_local):
     env = EnvSpec("door", n_exec=15, image_size=(32, 32))
     records = {}
     for label, kwargs in (("serial", {}), ("workers", {"workers": 2}), ("ray", {"ray": True})):
-        result = evaluate(Factory("dele_wbc.experts:DoorExpert"), env, n_trials=3, max_chunks=4,
-                          progress=False, **kwargs)
+        result = evaluate(
+            Factory("dele_wbc.experts:DoorExpert"), env, n_trials=3, max_chunks=4, progress=False, **kwargs
+        )
         records[label] = without_timings(result.to_json())
     assert records["serial"]["per_episode"][2]["seed"] == 2
     assert records["serial"]["per_episode"][0]["n_chunks"] == 4

@@ -40,17 +40,28 @@ def test_two_workers_give_the_serial_records_videos_and_episodes(tmp_path):
     runs = {}
     for label, workers in (("serial", 1), ("pool", 2)):
         out = tmp_path / label
-        result = evaluate(Factory(Policy), Factory(fake_env), n_trials=5, start_seed=3, task="fake",
-                          video_dir=out / "videos", progress=False, workers=workers,
-                          observer=Factory(Recorder), record_dir=out / "episodes")
+        result = evaluate(
+            Factory(Policy),
+            Factory(fake_env),
+            n_trials=5,
+            start_seed=3,
+            task="fake",
+            video_dir=out / "videos",
+            progress=False,
+            workers=workers,
+            observer=Factory(Recorder),
+            record_dir=out / "episodes",
+        )
         runs[label] = (result, out)
     (serial, s_out), (pool, p_out) = runs["serial"], runs["pool"]
     a, b = serial.to_json(), pool.to_json()
     assert [e["seed"] for e in b["per_episode"]] == [3, 4, 5, 6, 7]
     assert without_timings(json.loads(json.dumps(a)).copy() | {"video_paths": []}) == without_timings(
-        b | {"video_paths": []})
+        b | {"video_paths": []}
+    )
     assert [Path(p).relative_to(p_out) for p in b["video_paths"]] == [
-        Path(p).relative_to(s_out) for p in a["video_paths"]]
+        Path(p).relative_to(s_out) for p in a["video_paths"]
+    ]
     for i in range(5):
         name = f"videos/eval_episode_{i}.mp4"
         assert (s_out / name).read_bytes() == (p_out / name).read_bytes(), name
@@ -77,8 +88,9 @@ def test_a_raising_policy_and_a_dying_worker_end_only_their_trials():
     assert (t[2].highest_stage, t[2].n_chunks, t[2].success) == (0, 0, False)
     serial = evaluate(Policy(), FakeFactory(), n_trials=6, progress=False)
     for k in (0, 4, 5):
-        assert without_timings(result.to_json())["per_episode"][k] == without_timings(
-            serial.to_json())["per_episode"][k]
+        assert (
+            without_timings(result.to_json())["per_episode"][k] == without_timings(serial.to_json())["per_episode"][k]
+        )
     assert "worker_died: worker process died: exit code 3" in result.table()
     assert multiprocessing.active_children() == []
 
@@ -126,8 +138,9 @@ def start_evaluation(tmp_path):
     script.write_text(SCRIPT.format(tests=str(TESTS)))
     pid_dir = tmp_path / "pids"
     pid_dir.mkdir()
-    proc = subprocess.Popen([sys.executable, str(script), str(pid_dir)], stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)  # its own process group, like a terminal's job
+    proc = subprocess.Popen(
+        [sys.executable, str(script), str(pid_dir)], stderr=subprocess.PIPE, text=True, start_new_session=True
+    )  # its own process group, like a terminal's job
     deadline = time.monotonic() + 60
     while len(list(pid_dir.iterdir())) < 2:
         assert proc.poll() is None, proc.stderr.read()

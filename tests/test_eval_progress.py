@@ -16,8 +16,19 @@ class Tty(io.StringIO):
 
 
 def record(ix, success):
-    return TrialRecord(ix, ix, 4 if success else 1, success, 3.0 if success else None, False, None, 4.0, 4,
-                       0.1, end="success" if success else "budget")
+    return TrialRecord(
+        ix,
+        ix,
+        4 if success else 1,
+        success,
+        3.0 if success else None,
+        False,
+        None,
+        4.0,
+        4,
+        0.1,
+        end="success" if success else "budget",
+    )
 
 
 def test_progress_bar_on_stderr(capsys):

@@ -136,8 +136,7 @@ def test_stage_names_come_from_the_environment():
 def test_run_trial_alone(tmp_path):
     env = FakeEnv()
     calls = []
-    run_ = run_trial(Policy(), env, seed=4, episode_ix=2, video=True,
-                     on_chunk=lambda *a: calls.append(a))
+    run_ = run_trial(Policy(), env, seed=4, episode_ix=2, video=True, on_chunk=lambda *a: calls.append(a))
     assert run_.record.seed == 4 and run_.record.episode_ix == 2 and run_.record.success
     assert run_.num_stages == 4 and run_.stage_names == STAGE_NAMES
     assert len(run_.frames) == N_CHUNKS[0] + 1 and run_.frames[0].shape == (33, 47, 3)
@@ -147,8 +146,7 @@ def test_run_trial_alone(tmp_path):
 
 def test_observer_sees_every_chunk_in_the_trials_directory(tmp_path):
     recorder = Recorder()
-    run_ = run_trial(Policy(fail_at={1: 2}), FakeEnv(), seed=1, episode_ix=0, observer=recorder,
-                     directory=tmp_path)
+    run_ = run_trial(Policy(fail_at={1: 2}), FakeEnv(), seed=1, episode_ix=0, observer=recorder, directory=tmp_path)
     assert run_.record.end == "policy_error"
     assert run_.recorded == {"path": str(tmp_path / "episode.jsonl"), "frames": 3, "end": "policy_error"}
     rows = [json.loads(line) for line in (tmp_path / "episode.jsonl").read_text().splitlines()]

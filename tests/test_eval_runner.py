@@ -34,8 +34,9 @@ def test_check_workers():
 
 def test_outcomes_in_seed_order_and_each_trial_seen_once(tmp_path, capsys):
     seen = []
-    spec = RolloutSpec(Policy(), FakeFactory(), n_trials=3, start_seed=4, observer=Factory(Recorder),
-                       record_dir=tmp_path)
+    spec = RolloutSpec(
+        Policy(), FakeFactory(), n_trials=3, start_seed=4, observer=Factory(Recorder), record_dir=tmp_path
+    )
     outcomes = run_rollouts(spec, on_trial=seen.append, progress=ProgressBar(3, "p"))
     assert [o.record.seed for o in outcomes] == [4, 5, 6]
     assert sorted(o.record.episode_ix for o in seen) == [0, 1, 2]

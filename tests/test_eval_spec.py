@@ -42,11 +42,17 @@ def test_factory_errors_name_the_target():
 
 def test_env_spec_options():
     assert EnvSpec("door").options() == {}
-    spec = EnvSpec("door", overrides={"door_width": 0.9}, n_exec=15, backend="placo", image_size=[64, 48],
-                   video_fps=15.0)
+    spec = EnvSpec(
+        "door", overrides={"door_width": 0.9}, n_exec=15, backend="placo", image_size=[64, 48], video_fps=15.0
+    )
     assert spec.image_size == (64, 48)
-    assert spec.options() == {"door_width": 0.9, "n_exec": 15, "backend": "placo", "image_size": (64, 48),
-                              "video_fps": 15.0}
+    assert spec.options() == {
+        "door_width": 0.9,
+        "n_exec": 15,
+        "backend": "placo",
+        "image_size": (64, 48),
+        "video_fps": 15.0,
+    }
     assert EnvSpec("door", images=False, image_size=(8, 8)).options() == {"image_size": None}
     with pytest.raises(UnknownTaskError, match="window"):
         EnvSpec("window")
@@ -63,10 +69,15 @@ def test_rollout_spec_checks_and_seeds():
     spec = RolloutSpec(Policy(), FakeFactory(), n_trials=3, start_seed=7)
     assert [spec.seed(i) for i in range(3)] == [7, 8, 9]
     assert spec.task is None and RolloutSpec(Policy(), EnvSpec("door")).task == "door"
-    for kwargs, match in [({"n_trials": 0}, "n_trials"), ({"n_trials": 2.0}, "n_trials"),
-                          ({"max_chunks": -1}, "max_chunks"), ({"start_seed": "0"}, "start_seed"),
-                          ({"video_fps": 0.0}, "video_fps"), ({"observer": Policy()}, "observer"),
-                          ({"env": 3}, "env")]:
+    for kwargs, match in [
+        ({"n_trials": 0}, "n_trials"),
+        ({"n_trials": 2.0}, "n_trials"),
+        ({"max_chunks": -1}, "max_chunks"),
+        ({"start_seed": "0"}, "start_seed"),
+        ({"video_fps": 0.0}, "video_fps"),
+        ({"observer": Policy()}, "observer"),
+        ({"env": 3}, "env"),
+    ]:
         with pytest.raises(ConfigError, match=match):
             RolloutSpec(**{"policy": Policy(), "env": FakeFactory(), **kwargs})
     assert episode_dir("/data/run", 12).name == "episode_000012"

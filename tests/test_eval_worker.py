@@ -88,4 +88,3 @@ def test_ray_trial_keeps_the_worker_of_its_rollout():
     fault = ray_trial("c", RolloutSpec(Policy(), lambda seed: Broken(seed)), 0)
     assert isinstance(fault, RemoteFault) and "physics diverged" in fault.description
     w._ray_worker = None
-

@@ -18,10 +18,10 @@ def setup(robot):
 
 def _chunk():
     a = np.zeros((60, 14))
-    a[:, 0] = 0.003   # left hand forward 18 cm over the chunk
-    a[:, 3] = 0.005   # and rolls
+    a[:, 0] = 0.003  # left hand forward 18 cm over the chunk
+    a[:, 3] = 0.005  # and rolls
     a[:, 7 + 1] = -0.002  # right hand to the right
-    a[:, 7 + 2] = 0.002   # and up
+    a[:, 7 + 2] = 0.002  # and up
     return ActionChunk.from_array(a)
 
 

@@ -56,12 +56,25 @@ def _scene(robot, side="left", obj=None):
         body = spec.worldbody.add_body(name="grip", pos=centre)
         if obj == "spring":
             # the gripper's x axis points from the right finger to the left one
-            body.add_joint(name="grip_slide", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=R[:, 0],
-                           range=[-0.01, 0.06], stiffness=[SPRING_K, 0.0, 0.0], springref=0.0,
-                           damping=[0.5, 0.0, 0.0])
-        body.add_geom(name="grip", type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=np.r_[-across, across],
-                      size=[GRIP_RADIUS, 0.0, 0.0], mass=SPRING_MASS, friction=GRIP_FRICTION,
-                      solref=GRIP_SOLREF, solimp=GRIP_SOLIMP)
+            body.add_joint(
+                name="grip_slide",
+                type=mujoco.mjtJoint.mjJNT_SLIDE,
+                axis=R[:, 0],
+                range=[-0.01, 0.06],
+                stiffness=[SPRING_K, 0.0, 0.0],
+                springref=0.0,
+                damping=[0.5, 0.0, 0.0],
+            )
+        body.add_geom(
+            name="grip",
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            fromto=np.r_[-across, across],
+            size=[GRIP_RADIUS, 0.0, 0.0],
+            mass=SPRING_MASS,
+            friction=GRIP_FRICTION,
+            solref=GRIP_SOLREF,
+            solimp=GRIP_SOLIMP,
+        )
     model = spec.compile()
     data = mujoco.MjData(model)
     sim = MujocoRobot(robot, model, data)

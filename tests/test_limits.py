@@ -10,8 +10,9 @@ from dele_wbc.limits import JointLimits
 
 
 def _limits():
-    return JointLimits(names=("a", "b", "c"), lower=[-1, -np.inf, 0], upper=[1, np.inf, 2],
-                       velocity=[1, 2, 3], acceleration=[4, 5, 6])
+    return JointLimits(
+        names=("a", "b", "c"), lower=[-1, -np.inf, 0], upper=[1, np.inf, 2], velocity=[1, 2, 3], acceleration=[4, 5, 6]
+    )
 
 
 def test_subset_reorders():
@@ -32,8 +33,7 @@ def test_subset_reorders():
     ],
 )
 def test_malformed_limits_raise(kwargs, message):
-    base = dict(names=("a", "b", "c"), lower=[-1, -1, -1], upper=[1, 1, 1], velocity=[1, 1, 1],
-                acceleration=[1, 1, 1])
+    base = dict(names=("a", "b", "c"), lower=[-1, -1, -1], upper=[1, 1, 1], velocity=[1, 1, 1], acceleration=[1, 1, 1])
     base.update(kwargs)
     with pytest.raises(RobotDescriptionError, match=message):
         JointLimits(**base)

@@ -54,8 +54,9 @@ def mink_objective(robot, backend, config, q_full, targets):
     H = config.damping * np.eye(nv)
     c = np.zeros(nv)
     for site, T in zip(robot.ee_sites, targets, strict=True):
-        task = mink.FrameTask(site, "site", position_cost=config.position_cost,
-                              orientation_cost=config.orientation_cost, lm_damping=0.0)
+        task = mink.FrameTask(
+            site, "site", position_cost=config.position_cost, orientation_cost=config.orientation_cost, lm_damping=0.0
+        )
         task.set_target(mink.SE3.from_matrix(T))
         objective = task.compute_qp_objective(conf)
         H += objective.H

@@ -84,8 +84,9 @@ def test_the_chassis_stops_at_a_low_wall(robot, backend):
     for q in plan.q:
         data.qpos[qidx] = q
         mujoco.mj_kinematics(model, data)
-        worst = min(worst, *(mujoco.mj_geomDistance(model, data, g, model.geom("test_kerb").id, 1.0, fromto)
-                             for g in chassis))
+        worst = min(
+            worst, *(mujoco.mj_geomDistance(model, data, g, model.geom("test_kerb").id, 1.0, fromto) for g in chassis)
+        )
     assert plan.q[-1, 0] > 0.05  # the base did drive forward
     assert worst > config.collision_margin - 2e-3
 
@@ -98,10 +99,16 @@ def test_an_obstacle_with_its_own_groups_pairs_only_with_them(robot):
     config = ControllerConfig(obstacles=(WALL, kerb))
     model = controller_model(robot, config.obstacles)
     pairs = collision_pairs(robot, config, model).pairs
-    with_kerb = {model.geom(a if b == model.geom("test_kerb").id else b).name
-                 for a, b in pairs if model.geom("test_kerb").id in (a, b)}
-    with_wall = {model.geom(a if b == model.geom(WALL.name).id else b).name
-                 for a, b in pairs if model.geom(WALL.name).id in (a, b)}
+    with_kerb = {
+        model.geom(a if b == model.geom("test_kerb").id else b).name
+        for a, b in pairs
+        if model.geom("test_kerb").id in (a, b)
+    }
+    with_wall = {
+        model.geom(a if b == model.geom(WALL.name).id else b).name
+        for a, b in pairs
+        if model.geom(WALL.name).id in (a, b)
+    }
     assert with_kerb == set(robot.geom_names(("chassis",)))
     assert with_wall == set(robot.geom_names(config.obstacle_groups))
     assert "head" in config.obstacle_groups  # the head turns with the gaze: it is kept off walls too

@@ -87,6 +87,7 @@ def test_corrupt_weights_and_config(saved, tmp_path):
     (dst / WEIGHTS_FILE).write_bytes(junk)
     record = json.loads((dst / CONFIG_FILE).read_text())
     import hashlib
+
     record["weights"].update(bytes=64, sha256=hashlib.sha256(junk).hexdigest())
     (dst / CONFIG_FILE).write_text(json.dumps(record))
     with pytest.raises(CheckpointError, match="safetensors"):

@@ -26,7 +26,6 @@ def test_help_names_the_module_command(capsys):
 
 
 def test_python_dash_m_runs_the_command_line():
-    done = subprocess.run([sys.executable, "-m", "dele.collect", "--help"], capture_output=True, text=True,
-                          timeout=120)
+    done = subprocess.run([sys.executable, "-m", "dele.collect", "--help"], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert "--episodes EPISODES" in done.stdout and "--image-size IMAGE_SIZE" in done.stdout

@@ -25,8 +25,15 @@ CHUNKS = 2
 def collected(tmp_path_factory):
     recorded = []
     root = tmp_path_factory.mktemp("collect") / "door"
-    result = collect("door", 2, root, max_chunks=CHUNKS, image_size=32, progress=False,
-                     on_episode=lambda meta, arrays: recorded.append((meta, arrays)))
+    result = collect(
+        "door",
+        2,
+        root,
+        max_chunks=CHUNKS,
+        image_size=32,
+        progress=False,
+        on_episode=lambda meta, arrays: recorded.append((meta, arrays)),
+    )
     return result, recorded, LeRobotV3Dataset(root)
 
 
@@ -43,8 +50,9 @@ def test_dataset_loads_back_with_the_same_actions_frames_and_indices(collected):
         assert np.array_equal(got["observation.ee_pose"], arrays["ee_poses"])
         assert np.array_equal(got["command.ee_pose"], arrays["targets"])
         assert np.array_equal(got["command.gripper"], arrays["gripper_command"])
-        assert np.array_equal(got["observation.state"], np.concatenate([arrays["q"], arrays["gripper"]], 1)
-                              .astype(np.float32))
+        assert np.array_equal(
+            got["observation.state"], np.concatenate([arrays["q"], arrays["gripper"]], 1).astype(np.float32)
+        )
         for cam in ("head", "left_wrist", "right_wrist"):
             assert np.array_equal(got[f"observation.images.{cam}"], arrays[f"images_{cam}"]), cam
         assert np.array_equal(got["frame_index"], np.arange(n))
@@ -63,7 +71,7 @@ def test_label_round_trip_reproduces_the_next_commanded_targets(collected):
     stored = ds.episode(0, videos=False)
     for t in range(meta["length"]):
         valid = ~a["action_is_pad"][t]
-        want = a["targets"][t:t + valid.sum()]
+        want = a["targets"][t : t + valid.sum()]
         back = label_targets(a["action"][t], a["ee_poses"][t], base[t])
         np.testing.assert_allclose(back[valid], want, atol=1e-9, rtol=0)  # before float32 storage
         back32 = label_targets(stored["action"][t], stored["observation.ee_pose"][t], base[t])
@@ -105,8 +113,13 @@ def test_info_records_the_layout_and_the_label_convention(collected):
     assert info["codebase_version"] == "v3.0" and info["fps"] == 30 and info["robot_type"] == "astribot_s1"
     assert info["dele"]["delta_mode"] == ActionSpec().delta_mode.value == "incremental"
     assert info["dele"]["horizon"] == 60 and info["dele"]["n_exec"] == N_EXEC
-    assert set(info["features"]) >= set(door_features(32)) | {"timestamp", "frame_index", "episode_index", "index",
-                                                               "task_index"}
+    assert set(info["features"]) >= set(door_features(32)) | {
+        "timestamp",
+        "frame_index",
+        "episode_index",
+        "index",
+        "task_index",
+    }
     assert info["features"]["observation.state"]["shape"] == [25]
     assert info["features"]["observation.state"]["names"][-2:] == ["left_gripper_closure", "right_gripper_closure"]
     assert info["features"]["action"]["shape"] == [60, 14]
@@ -130,8 +143,9 @@ def test_an_interrupted_collection_keeps_the_merged_episodes(tmp_path):
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        collect("door", 2, tmp_path / "door", max_chunks=1, image_size=16, progress=False,
-                on_episode=stop_at_the_second)
+        collect(
+            "door", 2, tmp_path / "door", max_chunks=1, image_size=16, progress=False, on_episode=stop_at_the_second
+        )
     ds = LeRobotV3Dataset(tmp_path / "door")
     assert len(ds) == 1 and ds.episodes[0].length == N_EXEC
     assert "KeyboardInterrupt" in ds.info["dele"]["interrupted"]

@@ -14,8 +14,11 @@ def test_evaluation_seeds_and_the_default_start():
 
 def test_check_seeds_refuses_an_overlap_and_names_it():
     check_seeds(20, 80, allow_eval_seeds=False)  # 20 .. 99: clear
-    with pytest.raises(CollectError, match=r"seeds 95 \.\. 104 include the evaluation's seeds \[100, 101, 102, 103, "
-                                           r"104\]; collect elsewhere \(default start 10000\)"):
+    with pytest.raises(
+        CollectError,
+        match=r"seeds 95 \.\. 104 include the evaluation's seeds \[100, 101, 102, 103, "
+        r"104\]; collect elsewhere \(default start 10000\)",
+    ):
         check_seeds(95, 10, allow_eval_seeds=False)
     with pytest.raises(CollectError, match=r"\[100, 101, 102, 103, 104\] \.\.\."):
         check_seeds(100, 20, allow_eval_seeds=False)

@@ -11,8 +11,19 @@ from dele.collect import EpisodeRecorder
 from dele.collect.config import CollectError
 from dele.collect.recorder import EPISODE_FILE, EPISODE_META, read_episode
 
-RECORD = dict(seed=10003, episode_ix=3, success=False, end="max_chunks", highest_stage=1, completion_time=None,
-              sim_time=0.2, unsafe=False, error=None, n_chunks=2, wall_s=1.5)
+RECORD = dict(
+    seed=10003,
+    episode_ix=3,
+    success=False,
+    end="max_chunks",
+    highest_stage=1,
+    completion_time=None,
+    sim_time=0.2,
+    unsafe=False,
+    error=None,
+    n_chunks=2,
+    wall_s=1.5,
+)
 
 
 def test_recorder_needs_a_directory_and_recorded_steps(tmp_path):

@@ -38,17 +38,20 @@ def test_dict_round_trip_and_overrides():
     assert TrainConfig.from_dict(tcfg.to_dict()) == tcfg
 
 
-@pytest.mark.parametrize("kwargs, words", [
-    (dict(hidden=130, heads=4), "divisible"),
-    (dict(gripper_dims=(6, 14)), "gripper_dims"),
-    (dict(gripper_dims=(6, 6)), "distinct"),
-    (dict(lambda_o=-1.0), "lambda_o"),
-    (dict(depth=0), "depth"),
-    (dict(vision_grid=(3,)), "vision_grid"),
-    (dict(timestep_scale=0.0), "timestep_scale"),
-    (dict(hidden=True), "hidden"),
-    (dict(text_encoder=""), "text_encoder"),
-])
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        (dict(hidden=130, heads=4), "divisible"),
+        (dict(gripper_dims=(6, 14)), "gripper_dims"),
+        (dict(gripper_dims=(6, 6)), "distinct"),
+        (dict(lambda_o=-1.0), "lambda_o"),
+        (dict(depth=0), "depth"),
+        (dict(vision_grid=(3,)), "vision_grid"),
+        (dict(timestep_scale=0.0), "timestep_scale"),
+        (dict(hidden=True), "hidden"),
+        (dict(text_encoder=""), "text_encoder"),
+    ],
+)
 def test_bad_fields_raise_named_error(kwargs, words):
     with pytest.raises(PolicyConfigError, match=words):
         DeleConfig(**kwargs)

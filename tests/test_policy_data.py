@@ -35,8 +35,18 @@ def test_save_load_round_trip(cfg, tmp_path):
     cache = synthetic_cache(cfg, episodes=2, frames=10)
     cache.save(tmp_path)
     back = FeatureCache.load(tmp_path)
-    for name in ("text", "text_mask", "vision", "state", "actions", "action_mask", "future_index", "task_index",
-                 "episode_index", "success"):
+    for name in (
+        "text",
+        "text_mask",
+        "vision",
+        "state",
+        "actions",
+        "action_mask",
+        "future_index",
+        "task_index",
+        "episode_index",
+        "success",
+    ):
         a, b = getattr(cache, name), getattr(back, name)
         assert a.dtype == b.dtype and np.array_equal(a, b), name
     assert back.instructions == cache.instructions and back.meta == json.loads(json.dumps(cache.meta))

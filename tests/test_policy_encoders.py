@@ -70,12 +70,19 @@ def test_unknown_encoders():
 
 
 def test_dele_wbc_imports_neither_torch_nor_the_policy():
-    code = ("import sys, pkgutil, importlib, dele_wbc\n"
-            "for m in pkgutil.walk_packages(dele_wbc.__path__, 'dele_wbc.'):\n"
-            "    importlib.import_module(m.name)\n"
-            "bad = sorted(k for k in sys.modules if k == 'torch' or k == 'dele' or k.startswith(('torch.', 'dele.')))\n"
-            "print(bad)\n"
-            "sys.exit(1 if bad else 0)\n")
-    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
-                         env={**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")})
+    code = (
+        "import sys, pkgutil, importlib, dele_wbc\n"
+        "for m in pkgutil.walk_packages(dele_wbc.__path__, 'dele_wbc.'):\n"
+        "    importlib.import_module(m.name)\n"
+        "bad = sorted(k for k in sys.modules if k == 'torch' or k == 'dele' or k.startswith(('torch.', 'dele.')))\n"
+        "print(bad)\n"
+        "sys.exit(1 if bad else 0)\n"
+    )
+    run = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")},
+    )
     assert run.returncode == 0, run.stdout + run.stderr

@@ -43,8 +43,8 @@ def test_label_turned_back_into_targets_reproduces_the_next_commands(mode):
     for t in range(n):
         back = label_targets(labels.actions[t], ee[t], base[t], ActionSpec(delta_mode=mode))
         valid = ~labels.is_pad[t]
-        np.testing.assert_allclose(back[valid], targets[t:t + valid.sum()], atol=1e-9, rtol=0)
-        assert np.array_equal(labels.actions[t, valid][:, [6, 13]], bits[t:t + valid.sum()])
+        np.testing.assert_allclose(back[valid], targets[t : t + valid.sum()], atol=1e-9, rtol=0)
+        assert np.array_equal(labels.actions[t, valid][:, [6, 13]], bits[t : t + valid.sum()])
         # padded steps hold the last target and the last bits
         if (~valid).any():
             np.testing.assert_allclose(back[~valid], np.broadcast_to(targets[-1], back[~valid].shape), atol=1e-9)

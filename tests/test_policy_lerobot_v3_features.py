@@ -36,8 +36,9 @@ def test_feature_cache_feeds_the_training_dataset(written):
         return np.concatenate([rgb, rgb.mean(-1, keepdims=True)], axis=-1)
 
     def encode_text(texts):
-        return np.ones((len(texts), 1, 5), np.float32) * np.arange(len(texts))[:, None, None], \
-            np.ones((len(texts), 1), bool)
+        return np.ones((len(texts), 1, 5), np.float32) * np.arange(len(texts))[:, None, None], np.ones(
+            (len(texts), 1), bool
+        )
 
     cache = feature_cache(ds, cfg, stride=2, encode_views=encode_views, encode_text=encode_text, progress=False)
     cache.validate(cfg)
@@ -57,4 +58,3 @@ def test_feature_cache_feeds_the_training_dataset(written):
     assert item["actions"].shape == (H, 14) and item["future"].shape == (3, 4)
     with pytest.raises(DatasetError, match="H = 6"):
         feature_cache(ds, tiny_config(horizon=8), encode_views=encode_views, encode_text=encode_text, progress=False)
-

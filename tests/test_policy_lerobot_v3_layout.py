@@ -10,8 +10,17 @@ from dele.lerobot_v3 import DatasetLayoutError, Feature, default_features
 from dele.lerobot_v3.layout import arrow_type, from_arrow, leaf_path, read_json, read_parquet, to_arrow
 
 
-@pytest.mark.parametrize(("dtype", "shape"), [("float32", (1,)), ("int64", (1,)), ("float64", (3,)),
-                                              ("bool", (5,)), ("float32", (6, 14)), ("float64", (2, 4, 4))])
+@pytest.mark.parametrize(
+    ("dtype", "shape"),
+    [
+        ("float32", (1,)),
+        ("int64", (1,)),
+        ("float64", (3,)),
+        ("bool", (5,)),
+        ("float32", (6, 14)),
+        ("float64", (2, 4, 4)),
+    ],
+)
 def test_columns_round_trip_through_arrow(dtype, shape):
     feature = Feature(dtype, shape)
     rng = np.random.default_rng(0)

@@ -31,7 +31,7 @@ def test_frames_decode_bit_identical(video):
 def test_seeking_starts_at_the_asked_frame(video, start):
     path, frames = video
     count = min(10, 45 - start)
-    assert np.array_equal(decode_video(path, start, count, (24, 32, 3), 30), frames[start:start + count])
+    assert np.array_equal(decode_video(path, start, count, (24, 32, 3), 30), frames[start : start + count])
 
 
 def test_decode_errors_name_the_file(video, tmp_path):

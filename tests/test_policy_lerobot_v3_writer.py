@@ -59,14 +59,31 @@ def test_info_json_has_the_v3_fields(written):
 def test_parquet_columns_and_types(written):
     _, ds = written
     data = pq.read_table(ds.root / DATA_PATH.format(chunk_index=0, file_index=0))
-    assert data.column_names == [*INDEX_FEATURES, "observation.state", "observation.ee_pose", "action",
-                                 "action_is_pad", "sim_time"]
+    assert data.column_names == [
+        *INDEX_FEATURES,
+        "observation.state",
+        "observation.ee_pose",
+        "action",
+        "action_is_pad",
+        "sim_time",
+    ]
     types = {f.name: str(f.type) for f in data.schema}
     assert types["timestamp"] == "float" and all(types[k] == "int64" for k in INDEX_FEATURES[1:])
     assert types["action"] == "fixed_size_list<element: fixed_size_list<element: float>[14]>[6]"
     episodes = pq.read_table(ds.root / EPISODES_PATH.format(chunk_index=0, file_index=0))
-    for column in ("episode_index", "tasks", "length", "data/chunk_index", "data/file_index", "dataset_from_index",
-                   "dataset_to_index", "meta/episodes/chunk_index", "meta/episodes/file_index", "success", "seed"):
+    for column in (
+        "episode_index",
+        "tasks",
+        "length",
+        "data/chunk_index",
+        "data/file_index",
+        "dataset_from_index",
+        "dataset_to_index",
+        "meta/episodes/chunk_index",
+        "meta/episodes/file_index",
+        "success",
+        "seed",
+    ):
         assert column in episodes.column_names, column
     for cam in CAMS:
         for part in ("chunk_index", "file_index", "from_timestamp", "to_timestamp"):
@@ -86,8 +103,9 @@ def test_stats_json(written):
     stats = json.loads((ds.root / "meta" / "stats.json").read_text())
     for key in [*INDEX_FEATURES, *FEATURES]:
         assert set(stats[key]) == set(STAT_KEYS), key
-    action = np.concatenate([np.asarray(ep.frames["action"], np.float32)[~ep.frames["action_is_pad"]]
-                             for ep in episodes])
+    action = np.concatenate(
+        [np.asarray(ep.frames["action"], np.float32)[~ep.frames["action_is_pad"]] for ep in episodes]
+    )
     np.testing.assert_allclose(stats["action"]["mean"], action.mean(0), rtol=1e-6, atol=1e-6)
     np.testing.assert_allclose(stats["action"]["std"], action.std(0), rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose(stats["action"]["q50"], np.quantile(action, 0.5, axis=0), atol=1e-6)
@@ -101,12 +119,24 @@ def test_stats_json(written):
 def test_files_roll_over_by_size_and_chunk(tmp_path):
     rng = np.random.default_rng(1)
     features = {"observation.images.head": Feature("video", (64, 64, 3)), "action": Feature("float32", (2, 14))}
-    episodes = [EpisodeBuffer("t", {"action": rng.normal(size=(n, 2, 14))},
-                              {"observation.images.head": rng.integers(0, 256, (n, 64, 64, 3), dtype=np.uint8)})
-                for n in (40, 41, 42)]
+    episodes = [
+        EpisodeBuffer(
+            "t",
+            {"action": rng.normal(size=(n, 2, 14))},
+            {"observation.images.head": rng.integers(0, 256, (n, 64, 64, 3), dtype=np.uint8)},
+        )
+        for n in (40, 41, 42)
+    ]
     # sizes of one byte: every episode fills its file (noise frames: ffmpeg has flushed most of them by then)
-    with DatasetWriter(tmp_path / "ds", features, 30, "astribot_s1", data_files_size_in_mb=1e-6,
-                       video_files_size_in_mb=1e-6, chunks_size=2) as writer:
+    with DatasetWriter(
+        tmp_path / "ds",
+        features,
+        30,
+        "astribot_s1",
+        data_files_size_in_mb=1e-6,
+        video_files_size_in_mb=1e-6,
+        chunks_size=2,
+    ) as writer:
         for ep in episodes:
             writer.add_episode(ep)
     ds = LeRobotV3Dataset(tmp_path / "ds")

@@ -111,14 +111,19 @@ def _batch(cfg, n=8):
 
 def _eval_loss(model, batch, draws=8):
     with torch.no_grad():
-        return float(np.mean([flow_matching_loss(model, batch, generator=torch.Generator().manual_seed(100 + i))[0]
-                              for i in range(draws)]))
+        return float(
+            np.mean(
+                [
+                    flow_matching_loss(model, batch, generator=torch.Generator().manual_seed(100 + i))[0]
+                    for i in range(draws)
+                ]
+            )
+        )
 
 
 def test_loss_falls_tenfold_overfitting_a_batch_of_8():
     torch.manual_seed(0)
-    cfg = tiny_config(hidden=64, heads=4, mlp_ratio=2, horizon=16, vision_grid=(1, 1), vision_dim=32,
-                      text_tokens=1)
+    cfg = tiny_config(hidden=64, heads=4, mlp_ratio=2, horizon=16, vision_grid=(1, 1), vision_dim=32, text_tokens=1)
     batch = _batch(cfg)
     model = DeleModel(cfg)
     before = _eval_loss(model, batch)
@@ -164,8 +169,15 @@ def test_padded_steps_are_left_out_of_l_a_and_the_future_target_has_no_gradient(
     eps_a, eps_z = torch.randn(a.shape, generator=g), torch.randn(z.shape, generator=g)
     t = tau[:, None, None]
     with torch.no_grad():
-        out = model(batch["text"], batch["text_mask"], batch["vision"], batch["state"],
-                    t * a + (1 - t) * eps_a, tau, t * z + (1 - t) * eps_z)
+        out = model(
+            batch["text"],
+            batch["text_mask"],
+            batch["vision"],
+            batch["state"],
+            t * a + (1 - t) * eps_a,
+            tau,
+            t * z + (1 - t) * eps_z,
+        )
     residual = ((out.action_velocity - (a - eps_a)) ** 2)[batch["action_mask"]]
     assert logs["loss_a"] == pytest.approx(residual.mean().item(), rel=1e-5)
     assert logs["loss_o"] == pytest.approx(((out.future_velocity - (z - eps_z)) ** 2).mean().item(), rel=1e-5)
@@ -183,8 +195,9 @@ def test_inference_gives_a_strict_valid_chunk(randomize):
     model = randomized_model(cfg) if randomize else DeleModel(cfg).eval()
     text, mask, vision, state = condition_inputs(cfg, batch=1, pad_text=False)
     y = sample_actions(model, text, mask, vision, state, generator=torch.Generator().manual_seed(0))
-    actions = decode_actions(y[0], stats.actions, cfg.gripper_dims, cfg.gripper_threshold,
-                             clamp=cfg.clamp_to_data_range)
+    actions = decode_actions(
+        y[0], stats.actions, cfg.gripper_dims, cfg.gripper_threshold, clamp=cfg.clamp_to_data_range
+    )
     assert actions.shape == (60, 14)
     assert set(np.unique(actions[:, list(cfg.gripper_dims)])) <= {0.0, 1.0}
     chunk = ActionChunk.from_array(actions, ActionSpec(strict_gripper=True))

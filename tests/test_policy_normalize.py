@@ -49,8 +49,9 @@ def test_identity_dims_and_mask():
 
 
 def test_serialisation_and_errors():
-    stats = PolicyStats(*(Normalizer.from_data(np.random.default_rng(i).normal(size=(20, d)))
-                          for i, d in enumerate((14, 5, 16))))
+    stats = PolicyStats(
+        *(Normalizer.from_data(np.random.default_rng(i).normal(size=(20, d))) for i, d in enumerate((14, 5, 16)))
+    )
     back = PolicyStats.from_dict(stats.to_dict())
     for name in ("actions", "state", "vision"):
         for field in ("mean", "std", "min", "max", "scale"):

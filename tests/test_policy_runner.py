@@ -59,8 +59,14 @@ def test_the_committed_checkpoint_runs_a_closed_loop_door_trial():
 
     assert (DEFAULT_CHECKPOINT / "config.json").is_file(), f"no committed checkpoint at {DEFAULT_CHECKPOINT}"
     assert (DEFAULT_CHECKPOINT / "model.safetensors").stat().st_size < 50e6
-    result = evaluate(Factory("dele.runner:DeleChunkPolicy"), EnvSpec("door", n_exec=15), n_trials=1,
-                      start_seed=1000, max_chunks=20, progress=False)
+    result = evaluate(
+        Factory("dele.runner:DeleChunkPolicy"),
+        EnvSpec("door", n_exec=15),
+        n_trials=1,
+        start_seed=1000,
+        max_chunks=20,
+        progress=False,
+    )
     assert result.n_trials == 1
     trial = result.trials[0]
     assert trial.error is None, trial.error

@@ -72,8 +72,24 @@ def test_resume_equals_an_uninterrupted_run(small, tmp_path):
 
 
 def test_command_line_on_synthetic_data(tmp_path, capsys):
-    rc = main(["--data", str(tmp_path / "data"), "--out", str(tmp_path / "ck"), "--synthetic", "--steps", "2",
-               "--batch-size", "2", "--warmup", "1", "--no-progress", "--lambda-o", "0"])
+    rc = main(
+        [
+            "--data",
+            str(tmp_path / "data"),
+            "--out",
+            str(tmp_path / "ck"),
+            "--synthetic",
+            "--steps",
+            "2",
+            "--batch-size",
+            "2",
+            "--warmup",
+            "1",
+            "--no-progress",
+            "--lambda-o",
+            "0",
+        ]
+    )
     assert rc == 0
     out = capsys.readouterr().out
     assert "trained 2 steps" in out and "L_o" in out

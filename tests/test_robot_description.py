@@ -17,9 +17,11 @@ def test_the_committed_description_parses_into_one_tree():
     # a gripper (base and two fingers) right after each tool link
     for side in ("left", "right"):
         i = [b.name for b in d.bodies].index(f"astribot_arm_{side}_tool_link")
-        assert [b.name for b in d.bodies[i + 1:i + 4]] == [f"astribot_gripper_{side}_base",
-                                                           f"astribot_gripper_{side}_finger_L",
-                                                           f"astribot_gripper_{side}_finger_R"]
+        assert [b.name for b in d.bodies[i + 1 : i + 4]] == [
+            f"astribot_gripper_{side}_base",
+            f"astribot_gripper_{side}_finger_L",
+            f"astribot_gripper_{side}_finger_R",
+        ]
     assert d.home and set(d.home) <= {j.name for j in d.joints}
 
 

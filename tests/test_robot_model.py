@@ -105,8 +105,12 @@ def test_masses_and_inertias_match_reference(robot, reference_urdf):
         if mass <= 0:
             continue
         ref = inertial.find("inertia")
-        ref_I = np.array([[float(ref.get(a)) for a in row] for row in (
-            ("ixx", "ixy", "ixz"), ("ixy", "iyy", "iyz"), ("ixz", "iyz", "izz"))])
+        ref_I = np.array(
+            [
+                [float(ref.get(a)) for a in row]
+                for row in (("ixx", "ixy", "ixz"), ("ixy", "iyy", "iyz"), ("ixz", "iyz", "izz"))
+            ]
+        )
         name = link.get("name")
         # MJCF: principal moments and frame -> full inertia in the body frame
         body = m.body(name)
@@ -254,8 +258,7 @@ def test_every_actuator_is_force_limited(robot):
         assert m.actuator_forcelimited[i], f"{name} is not force-limited"
         assert np.isfinite([lo, hi]).all() and lo < 0 < hi, f"{name}: forcerange {lo, hi}"
     # the chassis' limits (chosen: wheel traction, docs/decisions.md)
-    for name, limit in (("astribot_chassis_x", 600.0), ("astribot_chassis_y", 600.0),
-                        ("astribot_chassis_zrot", 150.0)):
+    for name, limit in (("astribot_chassis_x", 600.0), ("astribot_chassis_y", 600.0), ("astribot_chassis_zrot", 150.0)):
         assert tuple(m.actuator(name).forcerange) == (-limit, limit)
     # and 5x (force) / 15x (torque) what the acceleration limits ask of them at home
     d = mujoco.MjData(m)

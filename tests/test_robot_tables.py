@@ -9,8 +9,15 @@ import pytest
 from dele_wbc.errors import RobotDescriptionError
 from dele_wbc.robot.tables import floats, geom_spec, gripper_spec, group_of, joint_spec, require
 
-JOINT = {"name": "j", "range": [-1.0, 2.0], "velocity": 1.5, "acceleration": 4.0, "axis": [0, 0, 1], "kp": 10.0,
-         "kv": 1.0}
+JOINT = {
+    "name": "j",
+    "range": [-1.0, 2.0],
+    "velocity": 1.5,
+    "acceleration": 4.0,
+    "axis": [0, 0, 1],
+    "kp": 10.0,
+    "kv": 1.0,
+}
 
 
 def test_floats_checks_length_numbers_and_finiteness():
@@ -57,12 +64,27 @@ def test_group_of_a_body_name():
 
 
 def test_gripper_spec_refuses_a_one_sided_force_range():
-    table = {"stroke": 0.045, "half_opening": 0.05, "pad_size": [0.006, 0.0135, 0.03],
-             "pad_friction": [1.5, 0.02, 0.002], "finger_mass": 0.05,
-             "kp": 2e4, "kv": 0.0, "forcerange": [-60.0, 60.0], "damping": 400.0, "armature": 0.25,
-             "pad_solref": [0.004, 1.0], "pad_solimp": [0.95, 0.99, 0.001, 0.5, 2.0], "pad_priority": 0,
-             "limit_solref": [0.01, 1.0], "mirror_solref": [0.01, 1.0], "mirror_solimp": [0.95, 0.99, 0.001, 0.5, 2.0],
-             "base_pos": [0.0, -0.048, 0.0], "base_rpy": [1.5707963, 0.0, 0.0], "pad_depth": 0.102}
+    table = {
+        "stroke": 0.045,
+        "half_opening": 0.05,
+        "pad_size": [0.006, 0.0135, 0.03],
+        "pad_friction": [1.5, 0.02, 0.002],
+        "finger_mass": 0.05,
+        "kp": 2e4,
+        "kv": 0.0,
+        "forcerange": [-60.0, 60.0],
+        "damping": 400.0,
+        "armature": 0.25,
+        "pad_solref": [0.004, 1.0],
+        "pad_solimp": [0.95, 0.99, 0.001, 0.5, 2.0],
+        "pad_priority": 0,
+        "limit_solref": [0.01, 1.0],
+        "mirror_solref": [0.01, 1.0],
+        "mirror_solimp": [0.95, 0.99, 0.001, 0.5, 2.0],
+        "base_pos": [0.0, -0.048, 0.0],
+        "base_rpy": [1.5707963, 0.0, 0.0],
+        "pad_depth": 0.102,
+    }
     assert gripper_spec(table).forcerange == (-60.0, 60.0)
     with pytest.raises(RobotDescriptionError, match=r"\[gripper\]: forcerange must be \[negative, positive\]"):
         gripper_spec({**table, "forcerange": [0.0, 60.0]})

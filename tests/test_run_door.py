@@ -14,8 +14,9 @@ import run_door  # noqa: E402
 
 def test_two_workers_write_the_record(tmp_path, capsys):
     out = tmp_path / "door.json"
-    code = run_door.main(["--trials", "2", "--workers", "2", "--max-chunks", "2", "--image-size", "16",
-                          "--json", str(out)])
+    code = run_door.main(
+        ["--trials", "2", "--workers", "2", "--max-chunks", "2", "--image-size", "16", "--json", str(out)]
+    )
     assert code == 1  # no trial can succeed in 2 chunks
     record = json.loads(out.read_text())
     assert [e["seed"] for e in record["per_episode"]] == [0, 1]
@@ -24,10 +25,13 @@ def test_two_workers_write_the_record(tmp_path, capsys):
     assert "Wall time" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--workers", "0"], "workers must be a positive int"),
-    (["--ray", "127.0.0.1:1"], "Ray address '127.0.0.1:1' does not answer"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--workers", "0"], "workers must be a positive int"),
+        (["--ray", "127.0.0.1:1"], "Ray address '127.0.0.1:1' does not answer"),
+    ],
+)
 def test_bad_executor_options_are_usage_errors(argv, message, capsys):
     with pytest.raises(SystemExit) as info:
         run_door.main(["--trials", "1", "--max-chunks", "1", *argv])

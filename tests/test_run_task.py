@@ -20,8 +20,15 @@ def _result(task, k, stages, successes):
         TrialRecord(i, i, s, ok, 20.0 if ok else None, False, None, 30.0, 10, 1.0, end="success" if ok else "budget")
         for i, (s, ok) in enumerate(zip(stages, successes, strict=True))
     )
-    return EvalResult(task=task, policy="fake", privileged=True, num_stages=k,
-                      stage_names=tuple(f"s{j}" for j in range(1, k + 1)), start_seed=0, trials=trials)
+    return EvalResult(
+        task=task,
+        policy="fake",
+        privileged=True,
+        num_stages=k,
+        stage_names=tuple(f"s{j}" for j in range(1, k + 1)),
+        start_seed=0,
+        trials=trials,
+    )
 
 
 def test_macro_table_weights_tasks_equally_and_counts_all_trials():
@@ -37,8 +44,9 @@ def test_macro_table_weights_tasks_equally_and_counts_all_trials():
 
 def test_all_runs_every_registered_task_and_writes_one_record(tmp_path, capsys):
     out = tmp_path / "all.json"
-    code = run_task.main(["--task", "all", "--trials", "1", "--max-chunks", "1", "--image-size", "16",
-                          "--json", str(out)])
+    code = run_task.main(
+        ["--task", "all", "--trials", "1", "--max-chunks", "1", "--image-size", "16", "--json", str(out)]
+    )
     assert code == 1  # nothing succeeds in one chunk
     printed = capsys.readouterr().out
     assert "Macro Prog." in printed and "Overall" in printed

@@ -44,8 +44,15 @@ def test_registry_lists_the_door_and_rejects_unknown_names():
 
 
 def _scene_arrays(model: mujoco.MjModel) -> list[np.ndarray]:
-    return [model.body_pos, model.body_mass, model.geom_size, model.geom_rgba, model.jnt_range,
-            model.dof_damping, model.qpos0]
+    return [
+        model.body_pos,
+        model.body_mass,
+        model.geom_size,
+        model.geom_rgba,
+        model.jnt_range,
+        model.dof_damping,
+        model.qpos0,
+    ]
 
 
 def test_same_seed_same_scene_and_first_observation(env):

@@ -29,8 +29,15 @@ def closing_task():
 
 
 def test_the_monitor_sees_a_gripper_bit_that_changes_mid_chunk_at_its_step(robot):
-    env = TaskEnv(closing_task(), robot=robot, controller_config=STILL, image_size=None, n_exec=30,
-                  monitor_period=0.002, record_steps=True)
+    env = TaskEnv(
+        closing_task(),
+        robot=robot,
+        controller_config=STILL,
+        image_size=None,
+        n_exec=30,
+        monitor_period=0.002,
+        record_steps=True,
+    )
     env.reset(seed=0)
     a = np.zeros((60, 14))
     a[10:, 13] = 1.0  # the right gripper closes from action step 10

@@ -23,9 +23,7 @@ def _as_real_array(value: Any, what: str, allow_bool: bool = False) -> np.ndarra
             warnings.simplefilter("ignore")
             arr = np.asarray(value)
     except Exception as exc:  # ragged lists, objects whose __array__ fails, ...
-        raise ActionError(
-            f"{what} cannot be read as a numeric array ({type(exc).__name__}: {exc})"
-        ) from exc
+        raise ActionError(f"{what} cannot be read as a numeric array ({type(exc).__name__}: {exc})") from exc
     kinds = "biuf" if allow_bool else "iuf"
     if arr.dtype.kind not in kinds:
         expected = "bool, int or float" if allow_bool else "real numeric (int or float)"
@@ -53,8 +51,7 @@ def _gripper_bits(values: np.ndarray, strict: bool, threshold: float, what: str)
     if bad.any():
         k, arm = np.argwhere(bad)[0]
         raise ActionError(
-            f"{what}: step {k}, {ARMS[arm]} arm, gripper is {_describe(values[k, arm])}"
-            f"{_more(int(bad.sum()))}"
+            f"{what}: step {k}, {ARMS[arm]} arm, gripper is {_describe(values[k, arm])}{_more(int(bad.sum()))}"
         )
     if strict:
         bad = (values != 0.0) & (values != 1.0)

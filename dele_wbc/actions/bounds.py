@@ -74,10 +74,7 @@ def _find_violations(deltas: np.ndarray, spec: ActionSpec) -> list[str]:
 
 def _clip_text(k: int, arm: int, c: int, old: float, new: float, mode: DeltaMode) -> str:
     what = "change" if mode is DeltaMode.CHUNK_RELATIVE else "="
-    return (
-        f"step {k}, {ARMS[arm]} arm, {COMPONENTS[c]} {what} {_describe(old)} "
-        f"clipped to {_describe(new)} {_unit(c)}"
-    )
+    return f"step {k}, {ARMS[arm]} arm, {COMPONENTS[c]} {what} {_describe(old)} clipped to {_describe(new)} {_unit(c)}"
 
 
 def _clip(deltas: np.ndarray, spec: ActionSpec) -> tuple[np.ndarray, list[str]]:
@@ -87,9 +84,7 @@ def _clip(deltas: np.ndarray, spec: ActionSpec) -> tuple[np.ndarray, list[str]]:
     if spec.delta_mode is not DeltaMode.CHUNK_RELATIVE:
         clipped = np.clip(deltas, -bounds, bounds)
         for k, arm, c in np.argwhere(np.abs(deltas) > limit):
-            reports.append(
-                _clip_text(k, arm, c, deltas[k, arm, c], clipped[k, arm, c], spec.delta_mode)
-            )
+            reports.append(_clip_text(k, arm, c, deltas[k, arm, c], clipped[k, arm, c], spec.delta_mode))
         return np.where(np.abs(deltas) > limit, clipped, deltas), reports
     # Chunk-relative: rate-limit each offset against the previous *clipped* one,
     # which is sequential, hence the loop.
@@ -109,9 +104,7 @@ def _clip(deltas: np.ndarray, spec: ActionSpec) -> tuple[np.ndarray, list[str]]:
         if over.any():
             limited = np.where(over, np.clip(change, -bounds, bounds), change)
             for arm, c in np.argwhere(over):
-                reports.append(
-                    _clip_text(k, arm, c, change[arm, c], limited[arm, c], spec.delta_mode)
-                )
+                reports.append(_clip_text(k, arm, c, change[arm, c], limited[arm, c], spec.delta_mode))
             out[k, :, TRANSLATION] = prev_t + limited[:, TRANSLATION]
             R_k = euler_to_matrix(limited[:, ROTATION]) @ prev_R
             out[k, :, ROTATION] = matrix_to_euler(R_k)

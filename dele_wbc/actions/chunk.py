@@ -56,14 +56,10 @@ class ActionChunk:
             raise ActionError(f"spec must be an ActionSpec, got {type(self.spec).__name__}")
         deltas = _as_real_array(self.deltas, "ActionChunk.deltas")
         if deltas.ndim != 3 or deltas.shape[1:] != (2, DELTA_DIM) or deltas.shape[0] < 1:
-            raise ActionError(
-                f"ActionChunk.deltas has shape {deltas.shape}, expected (H, 2, 6) with H >= 1"
-            )
+            raise ActionError(f"ActionChunk.deltas has shape {deltas.shape}, expected (H, 2, 6) with H >= 1")
         horizon = deltas.shape[0]
         if horizon > self.spec.max_horizon:
-            raise ActionError(
-                f"horizon {horizon} exceeds the spec's max_horizon {self.spec.max_horizon}"
-            )
+            raise ActionError(f"horizon {horizon} exceeds the spec's max_horizon {self.spec.max_horizon}")
         bad = ~np.isfinite(deltas)
         if bad.any():
             k, arm, c = np.argwhere(bad)[0]
@@ -73,16 +69,12 @@ class ActionChunk:
             )
         gripper = _as_real_array(self.gripper, "ActionChunk.gripper", allow_bool=True)
         if gripper.shape != (horizon, 2):
-            raise ActionError(
-                f"ActionChunk.gripper has shape {gripper.shape}, expected ({horizon}, 2)"
-            )
+            raise ActionError(f"ActionChunk.gripper has shape {gripper.shape}, expected ({horizon}, 2)")
         # Stored bits are exactly 0 or 1 whatever the spec's gripper rule.
         gripper = _gripper_bits(gripper, True, 0.5, "ActionChunk.gripper")
         object.__setattr__(self, "deltas", _readonly(deltas))
         object.__setattr__(self, "gripper", _readonly(gripper))
-        if not isinstance(self.clipped, (tuple, list)) or not all(
-            isinstance(r, str) for r in self.clipped
-        ):
+        if not isinstance(self.clipped, (tuple, list)) or not all(isinstance(r, str) for r in self.clipped):
             raise ActionError("ActionChunk.clipped must be a tuple of strings")
         object.__setattr__(self, "clipped", tuple(self.clipped))
 
@@ -106,27 +98,20 @@ class ActionChunk:
         if arr.ndim == 1 and arr.shape[0] == ACTION_DIM:
             arr = arr.reshape(1, ACTION_DIM)
         if arr.ndim != 2 or arr.shape[1] != ACTION_DIM:
-            raise ActionError(
-                f"action array has shape {arr.shape}, expected (H, {ACTION_DIM}) or ({ACTION_DIM},)"
-            )
+            raise ActionError(f"action array has shape {arr.shape}, expected (H, {ACTION_DIM}) or ({ACTION_DIM},)")
         horizon = arr.shape[0]
         if horizon < 1:
             raise ActionError("action array is empty: H = 0 steps, expected H >= 1")
         if horizon > spec.max_horizon:
-            raise ActionError(
-                f"action array has H = {horizon} steps, more than max_horizon {spec.max_horizon}"
-            )
+            raise ActionError(f"action array has H = {horizon} steps, more than max_horizon {spec.max_horizon}")
         steps = arr.reshape(horizon, 2, ARM_DIM)
         bad = ~np.isfinite(steps)
         if bad.any():
             k, arm, c = np.argwhere(bad)[0]
             raise ActionError(
-                f"step {k}, {ARMS[arm]} arm, {COMPONENTS[c]} is {_describe(steps[k, arm, c])}"
-                f"{_more(int(bad.sum()))}"
+                f"step {k}, {ARMS[arm]} arm, {COMPONENTS[c]} is {_describe(steps[k, arm, c])}{_more(int(bad.sum()))}"
             )
-        gripper = _gripper_bits(
-            steps[..., GRIPPER], spec.strict_gripper, spec.gripper_threshold, "action array"
-        )
+        gripper = _gripper_bits(steps[..., GRIPPER], spec.strict_gripper, spec.gripper_threshold, "action array")
         deltas = steps[..., :DELTA_DIM]
         reports: list[str] = []
         if spec.on_violation == "reject":

@@ -85,46 +85,30 @@ class ActionSpec:
     def __post_init__(self) -> None:
         for name in ("max_translation", "max_rotation", "gripper_threshold"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(
-                value, (int, float, np.floating, np.integer)
-            ):
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
                 raise ConfigError(f"ActionSpec.{name} must be a real number, got {value!r}")
             object.__setattr__(self, name, float(value))
         if not self.max_translation > 0:  # also catches NaN
-            raise ConfigError(
-                f"ActionSpec.max_translation must be > 0 m, got {self.max_translation}"
-            )
+            raise ConfigError(f"ActionSpec.max_translation must be > 0 m, got {self.max_translation}")
         if not 0 < self.max_rotation <= math.pi:
-            raise ConfigError(
-                f"ActionSpec.max_rotation must be in (0, pi] rad, got {self.max_rotation}"
-            )
+            raise ConfigError(f"ActionSpec.max_rotation must be in (0, pi] rad, got {self.max_rotation}")
         if not math.isfinite(self.gripper_threshold):
-            raise ConfigError(
-                f"ActionSpec.gripper_threshold must be finite, got {self.gripper_threshold}"
-            )
+            raise ConfigError(f"ActionSpec.gripper_threshold must be finite, got {self.gripper_threshold}")
         if self.on_violation not in ("reject", "clip"):
-            raise ConfigError(
-                f"ActionSpec.on_violation must be 'reject' or 'clip', got {self.on_violation!r}"
-            )
+            raise ConfigError(f"ActionSpec.on_violation must be 'reject' or 'clip', got {self.on_violation!r}")
         if not isinstance(self.strict_gripper, (bool, np.bool_)):
-            raise ConfigError(
-                f"ActionSpec.strict_gripper must be a bool, got {self.strict_gripper!r}"
-            )
+            raise ConfigError(f"ActionSpec.strict_gripper must be a bool, got {self.strict_gripper!r}")
         object.__setattr__(self, "strict_gripper", bool(self.strict_gripper))
         try:
             mode = DeltaMode(self.delta_mode)
         except ValueError:
             options = ", ".join(repr(m.value) for m in DeltaMode)
-            raise ConfigError(
-                f"ActionSpec.delta_mode must be one of {options}, got {self.delta_mode!r}"
-            ) from None
+            raise ConfigError(f"ActionSpec.delta_mode must be one of {options}, got {self.delta_mode!r}") from None
         object.__setattr__(self, "delta_mode", mode)
         if (
             isinstance(self.max_horizon, bool)
             or not isinstance(self.max_horizon, (int, np.integer))
             or self.max_horizon < 1
         ):
-            raise ConfigError(
-                f"ActionSpec.max_horizon must be an int >= 1, got {self.max_horizon!r}"
-            )
+            raise ConfigError(f"ActionSpec.max_horizon must be an int >= 1, got {self.max_horizon!r}")
         object.__setattr__(self, "max_horizon", int(self.max_horizon))

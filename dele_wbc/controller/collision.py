@@ -40,8 +40,12 @@ from numba import njit
 from ..robot import RobotModel
 from .config import ControllerConfig
 
-_SPHERE, _CAPSULE, _CYLINDER, _BOX = (int(mujoco.mjtGeom.mjGEOM_SPHERE), int(mujoco.mjtGeom.mjGEOM_CAPSULE),
-                                      int(mujoco.mjtGeom.mjGEOM_CYLINDER), int(mujoco.mjtGeom.mjGEOM_BOX))
+_SPHERE, _CAPSULE, _CYLINDER, _BOX = (
+    int(mujoco.mjtGeom.mjGEOM_SPHERE),
+    int(mujoco.mjtGeom.mjGEOM_CAPSULE),
+    int(mujoco.mjtGeom.mjGEOM_CYLINDER),
+    int(mujoco.mjtGeom.mjGEOM_BOX),
+)
 
 
 @njit(cache=True, inline="always")
@@ -120,8 +124,16 @@ class CollisionPairs:
         tolerance: how far a step may take a pair below the margin [m].
     """
 
-    def __init__(self, model: mujoco.MjModel, geom_pairs, margin: float, detection: float,
-                 gain: float = 0.85, relaxation: float = 0.0, tolerance: float = 1e-3):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        geom_pairs,
+        margin: float,
+        detection: float,
+        gain: float = 0.85,
+        relaxation: float = 0.0,
+        tolerance: float = 1e-3,
+    ):
         pairs = np.asarray(list(geom_pairs), dtype=int).reshape(-1, 2)
         self.model = model
         self.g1, self.g2 = pairs[:, 0].copy(), pairs[:, 1].copy()
@@ -148,8 +160,17 @@ class CollisionPairs:
         """Distances capped at ``reach``, the pairs below it and, with ``jacobians``,
         their unsigned rows ``n^T (J_2(p_2) - J_1(p_1))``."""
         distance = np.full(len(self.pairs), reach)
-        candidates = broadphase(data.geom_xpos, data.geom_xmat, self.g1, self.g2, self._kind, self._size,
-                                self._rbound, self._unbounded, reach)
+        candidates = broadphase(
+            data.geom_xpos,
+            data.geom_xmat,
+            self.g1,
+            self.g2,
+            self._kind,
+            self._size,
+            self._rbound,
+            self._unbounded,
+            reach,
+        )
         near, dists, rows = [], [], []
         model, fromto, pairs, geom_distance = self.model, self._fromto, self.pairs, mujoco.mj_geomDistance
         for i in candidates.tolist():
@@ -160,8 +181,9 @@ class CollisionPairs:
             near.append(i)
             dists.append(dist)
             if jacobians:
-                rows.append(compute_contact_normal_jacobian(
-                    model, data, g1, g2, fromto, self._normal, self._jac1, self._jac2))
+                rows.append(
+                    compute_contact_normal_jacobian(model, data, g1, g2, fromto, self._normal, self._jac1, self._jac2)
+                )
         distance[near] = dists
         return distance, near, rows
 
@@ -204,7 +226,8 @@ def collision_limit(robot: RobotModel, config: ControllerConfig, model: mujoco.M
     if not pairs:
         return None
     return mink.CollisionAvoidanceLimit(
-        model, pairs,
+        model,
+        pairs,
         minimum_distance_from_collisions=config.collision_margin,
         collision_detection_distance=config.collision_detection,
     )
@@ -232,6 +255,10 @@ def collision_pairs(robot: RobotModel, config: ControllerConfig, model: mujoco.M
                     pairs.append(pair)
                     known.add(pair)
     return CollisionPairs(
-        model, pairs, margin=limit.minimum_distance_from_collisions,
-        detection=limit.collision_detection_distance, gain=limit.gain, relaxation=limit.bound_relaxation,
+        model,
+        pairs,
+        margin=limit.minimum_distance_from_collisions,
+        detection=limit.collision_detection_distance,
+        gain=limit.gain,
+        relaxation=limit.bound_relaxation,
     )

@@ -53,9 +53,15 @@ class ControllerConfig:
 
     position_cost: float = 1.0
     orientation_cost: float = 0.3
-    posture_cost: dict[str, float] = field(default_factory=lambda: {
-        "chassis": 0.0, "torso": 0.05, "head": 0.05, "arm_left": 0.005, "arm_right": 0.005,
-    })
+    posture_cost: dict[str, float] = field(
+        default_factory=lambda: {
+            "chassis": 0.0,
+            "torso": 0.05,
+            "head": 0.05,
+            "arm_left": 0.005,
+            "arm_right": 0.005,
+        }
+    )
     chassis_damping: float = 0.3
     damping: float = 1e-4
     gaze: bool = False
@@ -74,8 +80,16 @@ class ControllerConfig:
     action_rate: float = 30.0
 
     def __post_init__(self) -> None:
-        positive = ("position_cost", "orientation_cost", "action_rate", "position_tolerance", "gaze_cost",
-                    "orientation_tolerance", "collision_detection", "gaze_spread")
+        positive = (
+            "position_cost",
+            "orientation_cost",
+            "action_rate",
+            "position_tolerance",
+            "gaze_cost",
+            "orientation_tolerance",
+            "collision_detection",
+            "gaze_spread",
+        )
         for name in positive:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
@@ -107,8 +121,10 @@ class ControllerConfig:
             raise ConfigError(f"ControllerConfig.obstacle_groups has unknown groups {sorted(bad_groups)}")
         for o in self.obstacles:
             if o.groups is not None and set(o.groups) - known_groups:
-                raise ConfigError(f"ControllerConfig.obstacles: obstacle {o.name!r} has unknown groups "
-                                  f"{sorted(set(o.groups) - known_groups)}")
+                raise ConfigError(
+                    f"ControllerConfig.obstacles: obstacle {o.name!r} has unknown groups "
+                    f"{sorted(set(o.groups) - known_groups)}"
+                )
         unknown = set(self.posture_cost) - {"chassis", "torso", "head", "arm_left", "arm_right"}
         if unknown:
             raise ConfigError(f"ControllerConfig.posture_cost has unknown groups {sorted(unknown)}")

@@ -166,7 +166,13 @@ class WholeBodyController:
             flags[k] = (dp.max() < tol_p and dr.max() < tol_r, joint_limited, collision_limited, infeasible)
             waypoints[k + 1] = backend.q
         return Plan(
-            joint_names=self.robot.joint_names, q=waypoints, gripper=np.asarray(gripper, dtype=np.int8),
-            position_error=pos_err, rotation_error=rot_err, reached=flags[:, 0].copy(),
-            joint_limited=flags[:, 1].copy(), collision_limited=flags[:, 2].copy(), infeasible=flags[:, 3].copy(),
+            joint_names=self.robot.joint_names,
+            q=waypoints,
+            gripper=np.asarray(gripper, dtype=np.int8),
+            position_error=pos_err,
+            rotation_error=rot_err,
+            reached=flags[:, 0].copy(),
+            joint_limited=flags[:, 1].copy(),
+            collision_limited=flags[:, 2].copy(),
+            infeasible=flags[:, 3].copy(),
         )

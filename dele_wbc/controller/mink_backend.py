@@ -112,8 +112,24 @@ def frame_residual(target: np.ndarray, xmat: np.ndarray, xpos: np.ndarray) -> tu
 
 
 @njit(cache=True)
-def assemble_qp(jac, jlog, xmat, error, neg_cost, diag, posture_cost2, q, posture_target,
-                step_max, upper_step, lower_step, H, c, lb, ub):  # pragma: no cover - compiled
+def assemble_qp(
+    jac,
+    jlog,
+    xmat,
+    error,
+    neg_cost,
+    diag,
+    posture_cost2,
+    q,
+    posture_target,
+    step_max,
+    upper_step,
+    lower_step,
+    H,
+    c,
+    lb,
+    ub,
+):  # pragma: no cover - compiled
     """H, c and the bounds of the module docstring's QP, written into ``H, c, lb, ub``.
 
     Per arm a (rows 6a .. 6a + 5 of ``jac``, MuJoCo's world-frame site Jacobians),
@@ -134,8 +150,9 @@ def assemble_qp(jac, jlog, xmat, error, neg_cost, diag, posture_cost2, q, postur
             top = 6 * a + 3 * block
             for i in range(3):
                 for j in range(nv):
-                    local[3 * block + i, j] = (R[i] * jac[top, j] + R[3 + i] * jac[top + 1, j]
-                                               + R[6 + i] * jac[top + 2, j])
+                    local[3 * block + i, j] = (
+                        R[i] * jac[top, j] + R[3 + i] * jac[top + 1, j] + R[6 + i] * jac[top + 2, j]
+                    )
         for i in range(6):
             for j in range(nv):
                 total = 0.0
@@ -321,14 +338,29 @@ class MinkBackend:
         model, data, jac = self.model, self.data, self._jac
         error, jlog = self._frame_error, self._frame_jlog
         for a, sid in enumerate(self._sites):
-            mujoco.mj_jacSite(model, data, jac[6 * a:6 * a + 3], jac[6 * a + 3:6 * a + 6], sid)
+            mujoco.mj_jacSite(model, data, jac[6 * a : 6 * a + 3], jac[6 * a + 3 : 6 * a + 6], sid)
             error[a], jlog[a] = frame_residual(pose_wxyz_xyz(targets[a]), data.site_xmat[sid], data.site_xpos[sid])
         nv = model.nv
         H, c = np.empty((nv, nv)), np.empty(nv)
         lb, ub = self._lower[:nv], self._upper[:nv]
-        assemble_qp(jac, jlog, data.site_xmat[self._sites], error, self._neg_task_cost, self._diag,
-                    self._posture_cost2, data.qpos, self._posture_target, self._vmax * dt,
-                    self._upper_step, self._lower_step, H, c, lb, ub)
+        assemble_qp(
+            jac,
+            jlog,
+            data.site_xmat[self._sites],
+            error,
+            self._neg_task_cost,
+            self._diag,
+            self._posture_cost2,
+            data.qpos,
+            self._posture_target,
+            self._vmax * dt,
+            self._upper_step,
+            self._lower_step,
+            H,
+            c,
+            lb,
+            ub,
+        )
         return H, c, lb, ub
 
     def _solve(self, H, c, G, h, lb, ub) -> np.ndarray | None:
@@ -341,10 +373,10 @@ class MinkBackend:
         nv, rows = len(c), len(h)
         if len(self._upper) < nv + rows:
             self._grow_bounds(nv + rows)
-        upper, lower = self._upper[:nv + rows], self._lower[:nv + rows]
+        upper, lower = self._upper[: nv + rows], self._lower[: nv + rows]
         upper[:nv], lower[:nv] = ub, lb  # no-ops when ub, lb are the buffers' views
         upper[nv:] = h
-        x, _, exitflag, _ = daqp.solve(H, c, G, upper, lower, self._sense[:nv + rows])
+        x, _, exitflag, _ = daqp.solve(H, c, G, upper, lower, self._sense[: nv + rows])
         return x if exitflag >= 1 and np.isfinite(x).all() else None
 
     def _grow_bounds(self, size: int) -> None:

@@ -55,8 +55,10 @@ class Obstacle:
             raise ConfigError(f"Obstacle {self.name!r}: half sizes must be positive, got {self.size}")
         if self.groups is not None:
             if isinstance(self.groups, str) or not all(isinstance(g, str) for g in self.groups) or not self.groups:
-                raise ConfigError(f"Obstacle {self.name!r}: groups must be a non-empty tuple of group names "
-                                  f"or None, got {self.groups!r}")
+                raise ConfigError(
+                    f"Obstacle {self.name!r}: groups must be a non-empty tuple of group names "
+                    f"or None, got {self.groups!r}"
+                )
             object.__setattr__(self, "groups", tuple(self.groups))
 
 
@@ -73,8 +75,7 @@ def obstacles_from_model(model: mujoco.MjModel, prefixes: tuple[str, ...]) -> tu
             continue
         quat = np.zeros(4)
         mujoco.mju_mat2Quat(quat, data.geom_xmat[g])
-        out.append(Obstacle(name=name, pos=tuple(data.geom_xpos[g]), size=tuple(model.geom_size[g]),
-                            quat=tuple(quat)))
+        out.append(Obstacle(name=name, pos=tuple(data.geom_xpos[g]), size=tuple(model.geom_size[g]), quat=tuple(quat)))
     return tuple(out)
 
 
@@ -94,8 +95,9 @@ def rest_pose_obstacle(model: mujoco.MjModel, geom: str, name: str, groups: tupl
     mujoco.mj_kinematics(model, data)
     quat = np.zeros(4)
     mujoco.mju_mat2Quat(quat, data.geom_xmat[g])
-    return Obstacle(name=name, pos=tuple(data.geom_xpos[g]), size=tuple(model.geom_size[g]),
-                    quat=tuple(quat), groups=tuple(groups))
+    return Obstacle(
+        name=name, pos=tuple(data.geom_xpos[g]), size=tuple(model.geom_size[g]), quat=tuple(quat), groups=tuple(groups)
+    )
 
 
 def add_obstacles(spec: mujoco.MjSpec, obstacles: tuple[Obstacle, ...]) -> None:

@@ -116,7 +116,8 @@ class PlacoBackend:
         if config.collision_avoidance:
             robot_geoms = set(robot.geom_names(("chassis", "torso", "head", "arm_left", "arm_right")))
             self_pairs = {
-                frozenset((model.geom(a).name, model.geom(b).name)) for a, b in pairs
+                frozenset((model.geom(a).name, model.geom(b).name))
+                for a, b in pairs
                 if model.geom(a).name in robot_geoms and model.geom(b).name in robot_geoms
             }
             use_capsules(self.wrapper, robot, self_pairs)
@@ -131,9 +132,7 @@ class PlacoBackend:
 
     def set_head_target(self, angles: np.ndarray) -> None:
         """Posture target of the two head joints (the gaze)."""
-        self._posture["head"].set_joints(
-            {n: float(a) for n, a in zip(self.robot.groups["head"], angles, strict=False)}
-        )
+        self._posture["head"].set_joints({n: float(a) for n, a in zip(self.robot.groups["head"], angles, strict=False)})
 
     def reset(self, q: np.ndarray) -> None:
         state_q = self.wrapper.state.q

@@ -76,7 +76,7 @@ def check_ray_arg(ray: Any) -> bool | str | None:
 def _host_port(address: str) -> tuple[str, int]:
     rest, default = address, _GCS_PORT
     if rest.startswith("ray://"):
-        rest, default = rest[len("ray://"):], _CLIENT_PORT
+        rest, default = rest[len("ray://") :], _CLIENT_PORT
     host, sep, port = rest.rpartition(":")
     if not sep or not port.isdigit() or "]" in port:
         host, port = rest, str(default)

@@ -183,8 +183,14 @@ def evaluate(
         ImportError: videos asked for without ``imageio-ffmpeg``; Ray without ``ray``.
     """
     spec = RolloutSpec(
-        policy=policy, env=env, n_trials=n_trials, start_seed=start_seed, max_chunks=max_chunks,
-        video=video_dir is not None, video_fps=video_fps, observer=observer,
+        policy=policy,
+        env=env,
+        n_trials=n_trials,
+        start_seed=start_seed,
+        max_chunks=max_chunks,
+        video=video_dir is not None,
+        video_fps=video_fps,
+        observer=observer,
         record_dir=None if record_dir is None else str(record_dir),
     )
     if video_dir is not None:

@@ -37,8 +37,7 @@ def require_ffmpeg() -> Any:
         import imageio_ffmpeg
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise ImportError(
-            "writing mp4 videos needs imageio-ffmpeg (pip install imageio-ffmpeg), "
-            "which ships its own ffmpeg binary"
+            "writing mp4 videos needs imageio-ffmpeg (pip install imageio-ffmpeg), which ships its own ffmpeg binary"
         ) from exc
     return imageio_ffmpeg
 

@@ -102,7 +102,8 @@ class RemoteFault:
         """The exception, rebuilt in this process, with the worker's traceback as its cause."""
         where = "a worker" if self.episode_ix is None else f"the worker of trial {self.episode_ix}"
         exc: BaseException = (
-            pickle.loads(self.exception) if self.exception is not None
+            pickle.loads(self.exception)
+            if self.exception is not None
             else RuntimeError(f"{self.description} (raised in {where}; it does not pickle)")
         )
         exc.__cause__ = RemoteTraceback(f"raised in {where}:\n{self.traceback}")
@@ -116,9 +117,18 @@ def died(spec: RolloutSpec, episode_ix: int, reason: str, wall_s: float = 0.0) -
     time are recorded as 0 whichever executor ran it.
     """
     record = TrialRecord(
-        episode_ix=episode_ix, seed=spec.seed(episode_ix), highest_stage=0, success=False,
-        completion_time=None, unsafe=False, unsafe_reason=None, sim_time=0.0, n_chunks=0,
-        wall_s=wall_s, end="worker_died", error=reason,
+        episode_ix=episode_ix,
+        seed=spec.seed(episode_ix),
+        highest_stage=0,
+        success=False,
+        completion_time=None,
+        unsafe=False,
+        unsafe_reason=None,
+        sim_time=0.0,
+        n_chunks=0,
+        wall_s=wall_s,
+        end="worker_died",
+        error=reason,
     )
     return TrialOutcome(record=record, num_stages=None)
 
@@ -161,8 +171,15 @@ class Worker:
             env, owned = spec.env(seed), True
         try:
             run: TrialRun = run_trial(
-                policy, env, seed, episode_ix, max_chunks=spec.max_chunks, video=spec.video,
-                observer=observer, directory=directory, on_chunk=on_chunk,
+                policy,
+                env,
+                seed,
+                episode_ix,
+                max_chunks=spec.max_chunks,
+                video=spec.video,
+                observer=observer,
+                directory=directory,
+                on_chunk=on_chunk,
             )
         finally:
             if owned:
@@ -171,8 +188,12 @@ class Worker:
         if spec.video and run.frames:
             video = encode_mp4(run.frames, trial_fps(len(run.frames), run.record.sim_time, spec.video_fps))
         return TrialOutcome(
-            record=run.record, num_stages=run.num_stages, stage_names=run.stage_names,
-            latency=run.latency, video=video, recorded=run.recorded,
+            record=run.record,
+            num_stages=run.num_stages,
+            stage_names=run.stage_names,
+            latency=run.latency,
+            video=video,
+            recorded=run.recorded,
             policy_name=str(getattr(policy, "name", type(policy).__name__)),
             privileged=bool(getattr(policy, "privileged", False)),
         )

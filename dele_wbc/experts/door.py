@@ -42,8 +42,19 @@ from ..controller import chassis_pose
 from ..tasks.door.config import LEVER_RANGE, DoorConfig
 from ..tasks.door.scene import GRASP_OFFSET, LATCH_EDGE_Y, LEAF_THICKNESS
 
-PHASES = ("reach", "approach", "grasp", "turn", "push", "left_reach", "left_press", "release",
-          "retreat", "push_leaf", "hold")
+PHASES = (
+    "reach",
+    "approach",
+    "grasp",
+    "turn",
+    "push",
+    "left_reach",
+    "left_press",
+    "release",
+    "retreat",
+    "push_leaf",
+    "hold",
+)
 
 
 @dataclass(frozen=True)
@@ -88,8 +99,9 @@ def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
     return Rotation.from_rotvec(np.asarray(axis) / np.linalg.norm(axis) * angle).as_matrix()
 
 
-def path_towards(start: np.ndarray, goal: np.ndarray, steps: int, rate: float, speed: float,
-                 angular_speed: float) -> np.ndarray:
+def path_towards(
+    start: np.ndarray, goal: np.ndarray, steps: int, rate: float, speed: float, angular_speed: float
+) -> np.ndarray:
     """(steps, 4, 4) poses from ``start`` towards ``goal``, at most ``speed`` and
     ``angular_speed``, then resting on ``goal``."""
     dp = goal[:3, 3] - start[:3, 3]
@@ -200,8 +212,11 @@ class DoorExpert:
             goal = self._push_pose(hinge, door.door_angle, cfg.fingertip_standoff)
             if np.linalg.norm(left - goal[:3, 3]) < 0.015:
                 self._enter("left_press", t)
-        elif (phase == "left_press" and dwell >= cfg.takeover_time
-              and door.door_angle >= cfg.release_door_angle + cfg.takeover_angle):
+        elif (
+            phase == "left_press"
+            and dwell >= cfg.takeover_time
+            and door.door_angle >= cfg.release_door_angle + cfg.takeover_angle
+        ):
             self._enter("release", t)
             self._hold_goal = ee[1].copy()
         elif phase == "release" and dwell >= cfg.release_time:

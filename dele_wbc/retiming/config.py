@@ -50,9 +50,7 @@ class RetimingConfig:
 
     def __post_init__(self) -> None:
         if not (isinstance(self.gridpoints_per_step, int) and self.gridpoints_per_step >= 1):
-            raise ConfigError(
-                f"gridpoints_per_step must be an int >= 1, got {self.gridpoints_per_step!r}"
-            )
+            raise ConfigError(f"gridpoints_per_step must be an int >= 1, got {self.gridpoints_per_step!r}")
         for name in ("velocity_scale", "acceleration_scale"):
             value = getattr(self, name)
             if not 0.0 < value <= 1.0:
@@ -64,9 +62,7 @@ class RetimingConfig:
         if not (isinstance(self.dwell_min_steps, int) and self.dwell_min_steps >= 1):
             raise ConfigError(f"dwell_min_steps must be an int >= 1, got {self.dwell_min_steps!r}")
         if not 0.0 <= self.overshoot_tolerance < 0.5:
-            raise ConfigError(
-                f"overshoot_tolerance must be in [0, 0.5), got {self.overshoot_tolerance!r}"
-            )
+            raise ConfigError(f"overshoot_tolerance must be in [0, 0.5), got {self.overshoot_tolerance!r}")
         for name in ("check_rate", "servo_rate"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):

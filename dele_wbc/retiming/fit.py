@@ -33,9 +33,7 @@ _REST_CHECK_RATE = 100.0
 _BLEND_SAMPLES = 16
 
 
-def check_times(
-    duration: float, rate: float, nodes: np.ndarray, horizon: float = 0.0
-) -> np.ndarray:
+def check_times(duration: float, rate: float, nodes: np.ndarray, horizon: float = 0.0) -> np.ndarray:
     """The dense check's sample times: the check-rate grid over [0, duration], both
     sides of every node (where the path acceleration jumps, and where the worst
     samples lie), and a coarse grid on to ``horizon``, where the path is at rest
@@ -49,9 +47,7 @@ def check_times(
     return np.unique(t[(t >= 0.0) & (t <= max(duration, horizon))])
 
 
-def fit(
-    knots, coeffs, nodes, v0, vmax, amax, min_duration, config
-) -> tuple[Profile, float, float, float]:
+def fit(knots, coeffs, nodes, v0, vmax, amax, min_duration, config) -> tuple[Profile, float, float, float]:
     """Scale time (and size the start blend) until the dense check passes.
 
     Returns the profile, the time scale k and the peak velocity and
@@ -67,9 +63,7 @@ def fit(
     profile = None
     for iteration in range(_MAX_FIT_ITERATIONS):
         dv = np.zeros(n) if v0 is None else v0 - start_tangent / k
-        profile = Profile(
-            knots, coeffs, node_t * k, node_s, node_sd / k, seg_u / (k * k), np.zeros(n), 0.0
-        )
+        profile = Profile(knots, coeffs, node_t * k, node_s, node_sd / k, seg_u / (k * k), np.zeros(n), 0.0)
         duration = max(k * path_duration, min_duration)
         blending = bool(np.any(np.abs(dv) > 1e-12))
         # With a blend, sample a few times its shortest length, past the path's end

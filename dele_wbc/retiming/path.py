@@ -93,9 +93,7 @@ def path_steps(q: np.ndarray, tol: float, dwell_min_steps: int, rate: float) -> 
     return PathSteps(kept, hold, dwells, knot_step, waypoint_step, waypoint_wait)
 
 
-def step_grid(
-    knot_step: np.ndarray, dwells: np.ndarray, per_step: int, rate: float
-) -> tuple[np.ndarray, np.ndarray]:
+def step_grid(knot_step: np.ndarray, dwells: np.ndarray, per_step: int, rate: float) -> tuple[np.ndarray, np.ndarray]:
     """TOPP-RA grid aligned with the steps, and the grid index of each step boundary.
 
     Every step gets ``per_step`` intervals; a step next to a stop (the start,

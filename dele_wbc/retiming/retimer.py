@@ -97,9 +97,7 @@ def retime(
             TOPP-RA failure is not an error: it yields ``fallback=True``.
     """
     config = RetimingConfig() if config is None else config
-    q, limits, rate, v0, gripper, g0 = _validate(
-        plan, limits, action_rate, start_velocity, initial_gripper
-    )
+    q, limits, rate, v0, gripper, g0 = _validate(plan, limits, action_rate, start_velocity, initial_gripper)
     n = q.shape[1]
     horizon = q.shape[0] - 1
     nominal = horizon / rate
@@ -152,9 +150,7 @@ def retime(
                 # (1) Keep the robot's direction and the plan's path speed: the spline
                 # starts with tangent v0 / sigma and sd(0) = sigma, so qd(0) = v0.
                 sigma = min(1.0, float(np.dot(v0, v0)) / along)
-                bent = SplinePath(
-                    CubicSpline(knots, waypoints, bc_type=((1, v0 / sigma), "natural"))
-                )
+                bent = SplinePath(CubicSpline(knots, waypoints, bc_type=((1, v0 / sigma), "natural")))
                 q2_start = 2.0 * bent.spline.c[1, 0] * sigma**2
                 if start_feasible(q2_start, v0 / sigma, amax * (1.0 - config.grid_margin)):
                     sd = toppra_profile(bent, grid, x_max, sigma, constraints, True)

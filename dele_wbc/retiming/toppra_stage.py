@@ -220,8 +220,5 @@ def start_feasible(q2_start, v0, amax) -> bool:
     moving = ~fixed
     if not np.any(moving):
         return True
-    bounds = (
-        np.stack([(-amax[moving] - q2_start[moving]), (amax[moving] - q2_start[moving])])
-        / v0[moving]
-    )
+    bounds = np.stack([(-amax[moving] - q2_start[moving]), (amax[moving] - q2_start[moving])]) / v0[moving]
     return float(np.max(np.min(bounds, axis=0))) <= float(np.min(np.max(bounds, axis=0)))

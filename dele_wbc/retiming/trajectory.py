@@ -191,9 +191,7 @@ class Trajectory:
         """Gripper bits active at time(s) t: (2,) for a scalar, (len(t), 2) for an array."""
         t_arr = np.asarray(t, dtype=float)
         k = np.searchsorted(self.gripper_times, t_arr.reshape(-1), side="right") - 1
-        bits = np.where(
-            (k >= 0)[:, None], self.gripper[np.maximum(k, 0)], self.initial_gripper[None, :]
-        )
+        bits = np.where((k >= 0)[:, None], self.gripper[np.maximum(k, 0)], self.initial_gripper[None, :])
         return bits.reshape(t_arr.shape + (2,))
 
     def cut(self, n_exec: int) -> Trajectory:

@@ -73,17 +73,21 @@ def parse_description(path: Path) -> Description:
         bname = str(require(table, "name", where))
         group = group_of(bname)
         joint = table.get("joint")
-        bodies.append(BodySpec(
-            name=bname, parent=str(require(table, "parent", where)),
-            pos=floats(table.get("pos", [0, 0, 0]), 3, f"{where}.pos"),
-            rpy=floats(table.get("rpy", [0, 0, 0]), 3, f"{where}.rpy"),
-            joints=() if joint is None else (joint_spec(joint, f"{where}.joint", group),),
-            group=group, fixed_joint=table.get("fixed_joint"),
-            mass=float(table.get("mass", 0.0)),
-            com=floats(table.get("com", [0, 0, 0]), 3, f"{where}.com"),
-            inertia=floats(table.get("inertia", [0] * 6), 6, f"{where}.inertia"),
-            geoms=tuple(geom_spec(g, f"{where}.geom[{k}]") for k, g in enumerate(table.get("geom", []))),
-        ))
+        bodies.append(
+            BodySpec(
+                name=bname,
+                parent=str(require(table, "parent", where)),
+                pos=floats(table.get("pos", [0, 0, 0]), 3, f"{where}.pos"),
+                rpy=floats(table.get("rpy", [0, 0, 0]), 3, f"{where}.rpy"),
+                joints=() if joint is None else (joint_spec(joint, f"{where}.joint", group),),
+                group=group,
+                fixed_joint=table.get("fixed_joint"),
+                mass=float(table.get("mass", 0.0)),
+                com=floats(table.get("com", [0, 0, 0]), 3, f"{where}.com"),
+                inertia=floats(table.get("inertia", [0] * 6), 6, f"{where}.inertia"),
+                geoms=tuple(geom_spec(g, f"{where}.geom[{k}]") for k, g in enumerate(table.get("geom", []))),
+            )
+        )
         if bname.endswith("_tool_link"):
             side = "left" if "_left_" in bname else "right"
             bodies.extend(gripper_bodies(gripper, side))
@@ -105,8 +109,10 @@ def parse_description(path: Path) -> Description:
     )
     cameras = tuple(
         CameraSpec(
-            name=str(c["name"]), body=str(c["body"]),
-            pos=floats(c["pos"], 3, "camera.pos"), quat=floats(c["quat"], 4, "camera.quat"),
+            name=str(c["name"]),
+            body=str(c["body"]),
+            pos=floats(c["pos"], 3, "camera.pos"),
+            quat=floats(c["quat"], 4, "camera.quat"),
             fovy=float(c.get("fovy", 60.0)),
         )
         for c in data.get("camera", [])
@@ -126,8 +132,14 @@ def parse_description(path: Path) -> Description:
             if g not in BODY_GROUPS:
                 raise RobotDescriptionError(f"{path}: collision group {g!r} is not one of {BODY_GROUPS}")
     return Description(
-        name=name, source=path, bodies=tuple(bodies), sites=sites, cameras=cameras,
-        gripper=gripper, home=home, collision_pairs=pairs,
+        name=name,
+        source=path,
+        bodies=tuple(bodies),
+        sites=sites,
+        cameras=cameras,
+        gripper=gripper,
+        home=home,
+        collision_pairs=pairs,
         exclude_within_links=int(collision.get("exclude_within_links", 2)),
         gravcomp_groups=tuple(data.get("gravity_compensation", {}).get("groups", ())),
         chassis_joints=chassis_joints,

@@ -33,25 +33,39 @@ def chassis_body(table: dict) -> tuple[BodySpec, tuple[str, ...]]:
     types = ("slide", "slide", "hinge")
     joints = tuple(
         JointSpec(
-            name=names[i], type=types[i], axis=axes[i], range=(-math.inf, math.inf),
-            velocity=velocity[i], acceleration=acceleration[i], effort=effort[i],
-            kp=kp[i], kv=kv[i], group="chassis",
+            name=names[i],
+            type=types[i],
+            axis=axes[i],
+            range=(-math.inf, math.inf),
+            velocity=velocity[i],
+            acceleration=acceleration[i],
+            effort=effort[i],
+            kp=kp[i],
+            kv=kv[i],
+            group="chassis",
         )
         for i in range(3)
     )
     box = require(table, "collision_box", "[chassis]")
     diag = floats(require(table, "diaginertia", "[chassis]"), 3, "[chassis].diaginertia")
     body = BodySpec(
-        name="astribot_chassis", parent=None, pos=(0.0, 0.0, 0.0), rpy=(0.0, 0.0, 0.0),
-        joints=joints, group="chassis",
+        name="astribot_chassis",
+        parent=None,
+        pos=(0.0, 0.0, 0.0),
+        rpy=(0.0, 0.0, 0.0),
+        joints=joints,
+        group="chassis",
         mass=float(require(table, "mass", "[chassis]")),
         com=floats(require(table, "com", "[chassis]"), 3, "[chassis].com"),
         inertia=(*diag, 0.0, 0.0, 0.0),
-        geoms=(GeomSpec(
-            name="astribot_chassis_collision", type="box",
-            size=floats(box["size"], 3, "[chassis].collision_box.size"),
-            pos=floats(box["pos"], 3, "[chassis].collision_box.pos"),
-        ),),
+        geoms=(
+            GeomSpec(
+                name="astribot_chassis_collision",
+                type="box",
+                size=floats(box["size"], 3, "[chassis].collision_box.size"),
+                pos=floats(box["pos"], 3, "[chassis].collision_box.pos"),
+            ),
+        ),
     )
     return body, names
 
@@ -61,8 +75,12 @@ def gripper_bodies(gripper: GripperSpec, side: str) -> tuple[BodySpec, ...]:
     group = f"gripper_{side}"
     prefix = f"astribot_gripper_{side}"
     base = BodySpec(
-        name=f"{prefix}_base", parent=f"astribot_arm_{side}_tool_link",
-        pos=gripper.base_pos, rpy=gripper.base_rpy, joints=(), group=group,
+        name=f"{prefix}_base",
+        parent=f"astribot_arm_{side}_tool_link",
+        pos=gripper.base_pos,
+        rpy=gripper.base_rpy,
+        joints=(),
+        group=group,
         fixed_joint=f"{prefix}_base_fixed_joint",
     )
     t, w, length = gripper.pad_size
@@ -75,19 +93,41 @@ def gripper_bodies(gripper: GripperSpec, side: str) -> tuple[BodySpec, ...]:
     fingers = []
     for label, sign in (("L", 1.0), ("R", -1.0)):
         joint = JointSpec(
-            name=f"{prefix}_joint_{label}1", type="slide", axis=(-sign, 0.0, 0.0),
-            range=(0.0, gripper.stroke), velocity=gripper.velocity, acceleration=2.0,
-            effort=gripper.forcerange[1], kp=gripper.kp, kv=gripper.kv, group=group,
-            armature=gripper.armature, damping=gripper.damping, solref_limit=gripper.limit_solref,
+            name=f"{prefix}_joint_{label}1",
+            type="slide",
+            axis=(-sign, 0.0, 0.0),
+            range=(0.0, gripper.stroke),
+            velocity=gripper.velocity,
+            acceleration=2.0,
+            effort=gripper.forcerange[1],
+            kp=gripper.kp,
+            kv=gripper.kv,
+            group=group,
+            armature=gripper.armature,
+            damping=gripper.damping,
+            solref_limit=gripper.limit_solref,
         )
-        fingers.append(BodySpec(
-            name=f"{prefix}_finger_{label}", parent=base.name,
-            pos=(sign * offset, 0.0, gripper.pad_depth), rpy=(0.0, 0.0, 0.0),
-            joints=(joint,), group=group, mass=m, inertia=(ixx, iyy, izz, 0.0, 0.0, 0.0),
-            geoms=(GeomSpec(
-                name=f"{prefix}_pad_{label}", type="box", size=gripper.pad_size,
-                friction=gripper.pad_friction, solref=gripper.pad_solref,
-                solimp=gripper.pad_solimp, priority=gripper.pad_priority,
-            ),),
-        ))
+        fingers.append(
+            BodySpec(
+                name=f"{prefix}_finger_{label}",
+                parent=base.name,
+                pos=(sign * offset, 0.0, gripper.pad_depth),
+                rpy=(0.0, 0.0, 0.0),
+                joints=(joint,),
+                group=group,
+                mass=m,
+                inertia=(ixx, iyy, izz, 0.0, 0.0, 0.0),
+                geoms=(
+                    GeomSpec(
+                        name=f"{prefix}_pad_{label}",
+                        type="box",
+                        size=gripper.pad_size,
+                        friction=gripper.pad_friction,
+                        solref=gripper.pad_solref,
+                        solimp=gripper.pad_solimp,
+                        priority=gripper.pad_priority,
+                    ),
+                ),
+            )
+        )
     return (base, *fingers)

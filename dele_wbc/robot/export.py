@@ -54,23 +54,27 @@ def rpy_to_matrix(rpy) -> np.ndarray:
     """R = Rz(yaw) @ Ry(pitch) @ Rx(roll) (URDF's fixed-axis convention)."""
     r, p, y = rpy
     cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array([
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ])
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
 
 
 def rpy_to_quat(rpy) -> np.ndarray:
     """wxyz quaternion of rpy_to_matrix(rpy), computed in closed form (no round trip)."""
     r, p, y = (0.5 * a for a in rpy)
     cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array([
-        cr * cp * cy + sr * sp * sy,
-        sr * cp * cy - cr * sp * sy,
-        cr * sp * cy + sr * cp * sy,
-        cr * cp * sy - sr * sp * cy,
-    ])
+    return np.array(
+        [
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        ]
+    )
 
 
 def _children(desc: Description) -> dict[str | None, list[BodySpec]]:
@@ -111,7 +115,7 @@ def excluded_body_pairs(desc: Description) -> list[tuple[str, str]]:
     dist = _moving_joint_distance(desc)
     out = []
     for i, a in enumerate(with_geoms):
-        for b in with_geoms[i + 1:]:
+        for b in with_geoms[i + 1 :]:
             if dist[(a, b)] <= desc.exclude_within_links:
                 out.append((a, b))
     return out
@@ -142,9 +146,16 @@ def to_mjcf(desc: Description) -> str:
     """The MJCF text of ``desc`` (robot only: no floor, no lights)."""
     root = ET.Element("mujoco", {"model": desc.name})
     ET.SubElement(root, "compiler", {"angle": "radian", "autolimits": "true"})
-    ET.SubElement(root, "option", {
-        "timestep": "0.002", "integrator": "implicitfast", "cone": "elliptic", "impratio": "10",
-    })
+    ET.SubElement(
+        root,
+        "option",
+        {
+            "timestep": "0.002",
+            "integrator": "implicitfast",
+            "cone": "elliptic",
+            "impratio": "10",
+        },
+    )
     default = ET.SubElement(root, "default")
     ET.SubElement(default, "geom", {"contype": "1", "conaffinity": "1", "condim": "3", "friction": "0.8 0.02 0.001"})
     world = ET.SubElement(root, "worldbody")
@@ -164,9 +175,15 @@ def to_mjcf(desc: Description) -> str:
             attrs["gravcomp"] = "1"
         el = ET.SubElement(parent_el, "body", attrs)
         if body.mass > 0:
-            ET.SubElement(el, "inertial", {
-                "pos": _vec(body.com), "mass": _num(body.mass), "fullinertia": _vec(body.inertia),
-            })
+            ET.SubElement(
+                el,
+                "inertial",
+                {
+                    "pos": _vec(body.com),
+                    "mass": _num(body.mass),
+                    "fullinertia": _vec(body.inertia),
+                },
+            )
         for joint in body.joints:
             jattrs = {"name": joint.name, "type": joint.type, "axis": _vec(joint.axis)}
             if all(math.isfinite(v) for v in joint.range):
@@ -181,13 +198,28 @@ def to_mjcf(desc: Description) -> str:
         for geom in body.geoms:
             _mjcf_geom(el, geom, GROUP_RGBA[body.group])
         for s in sites.get(body.name, []):
-            ET.SubElement(el, "site", {
-                "name": s.name, "pos": _vec(s.pos), "size": "0.01", "rgba": "1 0.3 0.1 1", "group": "4",
-            })
+            ET.SubElement(
+                el,
+                "site",
+                {
+                    "name": s.name,
+                    "pos": _vec(s.pos),
+                    "size": "0.01",
+                    "rgba": "1 0.3 0.1 1",
+                    "group": "4",
+                },
+            )
         for c in cameras.get(body.name, []):
-            ET.SubElement(el, "camera", {
-                "name": c.name, "pos": _vec(c.pos), "quat": _vec(c.quat), "fovy": _num(c.fovy),
-            })
+            ET.SubElement(
+                el,
+                "camera",
+                {
+                    "name": c.name,
+                    "pos": _vec(c.pos),
+                    "quat": _vec(c.quat),
+                    "fovy": _num(c.fovy),
+                },
+            )
         for child in children.get(body.name, []):
             emit(el, child)
 
@@ -201,11 +233,18 @@ def to_mjcf(desc: Description) -> str:
     equality = ET.SubElement(root, "equality")
     for side in ("left", "right"):
         lead, mirror = desc.gripper.finger_joints(side)
-        ET.SubElement(equality, "joint", {
-            "name": f"astribot_gripper_{side}_mirror", "joint1": mirror, "joint2": lead,
-            "polycoef": "0 1 0 0 0", "solref": _vec(desc.gripper.mirror_solref),
-            "solimp": _vec(desc.gripper.mirror_solimp),
-        })
+        ET.SubElement(
+            equality,
+            "joint",
+            {
+                "name": f"astribot_gripper_{side}_mirror",
+                "joint1": mirror,
+                "joint2": lead,
+                "polycoef": "0 1 0 0 0",
+                "solref": _vec(desc.gripper.mirror_solref),
+                "solimp": _vec(desc.gripper.mirror_solimp),
+            },
+        )
 
     actuator = ET.SubElement(root, "actuator")
     mirrored = {desc.gripper.finger_joints(s)[1] for s in ("left", "right")}
@@ -213,9 +252,12 @@ def to_mjcf(desc: Description) -> str:
         if joint.name in mirrored:
             continue
         attrs = {
-            "name": joint.name, "joint": joint.name,
-            "gaintype": "fixed", "biastype": "affine",
-            "gainprm": _num(joint.kp), "biasprm": f"0 {_num(-joint.kp)} {_num(-joint.kv) if joint.kv else '0'}",
+            "name": joint.name,
+            "joint": joint.name,
+            "gaintype": "fixed",
+            "biastype": "affine",
+            "gainprm": _num(joint.kp),
+            "biasprm": f"0 {_num(-joint.kp)} {_num(-joint.kv) if joint.kv else '0'}",
         }
         # every actuator is force-limited: the gripper by its stall force, the rest by effort
         if joint.group.startswith("gripper"):
@@ -285,10 +327,18 @@ def _urdf_link(root: ET.Element, name: str, body: BodySpec | None) -> None:
         _urdf_origin(inertial, body.com)
         ET.SubElement(inertial, "mass", {"value": _num(body.mass)})
         ixx, iyy, izz, ixy, ixz, iyz = body.inertia
-        ET.SubElement(inertial, "inertia", {
-            "ixx": _num(ixx), "ixy": _num(ixy), "ixz": _num(ixz),
-            "iyy": _num(iyy), "iyz": _num(iyz), "izz": _num(izz),
-        })
+        ET.SubElement(
+            inertial,
+            "inertia",
+            {
+                "ixx": _num(ixx),
+                "ixy": _num(ixy),
+                "ixz": _num(ixz),
+                "iyy": _num(iyy),
+                "iyz": _num(iyz),
+                "izz": _num(izz),
+            },
+        )
     for geom in body.geoms:
         for kind in ("visual", "collision"):
             for k, (tag, attrs, xyz, rpy) in enumerate(_urdf_shapes(geom)):
@@ -306,9 +356,16 @@ def _urdf_joint(root, name, jtype, parent, child, xyz, rpy, axis=None, limits=No
         ET.SubElement(el, "axis", {"xyz": _vec(axis)})
     if limits is not None:
         lower, upper, velocity, effort = limits
-        ET.SubElement(el, "limit", {
-            "lower": _num(lower), "upper": _num(upper), "velocity": _num(velocity), "effort": _num(effort),
-        })
+        ET.SubElement(
+            el,
+            "limit",
+            {
+                "lower": _num(lower),
+                "upper": _num(upper),
+                "velocity": _num(velocity),
+                "effort": _num(effort),
+            },
+        )
 
 
 def to_urdf(desc: Description) -> str:
@@ -363,7 +420,7 @@ def to_collision_pairs_json(desc: Description) -> str:
     bodies = [b for b in desc.bodies if b.geoms]
     pairs = []
     for i, a in enumerate(bodies):
-        for b in bodies[i + 1:]:
+        for b in bodies[i + 1 :]:
             ga, gb = (x.group.replace("gripper_", "arm_") for x in (a, b))
             if frozenset((ga, gb)) in groups and frozenset((a.name, b.name)) not in excluded:
                 pairs.append([a.name, b.name])

@@ -48,8 +48,7 @@ def robot_directory(name: str) -> Path:
     directory = robots_root() / name
     if not (directory / f"{name}.toml").is_file():
         raise UnknownRobotError(
-            f"unknown robot {name!r}: no {name}.toml under {robots_root()}; "
-            f"available: {list(available_robots())}"
+            f"unknown robot {name!r}: no {name}.toml under {robots_root()}; available: {list(available_robots())}"
         )
     return directory
 
@@ -220,8 +219,7 @@ class RobotModel:
         return frozenset(
             g
             for g in range(model.ngeom)
-            if model.geom(g).name.startswith(prefix)
-            or model.body(model.geom_bodyid[g]).name.startswith(prefix)
+            if model.geom(g).name.startswith(prefix) or model.body(model.geom_bodyid[g]).name.startswith(prefix)
         )
 
     def hand_geoms(self, side: str) -> tuple[str, ...]:
@@ -233,9 +231,7 @@ class RobotModel:
         bodies = [b for b in self.description.bodies if b.group == group]
         names = {b.name for b in bodies}
         mounts = {b.parent for b in bodies if b.parent not in names}
-        return tuple(
-            g.name for b in self.description.bodies if b.name in names or b.name in mounts for g in b.geoms
-        )
+        return tuple(g.name for b in self.description.bodies if b.name in names or b.name in mounts for g in b.geoms)
 
     def hand_bodies(self, side: str) -> tuple[str, ...]:
         """The bodies of one gripper (its base and fingers)."""
@@ -363,8 +359,14 @@ def load_robot(name: str = "astribot_s1") -> RobotModel:
     if outside:
         raise RobotDescriptionError(f"{desc.source}: home posture outside the limits for {outside}")
     return RobotModel(
-        name=name, description=desc, mjcf_path=mjcf_path, urdf_path=urdf_path,
-        joint_names=controlled, groups=groups, limits=limits, home=home,
+        name=name,
+        description=desc,
+        mjcf_path=mjcf_path,
+        urdf_path=urdf_path,
+        joint_names=controlled,
+        groups=groups,
+        limits=limits,
+        home=home,
         cameras=tuple(c.name for c in desc.cameras),
         gripper_joints=tuple(desc.gripper.finger_joints(s)[0] for s in ("left", "right")),
         gripper_mirror_joints=tuple(desc.gripper.finger_joints(s)[1] for s in ("left", "right")),

@@ -69,8 +69,7 @@ def geoms_with_prefix(model: mujoco.MjModel, prefix: str) -> frozenset[int]:
     return frozenset(
         g
         for g in range(model.ngeom)
-        if model.geom(g).name.startswith(prefix)
-        or model.body(model.geom_bodyid[g]).name.startswith(prefix)
+        if model.geom(g).name.startswith(prefix) or model.body(model.geom_bodyid[g]).name.startswith(prefix)
     )
 
 

@@ -220,8 +220,13 @@ class TaskEnv(gym.Env):
         q0[self.robot.group_index("chassis")] = self.task.robot_start(self.config)
         self.sim.reset(q0)
         self.pipeline = ChunkPipeline(
-            self.robot, self.controller, self.sim, action_spec=self.action_spec, horizon=self.horizon,
-            n_exec=self.n_exec, action_rate=self.action_rate,
+            self.robot,
+            self.controller,
+            self.sim,
+            action_spec=self.action_spec,
+            horizon=self.horizon,
+            n_exec=self.n_exec,
+            action_rate=self.action_rate,
         )
         self.gripper_command = np.zeros(2, dtype=np.int8)
         self.robot_geoms = self.robot.geom_ids(self.model)
@@ -286,8 +291,9 @@ class TaskEnv(gym.Env):
         spec.visual.global_.offheight = 960
         add_floor(spec)
         self.task.build_scene(spec, self.config)
-        add_look_at_camera(spec, self.task.overview_camera, self.task.overview_eye, self.task.overview_target,
-                           self.task.overview_fovy)
+        add_look_at_camera(
+            spec, self.task.overview_camera, self.task.overview_eye, self.task.overview_target, self.task.overview_fovy
+        )
         return spec.compile()
 
     def _on_step(self):
@@ -309,18 +315,29 @@ class TaskEnv(gym.Env):
         return on_step
 
     def _take_step(self, k: int, target_poses: np.ndarray, gripper_command: np.ndarray) -> None:
-        self._steps.append({
-            "time": float(self.data.time), "observation": self._observe(),
-            "target_poses": target_poses, "gripper_command": gripper_command,
-        })
+        self._steps.append(
+            {
+                "time": float(self.data.time),
+                "observation": self._observe(),
+                "target_poses": target_poses,
+                "gripper_command": gripper_command,
+            }
+        )
 
     def _info(self, extra: dict) -> dict:
         s = self._status
         info = {
-            "stage": s.stage, "num_stages": self.num_stages, "stage_names": self.stage_names,
-            "success": s.success, "unsafe": s.unsafe, "unsafe_reason": s.unsafe_reason,
-            "completion_time": s.completion_time, "sim_time": float(self.data.time), "status": s,
-            "seed": self._seed, "task": self.task.name,
+            "stage": s.stage,
+            "num_stages": self.num_stages,
+            "stage_names": self.stage_names,
+            "success": s.success,
+            "unsafe": s.unsafe,
+            "unsafe_reason": s.unsafe_reason,
+            "completion_time": s.completion_time,
+            "sim_time": float(self.data.time),
+            "status": s,
+            "seed": self._seed,
+            "task": self.task.name,
         }
         info.update(self.task.privileged_info(self))
         info.update(extra)
@@ -371,8 +388,11 @@ class TaskEnv(gym.Env):
     def _observe(self) -> dict:
         state = self.sim.read_state()
         obs = {
-            "q": state.q, "qd": state.qd, "ee_poses": self.sim.ee_poses(),
-            "gripper": state.gripper, "instruction": self.task.instruction,
+            "q": state.q,
+            "qd": state.qd,
+            "ee_poses": self.sim.ee_poses(),
+            "gripper": state.gripper,
+            "instruction": self.task.instruction,
         }
         if self.image_size is not None:
             obs["images"] = {key: self._render(self.robot.camera(key), self.image_size) for key in CAMERA_KEYS}

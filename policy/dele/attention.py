@@ -100,8 +100,9 @@ class SelfAttentionLayer(nn.Module):
         self.qkv = nn.Linear(dim, 3 * dim)
         self.out = nn.Linear(dim, dim)
         self.norm2 = nn.RMSNorm(dim, eps=eps)
-        self.mlp = nn.Sequential(nn.Linear(dim, mlp_ratio * dim), nn.GELU(approximate="tanh"),
-                                 nn.Linear(mlp_ratio * dim, dim))
+        self.mlp = nn.Sequential(
+            nn.Linear(dim, mlp_ratio * dim), nn.GELU(approximate="tanh"), nn.Linear(mlp_ratio * dim, dim)
+        )
         self.temperature = nn.Parameter(torch.full((heads,), float(temperature)))
 
     def forward(self, x: Tensor, mask: Tensor) -> Tensor:

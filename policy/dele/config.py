@@ -134,8 +134,21 @@ class DeleConfig:
 
     def __post_init__(self) -> None:
         own = "DeleConfig"
-        for name in ("hidden", "heads", "depth", "mlp_ratio", "horizon", "action_dim", "state_dim",
-                     "text_dim", "text_tokens", "vision_dim", "views", "image_size", "euler_steps"):
+        for name in (
+            "hidden",
+            "heads",
+            "depth",
+            "mlp_ratio",
+            "horizon",
+            "action_dim",
+            "state_dim",
+            "text_dim",
+            "text_tokens",
+            "vision_dim",
+            "views",
+            "image_size",
+            "euler_steps",
+        ):
             _check_int(own, name, getattr(self, name), 1)
         _check_int(own, "cond_depth", self.cond_depth, 0)
         if self.hidden % self.heads:
@@ -151,7 +164,8 @@ class DeleConfig:
             raise PolicyConfigError(f"{own}.gripper_dims must be a tuple of ints, got {self.gripper_dims!r}")
         if len(set(dims)) != len(dims) or any(not 0 <= d < self.action_dim for d in dims):
             raise PolicyConfigError(
-                f"{own}.gripper_dims must be distinct indices in [0, {self.action_dim}), got {dims}")
+                f"{own}.gripper_dims must be distinct indices in [0, {self.action_dim}), got {dims}"
+            )
         object.__setattr__(self, "gripper_dims", dims)
         _check_real(own, "gripper_threshold", self.gripper_threshold, 0.0, 1.0, open_low=True)
         _check_real(own, "lambda_o", self.lambda_o, 0.0, 1e6)
@@ -207,8 +221,7 @@ class DeleConfig:
 
 def paper_config() -> DeleConfig:
     """The paper's sizes: hidden 1024 (depth and heads are not given there; 12 and 16 here)."""
-    return DeleConfig(hidden=1024, heads=16, cond_depth=1, depth=12, image_size=224,
-                      vision_grid=(7, 7), text_tokens=32)
+    return DeleConfig(hidden=1024, heads=16, cond_depth=1, depth=12, image_size=224, vision_grid=(7, 7), text_tokens=32)
 
 
 CONFIGS: dict[str, DeleConfig] = {"small": DeleConfig(), "paper": paper_config()}

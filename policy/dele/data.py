@@ -54,8 +54,18 @@ CACHE_FILE = "features.safetensors"
 CACHE_META_FILE = "features.json"
 """Instructions and metadata of a feature cache folder."""
 
-_ARRAYS = ("text", "text_mask", "vision", "state", "actions", "action_mask", "future_index", "task_index",
-           "episode_index", "success")
+_ARRAYS = (
+    "text",
+    "text_mask",
+    "vision",
+    "state",
+    "actions",
+    "action_mask",
+    "future_index",
+    "task_index",
+    "episode_index",
+    "success",
+)
 
 
 @dataclass
@@ -98,16 +108,24 @@ class FeatureCache:
         n = len(self)
         if n == 0:
             raise DatasetError("feature cache has no frames")
-        for name, shape in (("state", (n,)), ("actions", (n,)), ("action_mask", (n,)), ("future_index", (n,)),
-                            ("task_index", (n,)), ("episode_index", (n,)), ("success", (n,))):
+        for name, shape in (
+            ("state", (n,)),
+            ("actions", (n,)),
+            ("action_mask", (n,)),
+            ("future_index", (n,)),
+            ("task_index", (n,)),
+            ("episode_index", (n,)),
+            ("success", (n,)),
+        ):
             arr = getattr(self, name)
             if arr.shape[:1] != shape:
                 raise DatasetError(f"feature cache: {name} has {arr.shape[0] if arr.ndim else 0} rows, vision {n}")
         if self.vision.ndim != 3 or self.state.ndim != 2 or self.actions.ndim != 3:
             raise DatasetError("feature cache: vision must be (N, N_v, C), state (N, S), actions (N, H, A)")
         if self.action_mask.shape != self.actions.shape[:2]:
-            raise DatasetError(f"feature cache: action_mask {self.action_mask.shape} does not match actions "
-                               f"{self.actions.shape[:2]}")
+            raise DatasetError(
+                f"feature cache: action_mask {self.action_mask.shape} does not match actions {self.actions.shape[:2]}"
+            )
         if self.text.ndim != 3 or self.text_mask.shape != self.text.shape[:2]:
             raise DatasetError("feature cache: text must be (n_tasks, T, D) with text_mask (n_tasks, T)")
         if len(self.instructions) != self.text.shape[0]:
@@ -123,12 +141,18 @@ class FeatureCache:
                 raise DatasetError(f"feature cache: {name} has non-finite values")
         if cfg is None:
             return
-        expected = {"vision": (cfg.vision_tokens, cfg.vision_dim), "state": (cfg.state_dim,),
-                    "actions": (cfg.horizon, cfg.action_dim), "text": (cfg.text_tokens, cfg.text_dim)}
+        expected = {
+            "vision": (cfg.vision_tokens, cfg.vision_dim),
+            "state": (cfg.state_dim,),
+            "actions": (cfg.horizon, cfg.action_dim),
+            "text": (cfg.text_tokens, cfg.text_dim),
+        }
         for name, shape in expected.items():
             if getattr(self, name).shape[1:] != shape:
-                raise DatasetError(f"feature cache: {name} has per-sample shape {getattr(self, name).shape[1:]}, "
-                                   f"the model config needs {shape}")
+                raise DatasetError(
+                    f"feature cache: {name} has per-sample shape {getattr(self, name).shape[1:]}, "
+                    f"the model config needs {shape}"
+                )
         grip = self.actions[..., list(cfg.gripper_dims)][self.action_mask]
         if grip.size and not np.all((grip == 0) | (grip == 1)):
             raise DatasetError("feature cache: gripper dimensions of the action labels must be 0 or 1")
@@ -142,8 +166,9 @@ class FeatureCache:
         arrays = {name: np.ascontiguousarray(getattr(self, name)) for name in _ARRAYS}
         arrays = {k: v.astype(np.uint8) if v.dtype == bool else v for k, v in arrays.items()}
         save_file(arrays, str(folder / CACHE_FILE))
-        (folder / CACHE_META_FILE).write_text(json.dumps({"instructions": list(self.instructions),
-                                                          "meta": self.meta}, indent=1))
+        (folder / CACHE_META_FILE).write_text(
+            json.dumps({"instructions": list(self.instructions), "meta": self.meta}, indent=1)
+        )
         return folder
 
     @classmethod
@@ -159,8 +184,10 @@ class FeatureCache:
         if not (folder / CACHE_FILE).is_file():
             hint = ""
             if (folder / "meta" / "info.json").is_file():
-                hint = (" (it holds a LeRobot dataset: its frames' encoder features must be cached first; "
-                        "that loader comes with the collect step)")
+                hint = (
+                    " (it holds a LeRobot dataset: its frames' encoder features must be cached first; "
+                    "that loader comes with the collect step)"
+                )
             raise DatasetError(f"{folder}: no feature cache {CACHE_FILE}{hint}")
         try:
             arrays = load_file(str(folder / CACHE_FILE))
@@ -172,14 +199,18 @@ class FeatureCache:
             raise DatasetError(f"{folder / CACHE_FILE}: missing arrays {missing}")
         for k in ("text_mask", "action_mask", "success"):
             arrays[k] = arrays[k].astype(bool)
-        cache = cls(**{k: arrays[k] for k in _ARRAYS}, instructions=tuple(meta.get("instructions", ())),
-                    meta=dict(meta.get("meta", {})))
+        cache = cls(
+            **{k: arrays[k] for k in _ARRAYS},
+            instructions=tuple(meta.get("instructions", ())),
+            meta=dict(meta.get("meta", {})),
+        )
         cache.validate()
         return cache
 
 
-def compute_stats(cache: FeatureCache, cfg: DeleConfig, max_vision_frames: int = 4096,
-                  frames: np.ndarray | None = None) -> PolicyStats:
+def compute_stats(
+    cache: FeatureCache, cfg: DeleConfig, max_vision_frames: int = 4096, frames: np.ndarray | None = None
+) -> PolicyStats:
     """Normalisation statistics of a cache (over ``frames``, default all).
 
     Actions over their valid (unpadded) steps, gripper dims left out; q_t over
@@ -233,8 +264,9 @@ class ChunkDataset(Dataset):
         }
 
 
-def synthetic_cache(cfg: DeleConfig, episodes: int = 2, frames: int = 48, seed: int = 0,
-                    failed: tuple[int, ...] = ()) -> FeatureCache:
+def synthetic_cache(
+    cfg: DeleConfig, episodes: int = 2, frames: int = 48, seed: int = 0, failed: tuple[int, ...] = ()
+) -> FeatureCache:
     """A small learnable ``FeatureCache`` of ``cfg``'s sizes (tests and smoke runs).
 
     Each episode draws a goal g; at frame t with phase p = t / frames the
@@ -249,21 +281,23 @@ def synthetic_cache(cfg: DeleConfig, episodes: int = 2, frames: int = 48, seed: 
     w_s = rng.normal(size=(4, cfg.state_dim)).astype(np.float32)
     w_a = rng.normal(size=(4, a)).astype(np.float32)
     cont = list(cfg.continuous_dims)
-    out: dict[str, list] = {k: [] for k in ("vision", "state", "actions", "action_mask", "future_index",
-                                            "episode_index", "success")}
+    out: dict[str, list] = {
+        k: [] for k in ("vision", "state", "actions", "action_mask", "future_index", "episode_index", "success")
+    }
     start = 0
     for e in range(episodes):
         g = rng.normal(size=2).astype(np.float32)
         phase = np.arange(frames + h, dtype=np.float32) / frames
-        basis = np.stack([np.full_like(phase, g[0]), np.full_like(phase, g[1]), np.sin(np.pi * phase),
-                          np.cos(np.pi * phase)], axis=1)  # (frames + h, 4)
+        basis = np.stack(
+            [np.full_like(phase, g[0]), np.full_like(phase, g[1]), np.sin(np.pi * phase), np.cos(np.pi * phase)], axis=1
+        )  # (frames + h, 4)
         step_actions = np.zeros((frames + h, a), np.float32)
         step_actions[:, cont] = (0.01 * np.tanh(basis @ w_a))[:, cont]
         grip = (phase >= 0.5).astype(np.float32)
         for d in cfg.gripper_dims:
             step_actions[:, d] = grip
         for t in range(frames):
-            chunk = step_actions[t:t + h].copy()
+            chunk = step_actions[t : t + h].copy()
             valid = np.arange(t, t + h) < frames
             chunk[~valid, :] = 0.0
             last = step_actions[frames - 1, list(cfg.gripper_dims)]
@@ -271,8 +305,9 @@ def synthetic_cache(cfg: DeleConfig, episodes: int = 2, frames: int = 48, seed: 
                 chunk[~valid, d] = last[j]
             out["actions"].append(chunk)
             out["action_mask"].append(valid)
-            out["vision"].append(np.maximum(basis[t] @ w_v, -0.2).reshape(nv, c)
-                                 + 0.01 * rng.normal(size=(nv, c)).astype(np.float32))
+            out["vision"].append(
+                np.maximum(basis[t] @ w_v, -0.2).reshape(nv, c) + 0.01 * rng.normal(size=(nv, c)).astype(np.float32)
+            )
             out["state"].append(basis[t] @ w_s)
             out["future_index"].append(start + min(t + h, frames - 1))
             out["episode_index"].append(e)
@@ -281,12 +316,24 @@ def synthetic_cache(cfg: DeleConfig, episodes: int = 2, frames: int = 48, seed: 
     n = episodes * frames
     text = rng.normal(size=(1, cfg.text_tokens, cfg.text_dim)).astype(np.float32)
     cache = FeatureCache(
-        text=text, text_mask=np.ones((1, cfg.text_tokens), bool),
-        vision=np.stack(out["vision"]).astype(np.float32), state=np.stack(out["state"]).astype(np.float32),
-        actions=np.stack(out["actions"]), action_mask=np.stack(out["action_mask"]),
-        future_index=np.asarray(out["future_index"], np.int64), task_index=np.zeros(n, np.int64),
-        episode_index=np.asarray(out["episode_index"], np.int64), success=np.asarray(out["success"], bool),
-        instructions=("open the door",), meta={"fps": 30, "delta_mode": "incremental", "source": "synthetic",
-                                               "text_encoder": cfg.text_encoder, "vision_encoder": cfg.vision_encoder})
+        text=text,
+        text_mask=np.ones((1, cfg.text_tokens), bool),
+        vision=np.stack(out["vision"]).astype(np.float32),
+        state=np.stack(out["state"]).astype(np.float32),
+        actions=np.stack(out["actions"]),
+        action_mask=np.stack(out["action_mask"]),
+        future_index=np.asarray(out["future_index"], np.int64),
+        task_index=np.zeros(n, np.int64),
+        episode_index=np.asarray(out["episode_index"], np.int64),
+        success=np.asarray(out["success"], bool),
+        instructions=("open the door",),
+        meta={
+            "fps": 30,
+            "delta_mode": "incremental",
+            "source": "synthetic",
+            "text_encoder": cfg.text_encoder,
+            "vision_encoder": cfg.vision_encoder,
+        },
+    )
     cache.validate(cfg)
     return cache

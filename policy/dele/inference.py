@@ -39,8 +39,9 @@ VIEWS = ("head", "left_wrist", "right_wrist")
 
 def observation_state(obs: Mapping[str, Any]) -> np.ndarray:
     """q_t as the policy reads it: ``obs["q"]`` (the robot's joints) then ``obs["gripper"]`` (2 openings)."""
-    return np.concatenate([np.asarray(obs["q"], dtype=np.float64).ravel(),
-                           np.asarray(obs["gripper"], dtype=np.float64).ravel()])
+    return np.concatenate(
+        [np.asarray(obs["q"], dtype=np.float64).ravel(), np.asarray(obs["gripper"], dtype=np.float64).ravel()]
+    )
 
 
 def stack_views(images: Mapping[str, np.ndarray] | np.ndarray, views: int) -> np.ndarray:
@@ -105,8 +106,14 @@ class DelePolicy:
         return self.instruction_cache[instruction]
 
     @torch.inference_mode()
-    def predict(self, images: Mapping[str, np.ndarray] | np.ndarray, state: np.ndarray, instruction: str,
-                generator: torch.Generator | None = None, cache: bool = True) -> np.ndarray:
+    def predict(
+        self,
+        images: Mapping[str, np.ndarray] | np.ndarray,
+        state: np.ndarray,
+        instruction: str,
+        generator: torch.Generator | None = None,
+        cache: bool = True,
+    ) -> np.ndarray:
         """One action chunk (H, 14) float64 for one observation (see the module docstring)."""
         cfg = self.config
         text, text_mask = self.encode_instruction(instruction)
@@ -114,7 +121,16 @@ class DelePolicy:
         dtype = next(self.model.parameters()).dtype
         vision = self.stats.vision.normalize(vision.to(self.device, dtype))
         q = torch.as_tensor(np.asarray(state, dtype=np.float64).reshape(1, -1), dtype=dtype, device=self.device)
-        y = sample_actions(self.model, text.to(self.device, dtype), text_mask.to(self.device),
-                           vision, self.stats.state.normalize(q), steps=self.steps, cache=cache, generator=generator)
-        return decode_actions(y[0], self.stats.actions, cfg.gripper_dims, cfg.gripper_threshold,
-                              clamp=cfg.clamp_to_data_range)
+        y = sample_actions(
+            self.model,
+            text.to(self.device, dtype),
+            text_mask.to(self.device),
+            vision,
+            self.stats.state.normalize(q),
+            steps=self.steps,
+            cache=cache,
+            generator=generator,
+        )
+        return decode_actions(
+            y[0], self.stats.actions, cfg.gripper_dims, cfg.gripper_threshold, clamp=cfg.clamp_to_data_range
+        )

@@ -142,8 +142,9 @@ def chunk_labels(
     return EpisodeLabels(actions=actions, is_pad=is_pad, violations=violations, spec=spec)
 
 
-def label_targets(action: np.ndarray, ee_pose: np.ndarray, base_pose: np.ndarray,
-                  spec: ActionSpec | None = None) -> np.ndarray:
+def label_targets(
+    action: np.ndarray, ee_pose: np.ndarray, base_pose: np.ndarray, spec: ActionSpec | None = None
+) -> np.ndarray:
     """World EE targets (H, 2, 4, 4) of a label chunk emitted from ``(ee_pose, base_pose)``.
 
     The inverse of ``chunk_labels`` for one frame: ``label_targets(A_t, E_t, B_t)[j]

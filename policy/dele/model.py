@@ -82,8 +82,9 @@ class StreamLayer(nn.Module):
         self.qkv_proj = nn.Linear(dim, 3 * dim)
         if not pre_only:
             self.out = nn.Linear(dim, dim)
-            self.mlp = nn.Sequential(nn.Linear(dim, mlp_ratio * dim), nn.GELU(approximate="tanh"),
-                                     nn.Linear(mlp_ratio * dim, dim))
+            self.mlp = nn.Sequential(
+                nn.Linear(dim, mlp_ratio * dim), nn.GELU(approximate="tanh"), nn.Linear(mlp_ratio * dim, dim)
+            )
 
     def modulation(self, t: Tensor) -> tuple[Tensor, ...]:
         """(B, d) embedding -> per-token modulation vectors, each (B, 1, d)."""
@@ -187,7 +188,8 @@ class DeleModel(nn.Module):
         self.time = TimestepEmbedding(d, cfg.mlp_ratio, cfg.timestep_scale)
         temp = cfg.qk_temperature if cfg.qk_temperature is not None else math.sqrt(cfg.head_dim)
         self.cond_layers = nn.ModuleList(
-            SelfAttentionLayer(d, cfg.heads, cfg.mlp_ratio, cfg.norm_eps, temp) for _ in range(cfg.cond_depth))
+            SelfAttentionLayer(d, cfg.heads, cfg.mlp_ratio, cfg.norm_eps, temp) for _ in range(cfg.cond_depth)
+        )
         self.blocks = nn.ModuleList(JointBlock(cfg, last=i == cfg.depth - 1) for i in range(cfg.depth))
         self.final_ada = nn.Linear(d, d)
         self.action_head = nn.Linear(d, cfg.action_dim)
@@ -207,8 +209,9 @@ class DeleModel(nn.Module):
         b = vision.shape[0]
         x = torch.cat([self.text_proj(text), self.vision_proj(vision), self.state_proj(state)[:, None]], dim=1)
         x = x + self.cond_pos
-        valid = torch.cat([text_mask.bool(), torch.ones(b, x.shape[1] - text.shape[1], dtype=torch.bool,
-                                                        device=x.device)], dim=1)
+        valid = torch.cat(
+            [text_mask.bool(), torch.ones(b, x.shape[1] - text.shape[1], dtype=torch.bool, device=x.device)], dim=1
+        )
         mask = valid[:, None, None, :]
         for layer in self.cond_layers:
             x = layer(x, mask)
@@ -230,8 +233,16 @@ class DeleModel(nn.Module):
 
     # -- passes --
 
-    def forward(self, text: Tensor, text_mask: Tensor, vision: Tensor, state: Tensor, actions_tau: Tensor,
-                tau: Tensor, future_tau: Tensor | None = None) -> ModelOutput:
+    def forward(
+        self,
+        text: Tensor,
+        text_mask: Tensor,
+        vision: Tensor,
+        state: Tensor,
+        actions_tau: Tensor,
+        tau: Tensor,
+        future_tau: Tensor | None = None,
+    ) -> ModelOutput:
         """The joint (uncached) pass over condition and noise tokens.
 
         Args:
@@ -245,8 +256,11 @@ class DeleModel(nn.Module):
         x_c, valid = self.embed_condition(text, text_mask, vision, state)
         x_n, groups_n = self._noise_tokens(actions_tau, future_tau)
         groups = torch.cat([torch.full((x_c.shape[1],), CONDITION, device=x_c.device), groups_n])
-        mask = block_mask(groups, groups, torch.cat([valid, torch.ones_like(groups_n, dtype=torch.bool)
-                                                     .expand(valid.shape[0], -1)], dim=1))
+        mask = block_mask(
+            groups,
+            groups,
+            torch.cat([valid, torch.ones_like(groups_n, dtype=torch.bool).expand(valid.shape[0], -1)], dim=1),
+        )
         t_c, t_n = self._condition_time(x_c), self.time(tau)
         kv = []
         for block in self.blocks:
@@ -271,8 +285,10 @@ class DeleModel(nn.Module):
         x_n, groups_n = self._noise_tokens(actions_tau, None)
         n_c = cache.valid.shape[1]
         key_groups = torch.cat([torch.full((n_c,), CONDITION, device=x_n.device), groups_n])
-        key_valid = torch.cat([cache.valid, torch.ones(cache.valid.shape[0], groups_n.shape[0], dtype=torch.bool,
-                                                       device=x_n.device)], dim=1)
+        key_valid = torch.cat(
+            [cache.valid, torch.ones(cache.valid.shape[0], groups_n.shape[0], dtype=torch.bool, device=x_n.device)],
+            dim=1,
+        )
         mask = block_mask(groups_n, key_groups, key_valid)
         t_n = self.time(tau)
         for block, kv_c in zip(self.blocks, cache.kv, strict=True):
@@ -280,8 +296,9 @@ class DeleModel(nn.Module):
         return self._heads(x_n, t_n, actions_tau.shape[1])[0]
 
 
-def flow_matching_loss(model: DeleModel, batch: dict[str, Tensor], lambda_o: float | None = None,
-                       generator: torch.Generator | None = None) -> tuple[Tensor, dict[str, float]]:
+def flow_matching_loss(
+    model: DeleModel, batch: dict[str, Tensor], lambda_o: float | None = None, generator: torch.Generator | None = None
+) -> tuple[Tensor, dict[str, float]]:
     """``L = L_a + lambda L_o`` on one batch (see the module docstring).
 
     Args:
@@ -302,8 +319,15 @@ def flow_matching_loss(model: DeleModel, batch: dict[str, Tensor], lambda_o: flo
     eps_a = _randn_like(actions, generator)
     eps_z = _randn_like(future, generator)
     tb = tau[:, None, None]
-    out = model(batch["text"], batch["text_mask"], batch["vision"], batch["state"],
-                tb * actions + (1 - tb) * eps_a, tau, tb * future + (1 - tb) * eps_z)
+    out = model(
+        batch["text"],
+        batch["text_mask"],
+        batch["vision"],
+        batch["state"],
+        tb * actions + (1 - tb) * eps_a,
+        tau,
+        tb * future + (1 - tb) * eps_z,
+    )
     mask = batch["action_mask"].to(actions.dtype)[:, :, None]
     n_valid = mask.sum() * actions.shape[-1]
     loss_a = (mask * (out.action_velocity - (actions - eps_a)) ** 2).sum() / n_valid.clamp_min(1.0)
@@ -318,9 +342,18 @@ def _randn_like(x: Tensor, generator: torch.Generator | None) -> Tensor:
 
 
 @torch.no_grad()
-def sample_actions(model: DeleModel, text: Tensor, text_mask: Tensor, vision: Tensor, state: Tensor,
-                   steps: int | None = None, cache: bool = True, noise: Tensor | None = None,
-                   generator: torch.Generator | None = None, future_tokens: Tensor | None = None) -> Tensor:
+def sample_actions(
+    model: DeleModel,
+    text: Tensor,
+    text_mask: Tensor,
+    vision: Tensor,
+    state: Tensor,
+    steps: int | None = None,
+    cache: bool = True,
+    noise: Tensor | None = None,
+    generator: torch.Generator | None = None,
+    future_tokens: Tensor | None = None,
+) -> Tensor:
     """Euler integration of u_a from tau = 0 (noise) to tau = 1: normalised actions (B, H, A).
 
     Args:

@@ -58,8 +58,9 @@ class Normalizer:
         arrays = {name: _vector(getattr(self, name), name) for name in ("mean", "std", "min", "max")}
         dims = {a.shape[0] for a in arrays.values()}
         if len(dims) != 1:
-            raise DatasetError(f"normalisation statistics disagree in size: "
-                               f"{ {k: v.shape[0] for k, v in arrays.items()} }")
+            raise DatasetError(
+                f"normalisation statistics disagree in size: { {k: v.shape[0] for k, v in arrays.items()} }"
+            )
         (dim,) = dims
         identity = tuple(int(i) for i in self.identity)
         if any(not 0 <= i < dim for i in identity):
@@ -100,14 +101,23 @@ class Normalizer:
             raise DatasetError("no valid samples to compute normalisation statistics from")
         if not np.all(np.isfinite(flat)):
             raise DatasetError("normalisation data has non-finite values")
-        return cls(mean=flat.mean(0), std=flat.std(0), min=flat.min(0), max=flat.max(0),
-                   count=int(flat.shape[0]), identity=tuple(identity), eps=eps)
+        return cls(
+            mean=flat.mean(0),
+            std=flat.std(0),
+            min=flat.min(0),
+            max=flat.max(0),
+            count=int(flat.shape[0]),
+            identity=tuple(identity),
+            eps=eps,
+        )
 
     def _params(self, x: Any) -> tuple[Any, Any]:
         center = self._center  # type: ignore[attr-defined]
         if isinstance(x, torch.Tensor):
-            return (torch.tensor(center, dtype=x.dtype, device=x.device),
-                    torch.tensor(self.scale, dtype=x.dtype, device=x.device))
+            return (
+                torch.tensor(center, dtype=x.dtype, device=x.device),
+                torch.tensor(self.scale, dtype=x.dtype, device=x.device),
+            )
         return center, self.scale
 
     def _check(self, x: Any) -> None:
@@ -129,15 +139,28 @@ class Normalizer:
         return y * scale + center
 
     def to_dict(self) -> dict[str, Any]:
-        return {"mean": self.mean.tolist(), "std": self.std.tolist(), "min": self.min.tolist(),
-                "max": self.max.tolist(), "count": self.count, "identity": list(self.identity), "eps": self.eps}
+        return {
+            "mean": self.mean.tolist(),
+            "std": self.std.tolist(),
+            "min": self.min.tolist(),
+            "max": self.max.tolist(),
+            "count": self.count,
+            "identity": list(self.identity),
+            "eps": self.eps,
+        }
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Normalizer:
         try:
-            return cls(mean=data["mean"], std=data["std"], min=data["min"], max=data["max"],
-                       count=int(data.get("count", 0)), identity=tuple(data.get("identity", ())),
-                       eps=float(data.get("eps", 1e-8)))
+            return cls(
+                mean=data["mean"],
+                std=data["std"],
+                min=data["min"],
+                max=data["max"],
+                count=int(data.get("count", 0)),
+                identity=tuple(data.get("identity", ())),
+                eps=float(data.get("eps", 1e-8)),
+            )
         except (KeyError, TypeError) as exc:
             raise DatasetError(f"normalisation statistics are incomplete ({type(exc).__name__}: {exc})") from exc
 
@@ -160,8 +183,13 @@ class PolicyStats:
         return cls(**{k: Normalizer.from_dict(v) for k, v in data.items()})
 
 
-def decode_actions(y: torch.Tensor | np.ndarray, stats: Normalizer, gripper_dims: tuple[int, ...],
-                   threshold: float = 0.5, clamp: bool = True) -> np.ndarray:
+def decode_actions(
+    y: torch.Tensor | np.ndarray,
+    stats: Normalizer,
+    gripper_dims: tuple[int, ...],
+    threshold: float = 0.5,
+    clamp: bool = True,
+) -> np.ndarray:
     """Normalised model output (..., H, A) -> float64 actions with gripper bits in {0.0, 1.0}.
 
     Continuous dimensions are unnormalised and, with ``clamp``, clipped to the

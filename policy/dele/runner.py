@@ -60,8 +60,9 @@ class DeleChunkPolicy:
 
     privileged = False
 
-    def __init__(self, checkpoint: str | Path | None = None, device: str = "cpu", threads: int = 1,
-                 steps: int | None = None):
+    def __init__(
+        self, checkpoint: str | Path | None = None, device: str = "cpu", threads: int = 1, steps: int | None = None
+    ):
         torch.set_num_threads(int(threads))
         self.checkpoint = Path(checkpoint) if checkpoint is not None else DEFAULT_CHECKPOINT
         self.policy = DelePolicy.from_checkpoint(self.checkpoint, device=device)
@@ -78,8 +79,9 @@ class DeleChunkPolicy:
 
     def act(self, obs: dict, info: dict | None = None) -> ActionChunk | np.ndarray:
         """The next chunk from the observation alone (``info`` is ignored)."""
-        chunk = self.policy.predict(obs["images"], observation_state(obs), obs["instruction"],
-                                    generator=self._generator)
+        chunk = self.policy.predict(
+            obs["images"], observation_state(obs), obs["instruction"], generator=self._generator
+        )
         chunk = limit_to_bounds(chunk, self.spec)
         try:
             return ActionChunk.from_array(chunk, self.spec)

@@ -129,9 +129,18 @@ class TrainResult:
     step_seconds: float = 0.0
 
 
-def train(cache: FeatureCache, out: str | Path, cfg: DeleConfig | None = None, tcfg: TrainConfig | None = None,
-          device: str = "cpu", resume: bool = False, success_only: bool = True, progress: bool = True,
-          data_source: str = "", stop_after: int | None = None) -> TrainResult:
+def train(
+    cache: FeatureCache,
+    out: str | Path,
+    cfg: DeleConfig | None = None,
+    tcfg: TrainConfig | None = None,
+    device: str = "cpu",
+    resume: bool = False,
+    success_only: bool = True,
+    progress: bool = True,
+    data_source: str = "",
+    stop_after: int | None = None,
+) -> TrainResult:
     """Train a ``DeleModel`` on a feature cache and write the checkpoint ``out``.
 
     Args:
@@ -183,14 +192,19 @@ def train(cache: FeatureCache, out: str | Path, cfg: DeleConfig | None = None, t
     if resume:
         optimizer.load_state_dict(opt_state)
     generator = torch.Generator()
-    summary_base = {"train_config": tcfg.to_dict(), "frames": len(dataset), "data": data_source,
-                    "device": str(dev)}
+    summary_base = {"train_config": tcfg.to_dict(), "frames": len(dataset), "data": data_source, "device": str(dev)}
 
     def save(step: int) -> None:
-        save_checkpoint(out, model, stats, weights=ema, train_weights=model.state_dict(),
-                        optimizer_state=optimizer.state_dict(),
-                        train_state={"step": step, "history": history},
-                        summary={**summary_base, "step": step, "last": history[-1] if history else {}})
+        save_checkpoint(
+            out,
+            model,
+            stats,
+            weights=ema,
+            train_weights=model.state_dict(),
+            optimizer_state=optimizer.state_dict(),
+            train_state={"step": step, "history": history},
+            summary={**summary_base, "step": step, "last": history[-1] if history else {}},
+        )
         if history:
             plot_losses(history, out / LOSS_PLOT)
 
@@ -223,8 +237,9 @@ def train(cache: FeatureCache, out: str | Path, cfg: DeleConfig | None = None, t
         times.append(time.perf_counter() - t0)
         done = step + 1
         if done % tcfg.log_every == 0 or done == end or step == start:
-            history.append({"step": done, "loss": logs["loss"], "loss_a": logs["loss_a"],
-                            "loss_o": logs["loss_o"], "lr": lr})
+            history.append(
+                {"step": done, "loss": logs["loss"], "loss_a": logs["loss_a"], "loss_o": logs["loss_o"], "lr": lr}
+            )
         if bar is not None:
             bar.update(1)
             bar.set_postfix(L_a=f"{logs['loss_a']:.4f}", L_o=f"{logs['loss_o']:.4f}", lr=f"{lr:.1e}")
@@ -260,23 +275,40 @@ def main(argv: list[str] | None = None) -> int:
     try:
         overrides = {} if args.lambda_o is None else {"lambda_o": args.lambda_o}
         cfg = named_config(args.config, **overrides)
-        tcfg = TrainConfig(steps=args.steps, batch_size=args.batch_size, lr=args.lr, warmup_steps=args.warmup,
-                           seed=args.seed, save_every=args.save_every, threads=args.threads)
+        tcfg = TrainConfig(
+            steps=args.steps,
+            batch_size=args.batch_size,
+            lr=args.lr,
+            warmup_steps=args.warmup,
+            seed=args.seed,
+            save_every=args.save_every,
+            threads=args.threads,
+        )
         if args.device == "cuda" and not torch.cuda.is_available():
             raise DelePolicyError("--device cuda: torch sees no CUDA device")
         if args.synthetic:
             synthetic_cache(cfg, episodes=4, frames=64, seed=args.seed).save(args.data)
         cache = FeatureCache.load(args.data)
-        result = train(cache, args.out, cfg, tcfg, device=args.device, resume=args.resume,
-                       success_only=not args.all_episodes, progress=not args.no_progress,
-                       data_source=str(args.data))
+        result = train(
+            cache,
+            args.out,
+            cfg,
+            tcfg,
+            device=args.device,
+            resume=args.resume,
+            success_only=not args.all_episodes,
+            progress=not args.no_progress,
+            data_source=str(args.data),
+        )
     except DelePolicyError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     last = result.history[-1] if result.history else {}
-    print(f"trained {result.steps} steps ({result.seconds:.1f} s here, median {result.step_seconds:.3f} s/step); "
-          f"L_a {last.get('loss_a', float('nan')):.4f} L_o {last.get('loss_o', float('nan')):.4f}; "
-          f"checkpoint {result.out}, loss curve {result.out / LOSS_PLOT}")
+    print(
+        f"trained {result.steps} steps ({result.seconds:.1f} s here, median {result.step_seconds:.3f} s/step); "
+        f"L_a {last.get('loss_a', float('nan')):.4f} L_o {last.get('loss_o', float('nan')):.4f}; "
+        f"checkpoint {result.out}, loss curve {result.out / LOSS_PLOT}"
+    )
     return 0
 
 

@@ -107,12 +107,8 @@ class DoorConfig:
     robot_start_yaw: float = param(0.0, -math.radians(5.0), math.radians(5.0), "rad")
     wall_x: float = param(0.85, 0.80, 0.90, "m")
     light_intensity: float = param(0.8, 0.5, 1.0, "-")
-    leaf_rgb: tuple[float, float, float] = param(
-        (0.62, 0.45, 0.28), (0.45, 0.30, 0.15), (0.80, 0.60, 0.40), "RGB"
-    )
-    wall_rgb: tuple[float, float, float] = param(
-        (0.88, 0.86, 0.82), (0.75, 0.75, 0.70), (0.95, 0.95, 0.95), "RGB"
-    )
+    leaf_rgb: tuple[float, float, float] = param((0.62, 0.45, 0.28), (0.45, 0.30, 0.15), (0.80, 0.60, 0.40), "RGB")
+    wall_rgb: tuple[float, float, float] = param((0.88, 0.86, 0.82), (0.75, 0.75, 0.70), (0.95, 0.95, 0.95), "RGB")
 
     def __post_init__(self) -> None:
         check_fields(self)

@@ -135,10 +135,20 @@ class DoorEnv(TaskEnv):
                 if f.name != "lever_release_angle"  # each door's own
             } | overrides
         super().__init__(
-            DOOR_TASK, seed=seed, robot=robot, backend=backend, controller_config=controller_config,
-            action_spec=action_spec, horizon=horizon, n_exec=n_exec, image_size=image_size,
-            monitor_overrides=overrides, monitor_period=monitor_period, video_fps=video_fps,
-            record_steps=record_steps, **door_overrides,
+            DOOR_TASK,
+            seed=seed,
+            robot=robot,
+            backend=backend,
+            controller_config=controller_config,
+            action_spec=action_spec,
+            horizon=horizon,
+            n_exec=n_exec,
+            image_size=image_size,
+            monitor_overrides=overrides,
+            monitor_period=monitor_period,
+            video_fps=video_fps,
+            record_steps=record_steps,
+            **door_overrides,
         )
 
     @property

@@ -268,10 +268,7 @@ class DoorTracker:
                     f"(max_contact_force {cfg.max_contact_force:.0f} N)"
                 )
             if classify(b).frame and classify(a).hand < 0 and force > cfg.strike_force:
-                return (
-                    f"robot struck the frame: {a} hit {b} with {force:.0f} N "
-                    f"(strike_force {cfg.strike_force:.0f} N)"
-                )
+                return f"robot struck the frame: {a} hit {b} with {force:.0f} N (strike_force {cfg.strike_force:.0f} N)"
         return None
 
     def handle_contact(self, snap: DoorSnapshot) -> bool:
@@ -325,7 +322,10 @@ def door_stage_monitor(config: MonitorConfig, roles: HandRoles | None = None) ->
     """
     tracker = DoorTracker(config, roles if roles is not None else _default_roles())
     monitor = StageMonitor(
-        door_stages(tracker), config.budget_s, unsafe=tracker.unsafe, force=tracker.peak_force,
+        door_stages(tracker),
+        config.budget_s,
+        unsafe=tracker.unsafe,
+        force=tracker.peak_force,
         on_reset=tracker.reset,
     )
     monitor.tracker = tracker

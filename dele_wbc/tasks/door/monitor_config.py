@@ -84,9 +84,7 @@ class MonitorConfig:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if isinstance(value, (bool, np.bool_)) or not isinstance(
-                value, (int, float, np.integer, np.floating)
-            ):
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
                 raise ConfigError(f"MonitorConfig.{f.name} = {value!r} is not a number")
             value = float(value)
             if not math.isfinite(value) or value < 0.0:
@@ -96,13 +94,11 @@ class MonitorConfig:
             raise ConfigError(f"MonitorConfig.budget_s = {self.budget_s} must be > 0")
         if not self.moving_angle < self.open_angle:
             raise ConfigError(
-                f"MonitorConfig.moving_angle ({self.moving_angle}) must be below "
-                f"open_angle ({self.open_angle})"
+                f"MonitorConfig.moving_angle ({self.moving_angle}) must be below open_angle ({self.open_angle})"
             )
         if self.strike_force > self.max_contact_force:
             raise ConfigError(
-                f"MonitorConfig.strike_force ({self.strike_force}) exceeds "
-                f"max_contact_force ({self.max_contact_force})"
+                f"MonitorConfig.strike_force ({self.strike_force}) exceeds max_contact_force ({self.max_contact_force})"
             )
 
     @classmethod

@@ -24,8 +24,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, required=True, help="number of demonstrations (trials)")
     parser.add_argument("--out", type=Path, required=True, help="the dataset folder (new or empty)")
     parser.add_argument("--workers", type=int, default=1, help="local worker processes (default 1: this one)")
-    parser.add_argument("--seed", type=int, default=DEFAULT_START_SEED,
-                        help=f"seed of trial 0; trial i uses seed + i (default {DEFAULT_START_SEED})")
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=DEFAULT_START_SEED,
+        help=f"seed of trial 0; trial i uses seed + i (default {DEFAULT_START_SEED})",
+    )
     parser.add_argument("--image-size", type=int, default=96, help="side of the square views [px] (default 96)")
     parser.add_argument("--n-exec", type=int, default=None, help="action steps per chunk (default: the task's)")
     parser.add_argument("--max-chunks", type=int, default=None, help="end each trial after this many chunks")
@@ -34,9 +38,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--allow-eval-seeds", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     try:
-        result = collect(args.task, args.episodes, args.out, workers=args.workers, start_seed=args.seed,
-                         image_size=args.image_size, n_exec=args.n_exec, max_chunks=args.max_chunks,
-                         backend=args.backend, horizon=args.horizon, allow_eval_seeds=args.allow_eval_seeds)
+        result = collect(
+            args.task,
+            args.episodes,
+            args.out,
+            workers=args.workers,
+            start_seed=args.seed,
+            image_size=args.image_size,
+            n_exec=args.n_exec,
+            max_chunks=args.max_chunks,
+            backend=args.backend,
+            horizon=args.horizon,
+            allow_eval_seeds=args.allow_eval_seeds,
+        )
     except DatasetError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -58,20 +58,35 @@ class CollectResult:
 
     def summary(self) -> str:
         per = self.bytes / max(self.episodes, 1) / 2**20
-        text = (f"wrote {self.root}: {self.episodes} episodes ({self.successes} successful), {self.frames} frames, "
-                f"{self.bytes / 2**20:.1f} MB ({per:.2f} MB per episode); {self.wall_s:.1f} s "
-                f"({self.wall_s / max(self.episodes, 1):.1f} s per episode, trials {np.mean(self.trial_wall_s):.1f} s "
-                f"each where they ran)")
+        text = (
+            f"wrote {self.root}: {self.episodes} episodes ({self.successes} successful), {self.frames} frames, "
+            f"{self.bytes / 2**20:.1f} MB ({per:.2f} MB per episode); {self.wall_s:.1f} s "
+            f"({self.wall_s / max(self.episodes, 1):.1f} s per episode, trials {np.mean(self.trial_wall_s):.1f} s "
+            f"each where they ran)"
+        )
         if self.skipped:
             text += f"; skipped {len(self.skipped)} trials that recorded nothing: {self.skipped}"
         return text
 
 
-def collect(task: str, episodes: int, out: str | Path, *, workers: int = 1, start_seed: int = DEFAULT_START_SEED,
-            image_size: int = 96, n_exec: int | None = None, max_chunks: int | None = None, backend: str = "mink",
-            horizon: int = HORIZON, delta_mode: str = "incremental", progress: bool = True,
-            allow_eval_seeds: bool = False, env_overrides: Mapping[str, Any] | None = None,
-            on_episode: Callable[[dict[str, Any], dict[str, np.ndarray]], None] | None = None) -> CollectResult:
+def collect(
+    task: str,
+    episodes: int,
+    out: str | Path,
+    *,
+    workers: int = 1,
+    start_seed: int = DEFAULT_START_SEED,
+    image_size: int = 96,
+    n_exec: int | None = None,
+    max_chunks: int | None = None,
+    backend: str = "mink",
+    horizon: int = HORIZON,
+    delta_mode: str = "incremental",
+    progress: bool = True,
+    allow_eval_seeds: bool = False,
+    env_overrides: Mapping[str, Any] | None = None,
+    on_episode: Callable[[dict[str, Any], dict[str, np.ndarray]], None] | None = None,
+) -> CollectResult:
     """Run the task's expert for ``episodes`` trials and write them as a LeRobot v3.0 dataset at ``out``.
 
     Args:
@@ -114,23 +129,42 @@ def collect(task: str, episodes: int, out: str | Path, *, workers: int = 1, star
     spec = RolloutSpec(
         policy=Factory(conf["expert"]),
         env=EnvSpec(task, overrides=overrides, n_exec=n_exec, backend=backend, image_size=(image_size, image_size)),
-        n_trials=episodes, start_seed=start_seed, max_chunks=max_chunks,
+        n_trials=episodes,
+        start_seed=start_seed,
+        max_chunks=max_chunks,
         observer=Factory("dele.collect:EpisodeRecorder", {"horizon": horizon, "delta_mode": delta_mode}),
         record_dir=None,
     )
-    info = {"dele": {
-        "task": task, "delta_mode": ActionSpec(delta_mode=delta_mode).delta_mode.value, "horizon": horizon,
-        "label": "action[t] = chunk_from_poses([E_t, T_t .. T_{t+H-1}], B_t, g_t .. g_{t+H-1}) in delta_mode, "
-                 "E_t = observation.ee_pose, B_t = chassis_pose(q_t[:3]), T = command.ee_pose, g = command.gripper; "
-                 "steps past the episode's end hold T_{N-1}, g_{N-1} and are flagged in action_is_pad",
-        "action_layout": "[left: dx dy dz droll dpitch dyaw g, right: same], R = Rz(yaw) Ry(pitch) Rx(roll)",
-        "timestamp": "frame_index / fps: one frame per executed action step; sim_time is the simulation time",
-        "expert": conf["expert"], "start_seed": start_seed, "seeds": [start_seed, start_seed + episodes - 1],
-        "n_exec": n_exec, "image_size": image_size, "backend": backend, "max_chunks": max_chunks,
-        "cameras": list(CAMERAS), "state": "q (23, RobotModel.joint_names order) then gripper closures [m]",
-    }}
-    writer = DatasetWriter(out, door_features(image_size, horizon), FPS, conf["robot_type"],
-                           episode_columns=EPISODE_COLUMNS, padded_by={"action": "action_is_pad"}, extra_info=info)
+    info = {
+        "dele": {
+            "task": task,
+            "delta_mode": ActionSpec(delta_mode=delta_mode).delta_mode.value,
+            "horizon": horizon,
+            "label": "action[t] = chunk_from_poses([E_t, T_t .. T_{t+H-1}], B_t, g_t .. g_{t+H-1}) in delta_mode, "
+            "E_t = observation.ee_pose, B_t = chassis_pose(q_t[:3]), T = command.ee_pose, g = command.gripper; "
+            "steps past the episode's end hold T_{N-1}, g_{N-1} and are flagged in action_is_pad",
+            "action_layout": "[left: dx dy dz droll dpitch dyaw g, right: same], R = Rz(yaw) Ry(pitch) Rx(roll)",
+            "timestamp": "frame_index / fps: one frame per executed action step; sim_time is the simulation time",
+            "expert": conf["expert"],
+            "start_seed": start_seed,
+            "seeds": [start_seed, start_seed + episodes - 1],
+            "n_exec": n_exec,
+            "image_size": image_size,
+            "backend": backend,
+            "max_chunks": max_chunks,
+            "cameras": list(CAMERAS),
+            "state": "q (23, RobotModel.joint_names order) then gripper closures [m]",
+        }
+    }
+    writer = DatasetWriter(
+        out,
+        door_features(image_size, horizon),
+        FPS,
+        conf["robot_type"],
+        episode_columns=EPISODE_COLUMNS,
+        padded_by={"action": "action_is_pad"},
+        extra_info=info,
+    )
     scratch = Path(tempfile.mkdtemp(prefix=f".{out.name}-collect-", dir=out.parent))
     spec = replace(spec, record_dir=str(scratch))
     pending: dict[int, Any] = {}
@@ -176,6 +210,13 @@ def collect(task: str, episodes: int, out: str | Path, *, workers: int = 1, star
         shutil.rmtree(scratch, ignore_errors=True)
     wall = time.perf_counter() - t0
     size = sum(p.stat().st_size for p in out.rglob("*") if p.is_file())
-    return CollectResult(root=out, episodes=len(writer.episodes), successes=state["successes"],
-                         frames=writer.total_frames, skipped=skipped, wall_s=wall,
-                         trial_wall_s=[o.record.wall_s for o in outcomes], bytes=size)
+    return CollectResult(
+        root=out,
+        episodes=len(writer.episodes),
+        successes=state["successes"],
+        frames=writer.total_frames,
+        skipped=skipped,
+        wall_s=wall,
+        trial_wall_s=[o.record.wall_s for o in outcomes],
+        bytes=size,
+    )

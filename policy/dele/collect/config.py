@@ -38,6 +38,8 @@ def check_seeds(start_seed: int, episodes: int, allow_eval_seeds: bool) -> None:
     """Refuse seeds ``start_seed .. start_seed + episodes - 1`` that include the evaluation's, unless allowed."""
     clash = sorted(EVAL_SEEDS & set(range(start_seed, start_seed + episodes)))
     if clash and not allow_eval_seeds:
-        raise CollectError(f"seeds {start_seed} .. {start_seed + episodes - 1} include the evaluation's seeds "
-                           f"{clash[:5]}{' ...' if len(clash) > 5 else ''}; collect elsewhere (default start "
-                           f"{DEFAULT_START_SEED})")
+        raise CollectError(
+            f"seeds {start_seed} .. {start_seed + episodes - 1} include the evaluation's seeds "
+            f"{clash[:5]}{' ...' if len(clash) > 5 else ''}; collect elsewhere (default start "
+            f"{DEFAULT_START_SEED})"
+        )

@@ -59,21 +59,31 @@ def door_features(image_size: int, horizon: int = HORIZON) -> dict[str, Feature]
     video = Feature("video", (image_size, image_size, 3))
     return {
         **{f"observation.images.{cam}": video for cam in CAMERAS},
-        "observation.state": Feature("float32", (len(joints) + 2,),
-                                     joints + ["left_gripper_closure", "right_gripper_closure"]),
+        "observation.state": Feature(
+            "float32", (len(joints) + 2,), joints + ["left_gripper_closure", "right_gripper_closure"]
+        ),
         "observation.velocity": Feature("float32", (len(joints),), joints),
         "observation.ee_pose": Feature("float64", (2, 4, 4), {"arm": list(ARMS), "row": None, "col": None}),
         "command.ee_pose": Feature("float64", (2, 4, 4), {"arm": list(ARMS), "row": None, "col": None}),
         "command.gripper": Feature("int64", (2,), list(ARMS)),
-        "action": Feature("float32", (horizon, 14),
-                          {"step": None, "component": [f"{a}_{c}" for a in ARMS for c in COMPONENTS]}),
+        "action": Feature(
+            "float32", (horizon, 14), {"step": None, "component": [f"{a}_{c}" for a in ARMS for c in COMPONENTS]}
+        ),
         "action_is_pad": Feature("bool", (horizon,)),
         "sim_time": Feature("float64", (1,)),
     }
 
 
-EPISODE_COLUMNS = {"success": "bool", "seed": "int64", "end": "string", "highest_stage": "int64",
-                   "completion_time": "float64", "sim_time": "float64", "unsafe": "bool", "label_violations": "int64"}
+EPISODE_COLUMNS = {
+    "success": "bool",
+    "seed": "int64",
+    "end": "string",
+    "highest_stage": "int64",
+    "completion_time": "float64",
+    "sim_time": "float64",
+    "unsafe": "bool",
+    "label_violations": "int64",
+}
 """The episodes table's extra columns."""
 
 
@@ -103,8 +113,9 @@ def episode_arrays(steps: list[dict], horizon: int = HORIZON, spec: ActionSpec |
     out["targets"] = np.stack([s["target_poses"] for s in steps]).astype(np.float64)
     out["gripper_command"] = np.stack([s["gripper_command"] for s in steps]).astype(np.int64)
     out["sim_time"] = np.asarray([s["time"] for s in steps], dtype=np.float64)
-    labels = chunk_labels(out["ee_poses"], base_poses(out["q"]), out["targets"], out["gripper_command"],
-                          horizon=horizon, spec=spec)
+    labels = chunk_labels(
+        out["ee_poses"], base_poses(out["q"]), out["targets"], out["gripper_command"], horizon=horizon, spec=spec
+    )
     out["action"], out["action_is_pad"] = labels.actions, labels.is_pad
     out["label_violations"] = labels.violations
     return out
@@ -123,5 +134,6 @@ def episode_buffer(meta: Mapping[str, Any], arrays: Mapping[str, np.ndarray]) ->
         "sim_time": arrays["sim_time"],
     }
     videos = {f"observation.images.{cam}": arrays[f"images_{cam}"] for cam in CAMERAS}
-    return EpisodeBuffer(task=meta["instruction"], frames=frames, videos=videos,
-                         meta={k: meta[k] for k in EPISODE_COLUMNS})
+    return EpisodeBuffer(
+        task=meta["instruction"], frames=frames, videos=videos, meta={k: meta[k] for k in EPISODE_COLUMNS}
+    )

@@ -70,17 +70,28 @@ class EpisodeRecorder:
 
     def finish(self, record) -> dict[str, Any]:
         directory = Path(self._trial.directory)
-        meta = {"seed": int(record.seed), "episode_ix": int(record.episode_ix), "success": bool(record.success),
-                "end": str(record.end), "highest_stage": int(record.highest_stage),
-                "completion_time": float("nan") if record.completion_time is None else float(record.completion_time),
-                "sim_time": float(record.sim_time), "unsafe": bool(record.unsafe), "error": record.error,
-                "n_chunks": int(record.n_chunks), "wall_s": float(record.wall_s), "instruction": self._instruction,
-                "length": len(self._steps), "label_violations": 0}
+        meta = {
+            "seed": int(record.seed),
+            "episode_ix": int(record.episode_ix),
+            "success": bool(record.success),
+            "end": str(record.end),
+            "highest_stage": int(record.highest_stage),
+            "completion_time": float("nan") if record.completion_time is None else float(record.completion_time),
+            "sim_time": float(record.sim_time),
+            "unsafe": bool(record.unsafe),
+            "error": record.error,
+            "n_chunks": int(record.n_chunks),
+            "wall_s": float(record.wall_s),
+            "instruction": self._instruction,
+            "length": len(self._steps),
+            "label_violations": 0,
+        }
         if self._steps:
             arrays = episode_arrays(self._steps, self.horizon, self.spec)
             meta["label_violations"] = int(arrays["label_violations"].sum())
-            arrays["expert_chunks"] = np.stack(self._chunks) if len({c.shape for c in self._chunks}) == 1 \
-                else np.zeros((0, self.horizon, 14))
+            arrays["expert_chunks"] = (
+                np.stack(self._chunks) if len({c.shape for c in self._chunks}) == 1 else np.zeros((0, self.horizon, 14))
+            )
             arrays["chunk_starts"] = np.asarray(self._starts, dtype=np.int64)
             np.savez(directory / EPISODE_FILE, **arrays)
         (directory / EPISODE_META).write_text(json.dumps(meta))

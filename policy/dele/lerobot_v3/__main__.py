@@ -15,9 +15,12 @@ from .reader import LeRobotV3Dataset
 def _summary(ds: LeRobotV3Dataset) -> str:
     ok = len(ds.episode_indices(True))
     size = sum(p.stat().st_size for p in ds.root.rglob("*") if p.is_file())
-    lines = [f"{ds.root}: LeRobot {ds.info['codebase_version']}, {len(ds)} episodes ({ok} successful), "
-             f"{ds.info['total_frames']} frames at {ds.fps} fps, {size / 2**20:.1f} MB",
-             f"tasks: {list(ds.tasks)}", f"cameras: {list(ds.video_keys)}"]
+    lines = [
+        f"{ds.root}: LeRobot {ds.info['codebase_version']}, {len(ds)} episodes ({ok} successful), "
+        f"{ds.info['total_frames']} frames at {ds.fps} fps, {size / 2**20:.1f} MB",
+        f"tasks: {list(ds.tasks)}",
+        f"cameras: {list(ds.video_keys)}",
+    ]
     for e in ds.episodes:
         extra = ", ".join(f"{k} {v}" for k, v in e.extra.items())
         lines.append(f"  episode {e.episode_index}: {e.length} frames, {extra}")
@@ -47,8 +50,7 @@ def main(argv: list[str] | None = None) -> int:
         from ..config import named_config
 
         torch.set_num_threads(args.threads)
-        cache = feature_cache(ds, named_config(args.config), stride=args.stride,
-                              success_only=not args.all_episodes)
+        cache = feature_cache(ds, named_config(args.config), stride=args.stride, success_only=not args.all_episodes)
         cache.save(args.out)
         print(f"wrote {args.out}: {len(cache)} frames of {len(set(cache.episode_index.tolist()))} episodes")
         return 0

@@ -34,8 +34,10 @@ def training_rows(lengths: Sequence[int], stride: int, horizon: int) -> tuple[np
         DatasetError: ``stride`` does not divide ``horizon``, or a bad length.
     """
     if isinstance(stride, bool) or not isinstance(stride, (int, np.integer)) or stride < 1 or horizon % stride:
-        raise DatasetError(f"stride must be a positive divisor of the horizon H = {horizon} (so that frame t + H "
-                           f"is kept), got {stride!r}")
+        raise DatasetError(
+            f"stride must be a positive divisor of the horizon H = {horizon} (so that frame t + H "
+            f"is kept), got {stride!r}"
+        )
     frames, future = [], []
     offset = 0
     for n in lengths:
@@ -69,10 +71,18 @@ def _default_encoders(cfg) -> tuple[Callable, Callable]:
     return encode_views, encode_text
 
 
-def feature_cache(dataset: str | Path | LeRobotV3Dataset, cfg=None, stride: int = 1, success_only: bool = True,
-                  views: Sequence[str] | None = None, encode_views: Callable[[np.ndarray], np.ndarray] | None = None,
-                  encode_text: Callable[[list[str]], tuple[np.ndarray, np.ndarray]] | None = None,
-                  batch_size: int = 32, vision_dtype: Any = np.float16, progress: bool = True):
+def feature_cache(
+    dataset: str | Path | LeRobotV3Dataset,
+    cfg=None,
+    stride: int = 1,
+    success_only: bool = True,
+    views: Sequence[str] | None = None,
+    encode_views: Callable[[np.ndarray], np.ndarray] | None = None,
+    encode_text: Callable[[list[str]], tuple[np.ndarray, np.ndarray]] | None = None,
+    batch_size: int = 32,
+    vision_dtype: Any = np.float16,
+    progress: bool = True,
+):
     """The ``data.FeatureCache`` of a dataset: what ``dele.train`` trains on.
 
     Per kept frame t (``training_rows``): ``vision`` the frozen encoder's
@@ -137,7 +147,7 @@ def feature_cache(dataset: str | Path | LeRobotV3Dataset, cfg=None, stride: int 
             parts[k].append(cols[k][rows])
         images = np.stack([ds.video(v, e)[rows] for v in views], axis=1)  # (n_kept, V, H, W, 3)
         for i in range(0, len(rows), batch_size):
-            parts["vision"].append(np.asarray(encode_views(images[i:i + batch_size])).astype(vision_dtype))
+            parts["vision"].append(np.asarray(encode_views(images[i : i + batch_size])).astype(vision_dtype))
             if bar is not None:
                 bar.update(min(batch_size, len(rows) - i))
     if bar is not None:
@@ -145,16 +155,30 @@ def feature_cache(dataset: str | Path | LeRobotV3Dataset, cfg=None, stride: int 
     text, text_mask = encode_text(list(ds.tasks))
     cat = {k: np.concatenate(v) for k, v in parts.items()}
     cache = FeatureCache(
-        text=np.asarray(text, np.float32), text_mask=np.asarray(text_mask, bool), vision=cat["vision"],
-        state=cat["observation.state"].astype(np.float32), actions=cat["action"].astype(np.float32),
-        action_mask=~cat["action_is_pad"].astype(bool), future_index=future,
-        task_index=cat["task_index"].astype(np.int64), episode_index=cat["episode_index"].astype(np.int64),
+        text=np.asarray(text, np.float32),
+        text_mask=np.asarray(text_mask, bool),
+        vision=cat["vision"],
+        state=cat["observation.state"].astype(np.float32),
+        actions=cat["action"].astype(np.float32),
+        action_mask=~cat["action_is_pad"].astype(bool),
+        future_index=future,
+        task_index=cat["task_index"].astype(np.int64),
+        episode_index=cat["episode_index"].astype(np.int64),
         success=np.asarray([ds.episodes[int(e)].success for e in cat["episode_index"]], bool),
         instructions=ds.tasks,
-        meta={"fps": ds.fps, "delta_mode": ds.info.get("dele", {}).get("delta_mode"), "source": str(ds.root),
-              "stride": int(stride), "horizon": int(horizon), "views": list(views), "episodes": chosen,
-              "text_encoder": cfg.text_encoder, "vision_encoder": cfg.vision_encoder,
-              "image_size": cfg.image_size, "vision_grid": list(cfg.vision_grid)},
+        meta={
+            "fps": ds.fps,
+            "delta_mode": ds.info.get("dele", {}).get("delta_mode"),
+            "source": str(ds.root),
+            "stride": int(stride),
+            "horizon": int(horizon),
+            "views": list(views),
+            "episodes": chosen,
+            "text_encoder": cfg.text_encoder,
+            "vision_encoder": cfg.vision_encoder,
+            "image_size": cfg.image_size,
+            "vision_grid": list(cfg.vision_grid),
+        },
     )
     cache.validate()
     return cache

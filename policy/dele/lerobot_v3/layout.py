@@ -34,9 +34,21 @@ EPISODES_PATH = "meta/episodes/chunk-{chunk_index:03d}/file-{file_index:03d}.par
 DATA_PATH = "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
 VIDEO_PATH = "videos/{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.mp4"
 
-INFO_KEYS = ("codebase_version", "robot_type", "total_episodes", "total_frames", "total_tasks", "chunks_size",
-             "data_files_size_in_mb", "video_files_size_in_mb", "fps", "splits", "data_path", "video_path",
-             "features")
+INFO_KEYS = (
+    "codebase_version",
+    "robot_type",
+    "total_episodes",
+    "total_frames",
+    "total_tasks",
+    "chunks_size",
+    "data_files_size_in_mb",
+    "video_files_size_in_mb",
+    "fps",
+    "splits",
+    "data_path",
+    "video_path",
+    "features",
+)
 """The keys of ``meta/info.json`` (lerobot 0.6's ``create_empty_dataset_info``, audio left out)."""
 STAT_KEYS = ("min", "max", "mean", "std", "count", "q01", "q10", "q50", "q90", "q99")
 """The statistics of each feature in ``meta/stats.json``."""
@@ -95,15 +107,24 @@ class Feature:
 
 def default_features() -> dict[str, Feature]:
     """The five index features every frame carries (``INDEX_FEATURES``)."""
-    return {"timestamp": Feature("float32", (1,)), "frame_index": Feature("int64", (1,)),
-            "episode_index": Feature("int64", (1,)), "index": Feature("int64", (1,)),
-            "task_index": Feature("int64", (1,))}
+    return {
+        "timestamp": Feature("float32", (1,)),
+        "frame_index": Feature("int64", (1,)),
+        "episode_index": Feature("int64", (1,)),
+        "index": Feature("int64", (1,)),
+        "task_index": Feature("int64", (1,)),
+    }
 
 
 def arrow_type(feature: Feature):
 
-    base = {"float32": pa.float32(), "float64": pa.float64(), "int64": pa.int64(), "bool": pa.bool_(),
-            "string": pa.string()}[feature.dtype]
+    base = {
+        "float32": pa.float32(),
+        "float64": pa.float64(),
+        "int64": pa.int64(),
+        "bool": pa.bool_(),
+        "string": pa.string(),
+    }[feature.dtype]
     if feature.is_scalar:
         return base
     for size in reversed(feature.shape):

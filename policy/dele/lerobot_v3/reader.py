@@ -85,8 +85,9 @@ class LeRobotV3Dataset:
         if missing:
             raise DatasetLayoutError(info_path, f"lacks the keys {missing}")
         if self.info["codebase_version"] != CODEBASE_VERSION:
-            raise DatasetLayoutError(info_path, f"codebase_version {self.info['codebase_version']!r}, this "
-                                                f"loader reads {CODEBASE_VERSION!r}")
+            raise DatasetLayoutError(
+                info_path, f"codebase_version {self.info['codebase_version']!r}, this loader reads {CODEBASE_VERSION!r}"
+            )
         try:
             self.features = {k: Feature.from_json(v) for k, v in self.info["features"].items()}
         except (KeyError, TypeError, DatasetError) as exc:
@@ -105,17 +106,27 @@ class LeRobotV3Dataset:
         self.episodes: tuple[EpisodeInfo, ...] = tuple(self._read_episodes())
         total = sum(e.length for e in self.episodes)
         if len(self.episodes) != self.info["total_episodes"] or total != self.info["total_frames"]:
-            raise DatasetLayoutError(info_path, f"total_episodes {self.info['total_episodes']}, total_frames "
-                                                f"{self.info['total_frames']}; the episodes table has "
-                                                f"{len(self.episodes)} episodes of {total} frames")
+            raise DatasetLayoutError(
+                info_path,
+                f"total_episodes {self.info['total_episodes']}, total_frames "
+                f"{self.info['total_frames']}; the episodes table has "
+                f"{len(self.episodes)} episodes of {total} frames",
+            )
 
     def _read_episodes(self) -> list[EpisodeInfo]:
         folder = self.root / "meta" / "episodes"
         paths = sorted(folder.glob("chunk-*/file-*.parquet"))
         if not paths:
             raise DatasetLayoutError(folder, "no episodes parquet (chunk-XXX/file-XXX.parquet)")
-        needed = ["episode_index", "tasks", "length", "data/chunk_index", "data/file_index", "dataset_from_index",
-                  "dataset_to_index"]
+        needed = [
+            "episode_index",
+            "tasks",
+            "length",
+            "data/chunk_index",
+            "data/file_index",
+            "dataset_from_index",
+            "dataset_to_index",
+        ]
         for key in self.video_keys:
             needed += [f"videos/{key}/{c}" for c in ("chunk_index", "file_index", "from_timestamp", "to_timestamp")]
         out: list[EpisodeInfo] = []
@@ -126,16 +137,30 @@ class LeRobotV3Dataset:
                 raise DatasetLayoutError(path, f"lacks the columns {absent}")
             rows = table.to_pylist()
             for row in rows:
-                videos = {k: VideoSpan(int(row[f"videos/{k}/chunk_index"]), int(row[f"videos/{k}/file_index"]),
-                                       float(row[f"videos/{k}/from_timestamp"]),
-                                       float(row[f"videos/{k}/to_timestamp"])) for k in self.video_keys}
-                extra = {k: v for k, v in row.items()
-                         if k not in needed and not k.startswith(("videos/", "meta/", "stats/"))}
-                out.append(EpisodeInfo(
-                    episode_index=int(row["episode_index"]), length=int(row["length"]), tasks=tuple(row["tasks"]),
-                    dataset_from_index=int(row["dataset_from_index"]), dataset_to_index=int(row["dataset_to_index"]),
-                    data_file=(int(row["data/chunk_index"]), int(row["data/file_index"])), videos=videos,
-                    extra=extra))
+                videos = {
+                    k: VideoSpan(
+                        int(row[f"videos/{k}/chunk_index"]),
+                        int(row[f"videos/{k}/file_index"]),
+                        float(row[f"videos/{k}/from_timestamp"]),
+                        float(row[f"videos/{k}/to_timestamp"]),
+                    )
+                    for k in self.video_keys
+                }
+                extra = {
+                    k: v for k, v in row.items() if k not in needed and not k.startswith(("videos/", "meta/", "stats/"))
+                }
+                out.append(
+                    EpisodeInfo(
+                        episode_index=int(row["episode_index"]),
+                        length=int(row["length"]),
+                        tasks=tuple(row["tasks"]),
+                        dataset_from_index=int(row["dataset_from_index"]),
+                        dataset_to_index=int(row["dataset_to_index"]),
+                        data_file=(int(row["data/chunk_index"]), int(row["data/file_index"])),
+                        videos=videos,
+                        extra=extra,
+                    )
+                )
         out.sort(key=lambda e: e.episode_index)
         if [e.episode_index for e in out] != list(range(len(out))):
             raise DatasetLayoutError(folder, "episode_index is not 0 .. N-1")
@@ -161,8 +186,9 @@ class LeRobotV3Dataset:
 
     # -- frames --
 
-    def frames(self, episodes: Iterable[int] | None = None, columns: Sequence[str] | None = None,
-               success_only: bool = True) -> dict[str, np.ndarray]:
+    def frames(
+        self, episodes: Iterable[int] | None = None, columns: Sequence[str] | None = None, success_only: bool = True
+    ) -> dict[str, np.ndarray]:
         """Per-frame columns of ``episodes`` (default: the successful ones), rows in the given episode order.
 
         Returns:
@@ -193,8 +219,11 @@ class LeRobotV3Dataset:
                 rows = np.flatnonzero(cols["episode_index"] == e)
                 info = self.episodes[e]
                 if rows.size != info.length or not np.array_equal(cols["frame_index"][rows], np.arange(info.length)):
-                    raise DatasetLayoutError(path, f"episode {e} has {rows.size} rows in frame order "
-                                                   f"{rows.size == info.length}, the episodes table says {info.length}")
+                    raise DatasetLayoutError(
+                        path,
+                        f"episode {e} has {rows.size} rows in frame order "
+                        f"{rows.size == info.length}, the episodes table says {info.length}",
+                    )
                 parts[e] = {k: cols[k][rows] for k in keys}
         if not chosen:
             return {k: np.empty((0, *(() if self.features[k].is_scalar else self.features[k].shape))) for k in keys}
@@ -210,8 +239,9 @@ class LeRobotV3Dataset:
         start = int(round(span.from_timestamp * self.fps))
         frames = int(round(span.to_timestamp * self.fps)) - start
         if frames != info.length:
-            raise DatasetLayoutError(path, f"episode {episode}'s span holds {frames} frames, its length is "
-                                           f"{info.length}")
+            raise DatasetLayoutError(
+                path, f"episode {episode}'s span holds {frames} frames, its length is {info.length}"
+            )
         return decode_video(path, start, frames, self.features[key].shape, self.fps)
 
     def episode(self, episode: int, videos: bool = True) -> dict[str, np.ndarray]:

@@ -55,9 +55,17 @@ class VideoFile:
         self.frames = 0
         path.parent.mkdir(parents=True, exist_ok=True)
         self._writer = ffmpeg().write_frames(
-            str(path), (size[1], size[0]), pix_fmt_in="rgb24", pix_fmt_out=codec.pix_fmt, fps=fps,
-            codec=codec.encoder, quality=None, macro_block_size=1, ffmpeg_log_level="error",
-            output_params=list(codec.params))
+            str(path),
+            (size[1], size[0]),
+            pix_fmt_in="rgb24",
+            pix_fmt_out=codec.pix_fmt,
+            fps=fps,
+            codec=codec.encoder,
+            quality=None,
+            macro_block_size=1,
+            ffmpeg_log_level="error",
+            output_params=list(codec.params),
+        )
         self._writer.send(None)
 
     def write(self, frames: np.ndarray) -> None:
@@ -89,8 +97,9 @@ def decode_video(path: str | Path, start: int, count: int, shape: tuple[int, int
     out = np.empty((count, h, w, c), dtype=np.uint8)
     n = 0
     try:
-        reader = ffmpeg().read_frames(str(path), pix_fmt="rgb24", input_params=input_params,
-                                       output_params=["-frames:v", str(count)])
+        reader = ffmpeg().read_frames(
+            str(path), pix_fmt="rgb24", input_params=input_params, output_params=["-frames:v", str(count)]
+        )
         meta = next(reader)
         if tuple(meta.get("size", (w, h))) != (w, h):
             reader.close()

@@ -61,15 +61,32 @@ def _next_file(chunk: int, file: int, chunks_size: int) -> tuple[int, int]:
 def _pandas_index_metadata(index: str, columns: Sequence[tuple[str, str]]) -> bytes:
     """The schema metadata pandas reads to restore ``index`` as the DataFrame's index."""
     kinds = {"int64": ("int64", "int64"), "string": ("unicode", "object")}
-    return json.dumps({
-        "index_columns": [index],
-        "column_indexes": [{"name": None, "field_name": None, "pandas_type": "unicode", "numpy_type": "object",
-                            "metadata": {"encoding": "UTF-8"}}],
-        "columns": [{"name": name, "field_name": name, "pandas_type": kinds[kind][0],
-                     "numpy_type": kinds[kind][1], "metadata": None} for name, kind in columns],
-        "creator": {"library": "pyarrow", "version": pa.__version__},
-        "pandas_version": "2.2.3",
-    }).encode()
+    return json.dumps(
+        {
+            "index_columns": [index],
+            "column_indexes": [
+                {
+                    "name": None,
+                    "field_name": None,
+                    "pandas_type": "unicode",
+                    "numpy_type": "object",
+                    "metadata": {"encoding": "UTF-8"},
+                }
+            ],
+            "columns": [
+                {
+                    "name": name,
+                    "field_name": name,
+                    "pandas_type": kinds[kind][0],
+                    "numpy_type": kinds[kind][1],
+                    "metadata": None,
+                }
+                for name, kind in columns
+            ],
+            "creator": {"library": "pyarrow", "version": pa.__version__},
+            "pandas_version": "2.2.3",
+        }
+    ).encode()
 
 
 class DatasetWriter:
@@ -94,12 +111,22 @@ class DatasetWriter:
         DatasetError: a bad feature declaration.
     """
 
-    def __init__(self, root: str | Path, features: Mapping[str, Feature], fps: int, robot_type: str,
-                 episode_columns: Mapping[str, str] | None = None, padded_by: Mapping[str, str] | None = None,
-                 extra_info: Mapping[str, Any] | None = None, codec: VideoCodec = LOSSLESS,
-                 chunks_size: int = DEFAULT_CHUNK_SIZE, data_files_size_in_mb: float = DEFAULT_DATA_FILE_SIZE_IN_MB,
-                 video_files_size_in_mb: float = DEFAULT_VIDEO_FILE_SIZE_IN_MB, stat_frames: int = 300,
-                 image_stat_frames: int = 20) -> None:
+    def __init__(
+        self,
+        root: str | Path,
+        features: Mapping[str, Feature],
+        fps: int,
+        robot_type: str,
+        episode_columns: Mapping[str, str] | None = None,
+        padded_by: Mapping[str, str] | None = None,
+        extra_info: Mapping[str, Any] | None = None,
+        codec: VideoCodec = LOSSLESS,
+        chunks_size: int = DEFAULT_CHUNK_SIZE,
+        data_files_size_in_mb: float = DEFAULT_DATA_FILE_SIZE_IN_MB,
+        video_files_size_in_mb: float = DEFAULT_VIDEO_FILE_SIZE_IN_MB,
+        stat_frames: int = 300,
+        image_stat_frames: int = 20,
+    ) -> None:
         self.root = Path(root)
         if self.root.exists() and any(self.root.iterdir()):
             raise DatasetLayoutError(self.root, "not empty: a dataset is written into a new folder")
@@ -114,9 +141,10 @@ class DatasetWriter:
         self.padded_by = dict(padded_by or {})
         for key, pad in self.padded_by.items():
             fk, fp = self.features.get(key), self.features.get(pad)
-            if fk is None or fp is None or fp.dtype != "bool" or fk.shape[:len(fp.shape)] != fp.shape:
-                raise DatasetError(f"padded_by {key!r} -> {pad!r}: the pad must be a bool feature whose shape "
-                                   f"prefixes the feature's")
+            if fk is None or fp is None or fp.dtype != "bool" or fk.shape[: len(fp.shape)] != fp.shape:
+                raise DatasetError(
+                    f"padded_by {key!r} -> {pad!r}: the pad must be a bool feature whose shape prefixes the feature's"
+                )
         self.episode_columns = dict(episode_columns or {})
         for name, kind in self.episode_columns.items():
             if kind not in ("bool", "int64", "float64", "string"):
@@ -173,8 +201,9 @@ class DatasetWriter:
         for key in self.video_keys:
             arr = np.asarray(episode.videos[key])
             if arr.shape != (n, *self.features[key].shape) or arr.dtype != np.uint8:
-                raise DatasetError(f"episode video {key!r} is {arr.dtype} {arr.shape}, expected uint8 "
-                                   f"{(n, *self.features[key].shape)}")
+                raise DatasetError(
+                    f"episode video {key!r} is {arr.dtype} {arr.shape}, expected uint8 {(n, *self.features[key].shape)}"
+                )
         if not isinstance(episode.task, str) or not episode.task:
             raise DatasetError(f"episode task must be a non-empty string, got {episode.task!r}")
         ep = len(self.episodes)
@@ -182,26 +211,37 @@ class DatasetWriter:
         start = self.total_frames
         values: dict[str, np.ndarray] = {
             "timestamp": np.arange(n, dtype=np.float32) / np.float32(self.fps),
-            "frame_index": np.arange(n, dtype=np.int64), "episode_index": np.full(n, ep, np.int64),
-            "index": np.arange(start, start + n, dtype=np.int64), "task_index": np.full(n, task, np.int64),
+            "frame_index": np.arange(n, dtype=np.int64),
+            "episode_index": np.full(n, ep, np.int64),
+            "index": np.arange(start, start + n, dtype=np.int64),
+            "task_index": np.full(n, task, np.int64),
             **own_values,
         }
         # data parquet: one row group per episode
-        table = pa.Table.from_arrays([to_arrow(values[k], self.features[k]) for k in self.data_keys],
-                                     schema=self._schema)
+        table = pa.Table.from_arrays(
+            [to_arrow(values[k], self.features[k]) for k in self.data_keys], schema=self._schema
+        )
         if self._data_writer is None:
             path = self.root / DATA_PATH.format(chunk_index=self._data_file[0], file_index=self._data_file[1])
             path.parent.mkdir(parents=True, exist_ok=True)
-            floats = [leaf_path(k, self.features[k]) for k in self.data_keys
-                      if self.features[k].dtype in ("float32", "float64")]
-            self._data_writer = pq.ParquetWriter(str(path), self._schema, compression="zstd",
-                                                 use_byte_stream_split=floats, use_dictionary=False)
+            floats = [
+                leaf_path(k, self.features[k])
+                for k in self.data_keys
+                if self.features[k].dtype in ("float32", "float64")
+            ]
+            self._data_writer = pq.ParquetWriter(
+                str(path), self._schema, compression="zstd", use_byte_stream_split=floats, use_dictionary=False
+            )
             self._data_path = path
         self._data_writer.write_table(table)
         row: dict[str, Any] = {
-            "episode_index": ep, "tasks": [episode.task], "length": n,
-            "data/chunk_index": self._data_file[0], "data/file_index": self._data_file[1],
-            "dataset_from_index": start, "dataset_to_index": start + n,
+            "episode_index": ep,
+            "tasks": [episode.task],
+            "length": n,
+            "data/chunk_index": self._data_file[0],
+            "data/file_index": self._data_file[1],
+            "dataset_from_index": start,
+            "dataset_to_index": start + n,
         }
         if self._data_path.stat().st_size >= self.data_mb * 2**20:
             self._data_writer.close()
@@ -218,9 +258,14 @@ class DatasetWriter:
             before = video.frames
             video.write(frames)
             c, f = self._video_file[key]
-            row.update({f"videos/{key}/chunk_index": c, f"videos/{key}/file_index": f,
-                        f"videos/{key}/from_timestamp": before / self.fps,
-                        f"videos/{key}/to_timestamp": (before + n) / self.fps})
+            row.update(
+                {
+                    f"videos/{key}/chunk_index": c,
+                    f"videos/{key}/file_index": f,
+                    f"videos/{key}/from_timestamp": before / self.fps,
+                    f"videos/{key}/to_timestamp": (before + n) / self.fps,
+                }
+            )
             if video.size() >= self.video_mb * 2**20:
                 video.close()
                 self._videos[key] = None
@@ -241,8 +286,9 @@ class DatasetWriter:
             arr = np.asarray(values[key], dtype=np.float64).reshape((n, *self.features[key].shape))
             if key in self.padded_by:
                 valid = ~np.asarray(values[self.padded_by[key]], dtype=bool).reshape(
-                    (n, *self.features[self.padded_by[key]].shape))
-                rest = arr.shape[valid.ndim:]
+                    (n, *self.features[self.padded_by[key]].shape)
+                )
+                rest = arr.shape[valid.ndim :]
                 self._stats[key].add(arr[valid].reshape((-1, *rest)), arr[pick][valid[pick]].reshape((-1, *rest)))
             else:
                 self._stats[key].add(arr, arr[pick])
@@ -298,24 +344,50 @@ class DatasetWriter:
         meta = self.root / "meta"
         # tasks: the task string is the pandas index, as lerobot writes it
         tasks = sorted(self.tasks, key=self.tasks.get)
-        table = pa.table({"task_index": pa.array([self.tasks[t] for t in tasks], pa.int64()),
-                          "task": pa.array(tasks, pa.string())})
-        table = table.replace_schema_metadata({b"pandas": _pandas_index_metadata(
-            "task", [("task_index", "int64"), ("task", "string")])})
+        table = pa.table(
+            {"task_index": pa.array([self.tasks[t] for t in tasks], pa.int64()), "task": pa.array(tasks, pa.string())}
+        )
+        table = table.replace_schema_metadata(
+            {b"pandas": _pandas_index_metadata("task", [("task_index", "int64"), ("task", "string")])}
+        )
         meta.mkdir(parents=True, exist_ok=True)
         pq.write_table(table, str(self.root / TASKS_PATH))
         # episodes
-        kinds = {"episode_index": "int64", "length": "int64", "data/chunk_index": "int64",
-                 "data/file_index": "int64", "dataset_from_index": "int64", "dataset_to_index": "int64",
-                 "meta/episodes/chunk_index": "int64", "meta/episodes/file_index": "int64"}
+        kinds = {
+            "episode_index": "int64",
+            "length": "int64",
+            "data/chunk_index": "int64",
+            "data/file_index": "int64",
+            "dataset_from_index": "int64",
+            "dataset_to_index": "int64",
+            "meta/episodes/chunk_index": "int64",
+            "meta/episodes/file_index": "int64",
+        }
         for key in self.video_keys:
-            kinds.update({f"videos/{key}/chunk_index": "int64", f"videos/{key}/file_index": "int64",
-                          f"videos/{key}/from_timestamp": "float64", f"videos/{key}/to_timestamp": "float64"})
+            kinds.update(
+                {
+                    f"videos/{key}/chunk_index": "int64",
+                    f"videos/{key}/file_index": "int64",
+                    f"videos/{key}/from_timestamp": "float64",
+                    f"videos/{key}/to_timestamp": "float64",
+                }
+            )
         kinds.update(self.episode_columns)
         types = {"int64": pa.int64(), "float64": pa.float64(), "bool": pa.bool_(), "string": pa.string()}
-        order = ["episode_index", "tasks", "length", "data/chunk_index", "data/file_index", "dataset_from_index",
-                 "dataset_to_index"] + [k for k in kinds if k.startswith("videos/")] + \
-                ["meta/episodes/chunk_index", "meta/episodes/file_index"] + list(self.episode_columns)
+        order = (
+            [
+                "episode_index",
+                "tasks",
+                "length",
+                "data/chunk_index",
+                "data/file_index",
+                "dataset_from_index",
+                "dataset_to_index",
+            ]
+            + [k for k in kinds if k.startswith("videos/")]
+            + ["meta/episodes/chunk_index", "meta/episodes/file_index"]
+            + list(self.episode_columns)
+        )
         arrays = {}
         for name in order:
             col = [row[name] for row in self.episodes]
@@ -327,27 +399,49 @@ class DatasetWriter:
         stats = {k: s.result() for k, s in self._stats.items()}
         for key in self.video_keys:
             if stats.get(key) is not None:
-                stats[key] = {k: ([self._image_frames[key]] if k == "count" else [[[x]] for x in v])
-                              for k, v in stats[key].items()}
+                stats[key] = {
+                    k: ([self._image_frames[key]] if k == "count" else [[[x]] for x in v])
+                    for k, v in stats[key].items()
+                }
         (self.root / STATS_PATH).write_text(json.dumps({k: v for k, v in stats.items() if v is not None}, indent=1))
         # info
         features = {}
         for key, feature in self.features.items():
             if feature.dtype == "video":
                 h, w, _ = feature.shape
-                feature = Feature("video", feature.shape, ["height", "width", "channels"], {
-                    "video.height": h, "video.width": w, "video.codec": self.codec.codec,
-                    "video.pix_fmt": self.codec.pix_fmt, "video.is_depth_map": False, "video.fps": self.fps,
-                    "video.channels": 3, "has_audio": False, "video.encoder": self.codec.encoder,
-                    "video.lossless": self.codec.lossless, **dict(feature.info or {})})
+                feature = Feature(
+                    "video",
+                    feature.shape,
+                    ["height", "width", "channels"],
+                    {
+                        "video.height": h,
+                        "video.width": w,
+                        "video.codec": self.codec.codec,
+                        "video.pix_fmt": self.codec.pix_fmt,
+                        "video.is_depth_map": False,
+                        "video.fps": self.fps,
+                        "video.channels": 3,
+                        "has_audio": False,
+                        "video.encoder": self.codec.encoder,
+                        "video.lossless": self.codec.lossless,
+                        **dict(feature.info or {}),
+                    },
+                )
             features[key] = feature.to_json()
         info = {
-            "codebase_version": CODEBASE_VERSION, "robot_type": self.robot_type,
-            "total_episodes": len(self.episodes), "total_frames": self.total_frames, "total_tasks": len(self.tasks),
-            "chunks_size": self.chunks_size, "data_files_size_in_mb": self.data_mb,
-            "video_files_size_in_mb": self.video_mb, "fps": self.fps,
-            "splits": {"train": f"0:{len(self.episodes)}"}, "data_path": DATA_PATH,
-            "video_path": VIDEO_PATH if self.video_keys else None, "features": features,
+            "codebase_version": CODEBASE_VERSION,
+            "robot_type": self.robot_type,
+            "total_episodes": len(self.episodes),
+            "total_frames": self.total_frames,
+            "total_tasks": len(self.tasks),
+            "chunks_size": self.chunks_size,
+            "data_files_size_in_mb": self.data_mb,
+            "video_files_size_in_mb": self.video_mb,
+            "fps": self.fps,
+            "splits": {"train": f"0:{len(self.episodes)}"},
+            "data_path": DATA_PATH,
+            "video_path": VIDEO_PATH if self.video_keys else None,
+            "features": features,
         }
         info.update(self.extra_info)
         (self.root / INFO_PATH).write_text(json.dumps(info, indent=4))

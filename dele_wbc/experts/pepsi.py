@@ -123,13 +123,19 @@ class PepsiExpertConfig:
     close_past: float = np.radians(4.0)  # the push aims this far past closed
     lift: float = 0.02  # can lift off the shelf
     extract_clearance: float = 0.12  # can centre in front of the cabinet's front plane
-    right_can_dz: float = 0.040  # right grasp above the can centre
-    left_can_dz: float = -0.042  # left grasp below the can centre
-    handoff_point: tuple[float, float, float] = (0.45, -0.02, 1.02)  # can centre, start base frame
+    right_can_dz: float = 0.044  # right grasp above the can centre
+    left_can_dz: float = -0.046  # left grasp below the can centre
+    handoff_point: tuple[float, float, float] = (0.45, 0.03, 1.02)  # can centre, start base frame
     left_pregrasp: float = 0.14  # left hand's start beside the can
+    left_retry_turn: float = np.radians(25.0)  # a stalled left approach turns this much and tries again
     stow_offset: tuple[float, float, float] = (-0.08, 0.22, 0.0)  # the left hand with the can, off the door's way
+    bar_flip: bool = True  # the right wrist's roll on the bar (see grasp_pose)
+    retreat_distance: float = 0.10  # back off a released part, along the approach
+    retreat_clear: float = 0.05  # ... at least this far (the pads clear the part) if the rest is out of reach
+    retreat_up: float = 0.17  # or up this far (past the end of the can, the rail or the bar) when stuck
     reach_tolerance: float = 0.012
     waypoint_tolerance: float = 0.03
+    stall_time: float = 3.0  # a retreat or approach that stalls this long goes on from where the hand is [s]
 
 
 def _rot_z(angle: float) -> np.ndarray:
@@ -137,11 +143,12 @@ def _rot_z(angle: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def grasp_pose(point: np.ndarray, heading: float) -> np.ndarray:
+def grasp_pose(point: np.ndarray, heading: float, flip: bool = False) -> np.ndarray:
     """Tool pose with the tool site at ``point``, approaching along heading ``heading``
-    (about +z from +x) with the fingers closing horizontally across it."""
+    (about +z from +x) with the fingers closing horizontally across it; ``flip`` turns
+    the hand half a turn about its approach (the same grasp, the wrist rolled the other way)."""
     u = np.array([np.cos(heading), np.sin(heading), 0.0])
-    x = np.array([-np.sin(heading), np.cos(heading), 0.0])
+    x = np.array([-np.sin(heading), np.cos(heading), 0.0]) * (-1.0 if flip else 1.0)
     T = np.eye(4)
     T[:3, :3] = np.column_stack([x, -u, np.cross(x, -u)])
     T[:3, 3] = point
@@ -171,6 +178,9 @@ class PepsiExpert:
         self._start = None
         self._goal = None
         self._left_hold = None
+        self._released = None
+        self._retreat_up = False
+        self._left_heading = -np.pi / 2
 
     # ------------------------------------------------------------------ door geometry
 
@@ -180,7 +190,7 @@ class PepsiExpert:
     def _bar(self, fridge, angle: float) -> np.ndarray:
         """Bar grasp: square to the outer face at the bar's middle."""
         local = (-HANDLE.standoff, handle_radius(fridge), fridge.handle_height)
-        return grasp_pose(self._door_point(fridge, local, angle), angle)
+        return grasp_pose(self._door_point(fridge, local, angle), angle, self.config.bar_flip)
 
     def _rail(self, fridge, angle: float) -> np.ndarray:
         """Rail grasp: along the leaf from its free edge, at the rail's middle."""
@@ -271,10 +281,23 @@ class PepsiExpert:
         elif phase in ("release", "rail_release", "rail2_release", "right_release", "bar2_release") and (
             dwell >= cfg.release_time
         ):
-            self._next(t, _backed(ee[1], cfg.pregrasp_distance))
-        elif phase in ("retreat", "rail_retreat", "rail2_retreat", "right_retreat", "bar2_retreat") and at(
-            self._goal, 2 * tol
+            self._released = ee[1].copy()
+            self._next(t, _backed(ee[1], cfg.retreat_distance))
+        elif (
+            phase in ("retreat", "rail_retreat", "rail2_retreat", "right_retreat", "bar2_retreat")
+            and dwell >= cfg.stall_time
+            and at(self._released, cfg.retreat_clear)
+            and not self._retreat_up
         ):
+            # the way back is out of reach (a joint limit): leave upwards instead, past the part's end
+            self._retreat_up = True
+            goal = self._released.copy()
+            goal[2, 3] += cfg.retreat_up
+            self._enter(phase, t, goal)
+        elif phase in ("retreat", "rail_retreat", "rail2_retreat", "right_retreat", "bar2_retreat") and (
+            at(self._goal, 2 * tol) or (dwell >= cfg.stall_time and not at(self._released, cfg.retreat_clear))
+        ):
+            self._retreat_up = False
             if phase == "retreat":
                 self._next(t, self._round(fridge, angle, "out", 0.0))
             elif phase == "rail2_retreat":
@@ -320,9 +343,15 @@ class PepsiExpert:
             self._next(t, ee[1].copy())
         elif phase == "left_reach" and at(self._left_pregrasp(state), 2 * tol, left):
             self._next(t)
-        elif phase == "left_approach" and at(self._can(state, cfg.left_can_dz, -np.pi / 2), tol, left):
-            self._left_hold = self._can(state, cfg.left_can_dz, -np.pi / 2)
+        elif phase == "left_approach" and (
+            at(self._can(state, cfg.left_can_dz, self._left_heading), tol, left)
+            or (dwell >= cfg.stall_time and at(self._can(state, cfg.left_can_dz, self._left_heading), 2 * tol, left))
+        ):
+            self._left_hold = self._can(state, cfg.left_can_dz, self._left_heading)
             self._next(t)
+        elif phase == "left_approach" and dwell >= cfg.stall_time and self._left_heading == -np.pi / 2:
+            self._left_heading = -np.pi / 2 + cfg.left_retry_turn  # the same grasp from a little further round
+            self._enter(phase, t)
         elif phase == "push" and state.seal_engaged and dwell > 0.3:
             self._next(t, ee[1].copy())
 
@@ -374,7 +403,7 @@ class PepsiExpert:
         elif phase == "left_reach":
             left = self._left_pregrasp(state), 0
         elif phase == "left_approach":
-            left = self._can(state, cfg.left_can_dz, -np.pi / 2), 0
+            left = self._can(state, cfg.left_can_dz, self._left_heading), 0
         elif i < PHASES.index("right_retreat"):
             left = self._left_hold, 1
         else:  # the can to the left, out of the right arm's and the door's way

@@ -40,6 +40,14 @@ bar2_approach, bar2_grasp (the bar again), push (the door shut by its bar),
 bar2_release, bar2_retreat, done. Every door-following target leads the measured door angle
 by at most ``lead_angle``, so a door that does not follow (sealed, blocked)
 never builds up force.
+
+Recovery, because the QP stops at joint limits rather than fail: the bar is
+taken with the wrist rolled the way that keeps the pull off the wrist's limit
+(``bar_flip``); a retreat that has not cleared the released part after
+``stall_time`` leaves upwards instead (past the part's end); a left approach
+that stalls next to the right hand turns ``left_retry_turn`` about the can and
+tries again; after the handoff the left hand stows the can to the left
+(``stow_offset``), out of the way of the door and of the right arm.
 """
 
 from __future__ import annotations

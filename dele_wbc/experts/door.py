@@ -35,12 +35,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation, Slerp
+from scipy.spatial.transform import Rotation
 
 from ..actions import ActionChunk, chunk_from_poses
 from ..controller import chassis_pose
 from ..tasks.door.config import LEVER_RANGE, DoorConfig
 from ..tasks.door.scene import GRASP_OFFSET, LATCH_EDGE_Y, LEAF_THICKNESS
+from .motion import path_towards, rot_z
 
 PHASES = (
     "reach",
@@ -82,11 +83,6 @@ class DoorExpertConfig:
     tuck_offset: tuple[float, float, float] = (-0.22, 0.04, -0.12)  # left hand, base frame [m]
 
 
-def _rot_z(angle: float) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
 def _about(point: np.ndarray, R: np.ndarray) -> np.ndarray:
     """The rigid motion that rotates by R about an axis through ``point``."""
     T = np.eye(4)
@@ -97,24 +93,6 @@ def _about(point: np.ndarray, R: np.ndarray) -> np.ndarray:
 
 def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
     return Rotation.from_rotvec(np.asarray(axis) / np.linalg.norm(axis) * angle).as_matrix()
-
-
-def path_towards(
-    start: np.ndarray, goal: np.ndarray, steps: int, rate: float, speed: float, angular_speed: float
-) -> np.ndarray:
-    """(steps, 4, 4) poses from ``start`` towards ``goal``, at most ``speed`` and
-    ``angular_speed``, then resting on ``goal``."""
-    dp = goal[:3, 3] - start[:3, 3]
-    rots = Rotation.from_matrix(np.stack([start[:3, :3], goal[:3, :3]]))
-    angle = (rots[1] * rots[0].inv()).magnitude()
-    duration = max(np.linalg.norm(dp) / speed, angle / angular_speed, 1e-9)
-    s = np.clip(np.arange(1, steps + 1) / rate / duration, 0.0, 1.0)
-    # smooth start and stop (cubic ease), so the retimer sees a smooth path
-    s = s * s * (3.0 - 2.0 * s)
-    out = np.tile(np.eye(4), (steps, 1, 1))
-    out[:, :3, 3] = start[:3, 3] + s[:, None] * dp
-    out[:, :3, :3] = Slerp([0.0, 1.0], rots)(s).as_matrix()
-    return out
 
 
 class DoorExpert:
@@ -149,7 +127,7 @@ class DoorExpert:
         return T
 
     def _door_motion(self, hinge: np.ndarray, angle: float) -> np.ndarray:
-        return _about(np.array([hinge[0], hinge[1], 0.0]), _rot_z(angle))
+        return _about(np.array([hinge[0], hinge[1], 0.0]), rot_z(angle))
 
     # ------------------------------------------------------------------ policy
 

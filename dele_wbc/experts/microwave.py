@@ -54,7 +54,7 @@ from ..tasks.microwave.scene import (
     TURNTABLE_CENTRE,
     TURNTABLE_TOP,
 )
-from .door import path_towards
+from .motion import path_towards
 
 __all__ = ["LEFT_PHASES", "RIGHT_PHASES", "MicrowaveExpert", "MicrowaveExpertConfig", "tool_pose"]
 

@@ -22,7 +22,7 @@ import numpy as np
 
 from ...actions import ActionChunk, chunk_from_poses
 from ...controller import chassis_pose
-from ..door import path_towards
+from ..motion import path_towards
 from .config import PepsiExpertConfig
 from .grasps import backed, bar_pose, can_pose, edge_waypoint, grasp_pose, rail_pose, rot_z
 from .phases import PHASES

@@ -19,14 +19,9 @@ from __future__ import annotations
 import numpy as np
 
 from ...tasks.pepsi.scene import DOOR_THICKNESS, HANDLE, RAIL, RAIL_RADIUS, handle_radius, hinge_axis_point
+from ..motion import rot_z
 
 __all__ = ["backed", "bar_pose", "can_pose", "door_point", "edge_waypoint", "grasp_pose", "rail_pose", "rot_z"]
-
-
-def rot_z(angle: float) -> np.ndarray:
-    """The 3x3 rotation by ``angle`` about +z."""
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def grasp_pose(point: np.ndarray, heading: float, flip: bool = False) -> np.ndarray:

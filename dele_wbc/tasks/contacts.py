@@ -7,7 +7,7 @@ resolved on every call).
 
 from __future__ import annotations
 
-from collections.abc import Collection
+from collections.abc import Collection, Iterator
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -71,6 +71,19 @@ def geoms_with_prefix(model: mujoco.MjModel, prefix: str) -> frozenset[int]:
         for g in range(model.ngeom)
         if model.geom(g).name.startswith(prefix) or model.body(model.geom_bodyid[g]).name.startswith(prefix)
     )
+
+
+def active_contacts(model: mujoco.MjModel, data: mujoco.MjData) -> Iterator[tuple[int, int, float, np.ndarray]]:
+    """``(geom1, geom2, normal force [N], unit normal from geom1 into geom2)`` of every
+    contact the solver acts on (not excluded, not only within the margin)."""
+    wrench = np.zeros(6)
+    for i in range(data.ncon):
+        c = data.contact[i]
+        if c.efc_address < 0 or c.exclude != 0:
+            continue
+        mujoco.mj_contactForce(model, data, i, wrench)
+        # MuJoCo's normal (frame row 0) points from geom[0] into geom[1]
+        yield int(c.geom[0]), int(c.geom[1]), abs(float(wrench[0])), np.array(c.frame[:3])
 
 
 def contacts_with(

@@ -32,7 +32,7 @@ import numpy as np
 from ...errors import DeleWbcError
 from ...robot import RobotModel
 from ..articulated.catch import CatchParams, catch_engaged
-from ..contacts import equal_by_value, geoms_with_prefix
+from ..contacts import active_contacts, equal_by_value, geoms_with_prefix
 from ..grasp import PadLoad, held_between_pads
 from .config import MicrowaveConfig
 from .scene import CAVITY, PACKAGE_HALF, STATIC_PREFIXES, catch_params
@@ -203,15 +203,7 @@ def microwave_state(model: mujoco.MjModel, data: mujoco.MjData, ids: MicrowaveId
     pair_force: dict[tuple[int, int], float] = {}
     strike: tuple[str, str, float] | None = None
     hands = ids.hand_geoms[0] | ids.hand_geoms[1]
-    wrench = np.zeros(6)
-    for i in range(data.ncon):
-        c = data.contact[i]
-        if c.efc_address < 0 or c.exclude != 0:
-            continue
-        g1, g2 = int(c.geom[0]), int(c.geom[1])
-        mujoco.mj_contactForce(model, data, i, wrench)
-        force = abs(float(wrench[0]))
-        normal = np.array(c.frame[:3])  # from g1 into g2
+    for g1, g2, force, normal in active_contacts(model, data):  # normal from g1 into g2
         if pkg in (g1, g2):
             g, sign = (g2, -1.0) if g1 == pkg else (g1, 1.0)  # normal from g into the package
             touched |= g in ids.robot_geoms

@@ -35,7 +35,7 @@ import numpy as np
 from ...errors import DeleWbcError
 from ...robot import RobotModel
 from ..articulated.seal import seal_engaged
-from ..contacts import equal_by_value
+from ..contacts import active_contacts, equal_by_value
 from ..grasp import PadLoad, held_between_pads
 from .config import CAN_HALF_HEIGHT, CAN_RADIUS, PepsiConfig
 from .scene import CAN_NAMES, interior_box
@@ -187,15 +187,7 @@ def pepsi_state(model: mujoco.MjModel, data: mujoco.MjData, ids: PepsiIds) -> Pe
     on_floor = False
     pair_force: dict[tuple[int, int], float] = {}
     cans = set(ids.can_geoms)
-    wrench = np.zeros(6)
-    for i in range(data.ncon):
-        c = data.contact[i]
-        if c.efc_address < 0 or c.exclude != 0:
-            continue
-        g1, g2 = int(c.geom[0]), int(c.geom[1])
-        mujoco.mj_contactForce(model, data, i, wrench)
-        force = abs(float(wrench[0]))
-        normal = np.array(c.frame[:3])  # from g1 into g2
+    for g1, g2, force, normal in active_contacts(model, data):  # normal from g1 into g2
         if (g1 in cans and g2 in ids.floor_geoms) or (g2 in cans and g1 in ids.floor_geoms):
             on_floor = True
         if target in (g1, g2):

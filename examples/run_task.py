@@ -139,15 +139,18 @@ def macro_table(results: list[EvalResult]) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, task: str | None = None, description: str | None = None) -> int:
+    """The command line; with ``task`` set, that task alone and no ``--task`` option
+    (``run_door.py`` is ``main(argv, task="door")``)."""
     names = task_names()
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument(
-        "--task",
-        required=True,
-        choices=(*names, "all"),
-        help=f"the task to run, or all of them (registered: {', '.join(names)})",
-    )
+    parser = argparse.ArgumentParser(description=description or __doc__.split("\n\n")[0])
+    if task is None:
+        parser.add_argument(
+            "--task",
+            required=True,
+            choices=(*names, "all"),
+            help=f"the task to run, or all of them (registered: {', '.join(names)})",
+        )
     parser.add_argument(
         "--policy",
         default="expert",
@@ -188,8 +191,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-chunks", type=int, help="stop each trial after this many chunks (smoke tests)")
     args = parser.parse_args(argv)
 
-    tasks = names if args.task == "all" else (args.task,)
-    several = len(tasks) > 1 or args.task == "all"
+    chosen = task or args.task
+    tasks = names if chosen == "all" else (chosen,)
+    several = len(tasks) > 1 or chosen == "all"
     if args.viewer:
         run_viewer(tasks[0], args)
     results = []

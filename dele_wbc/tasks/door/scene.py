@@ -83,6 +83,7 @@ import mujoco
 import numpy as np
 
 from ..articulated.hinge import HingeParams, add_hinge
+from ..lighting import add_room_light
 from ..physics import configure_physics
 from .config import BOLT_PROTRUSION, LATCH_ENGAGEMENT, LATCH_GAP, LEVER_RANGE, DoorConfig
 from .latch import (
@@ -280,17 +281,8 @@ def add_door(spec: mujoco.MjSpec, config: DoorConfig) -> None:
         add_closer(spec, config)
 
     # A spot light behind and above the robot, aimed at the door.
-    source = np.array([config.wall_x - 2.0, 0.0, 2.6])
-    aim = np.array([config.wall_x, -0.1, 1.0]) - source
-    spec.worldbody.add_light(
-        name="door_light",
-        pos=source,
-        dir=aim / np.linalg.norm(aim),
-        diffuse=[config.light_intensity] * 3,
-        specular=[0.2, 0.2, 0.2],
-        ambient=[0.15, 0.15, 0.15],
-        cutoff=60.0,
-        castshadow=True,
+    add_room_light(
+        spec, "door_light", [config.wall_x - 2.0, 0.0, 2.6], [config.wall_x, -0.1, 1.0], config.light_intensity
     )
 
 

@@ -65,6 +65,7 @@ import numpy as np
 from ..articulated.catch import CatchParams, add_catch
 from ..articulated.push_button import PushButtonParams, add_push_button
 from ..articulated.recessed_grip import RecessedGripParams, add_recessed_grip
+from ..lighting import add_room_light
 from ..physics import add_floor, configure_physics
 from .config import MicrowaveConfig
 
@@ -369,17 +370,8 @@ def add_microwave(spec: mujoco.MjSpec, config: MicrowaveConfig) -> None:
     )
 
     # A spot light behind and above the robot, aimed at the counter.
-    source = np.array([c.microwave_x - 2.0, -0.2, 2.4])
-    aim = np.array([c.microwave_x, -0.1, h]) - source
-    spec.worldbody.add_light(
-        name="microwave_room_light",
-        pos=source,
-        dir=aim / np.linalg.norm(aim),
-        diffuse=[c.light_intensity] * 3,
-        specular=[0.2, 0.2, 0.2],
-        ambient=[0.15, 0.15, 0.15],
-        cutoff=60.0,
-        castshadow=True,
+    add_room_light(
+        spec, "microwave_room_light", [c.microwave_x - 2.0, -0.2, 2.4], [c.microwave_x, -0.1, h], c.light_intensity
     )
 
 

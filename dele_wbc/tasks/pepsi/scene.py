@@ -60,6 +60,7 @@ import numpy as np
 
 from ..articulated.pull_handle import PullHandleParams, add_pull_handle
 from ..articulated.seal import SealParams, add_seal
+from ..lighting import add_room_light
 from ..physics import add_floor, configure_physics
 from .config import CAN_HALF_HEIGHT, CAN_RADIUS, PepsiConfig
 
@@ -240,17 +241,13 @@ def add_fridge(spec: mujoco.MjSpec, config: PepsiConfig) -> None:
         )
 
     # A spot light behind and above the robot, aimed at the fridge.
-    source = np.array([config.fridge_x - 2.0, 0.3, 2.6])
-    aim = np.array([config.fridge_x, config.fridge_y, 1.0]) - source
-    spec.worldbody.add_light(
-        name="pepsi_light",
-        pos=source,
-        dir=aim / np.linalg.norm(aim),
-        diffuse=[config.light_intensity] * 3,
-        specular=[0.2, 0.2, 0.2],
-        ambient=[0.2, 0.2, 0.2],
-        cutoff=60.0,
-        castshadow=True,
+    add_room_light(
+        spec,
+        "pepsi_light",
+        [config.fridge_x - 2.0, 0.3, 2.6],
+        [config.fridge_x, config.fridge_y, 1.0],
+        config.light_intensity,
+        ambient=0.2,
     )
 
 

@@ -129,7 +129,7 @@ SCRIPT = textwrap.dedent("""
     from dele_wbc.eval import Factory, evaluate
     if __name__ == "__main__":
         evaluate(Factory(Policy, {{"delay": 0.3, "pid_dir": sys.argv[1]}}), FakeFactory(),
-                 n_trials=6, workers=2, progress=True)
+                 n_trials=40, workers=2, progress=True)
 """)
 
 
@@ -153,7 +153,8 @@ def test_ctrl_c_stops_every_worker(tmp_path):
     proc, pids = start_evaluation(tmp_path)
     os.killpg(proc.pid, signal.SIGINT)  # the terminal sends it to the whole group
     _, err = proc.communicate(timeout=30)
-    assert proc.returncode != 0 and "KeyboardInterrupt" in err
+    # 40 trials of 1-2 s each: the interrupt always comes long before the evaluation could end
+    assert proc.returncode != 0 and "KeyboardInterrupt" in err, err[-2000:]
     assert err.count("Traceback") == 1, "one traceback, the parent's: the workers ignore SIGINT"
     deadline = time.monotonic() + 5
     while any(alive(p) for p in pids) and time.monotonic() < deadline:

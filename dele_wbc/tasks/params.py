@@ -101,6 +101,16 @@ def check_fields(obj: Any) -> None:
         object.__setattr__(obj, name, value)
 
 
+def check_non_negative(obj: Any) -> None:
+    """Raise ConfigError unless every field of the frozen dataclass ``obj`` is a finite
+    number >= 0 (not a bool); store each as a float (call it from ``__post_init__``)."""
+    for f in fields(obj):
+        value = getattr(obj, f.name)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) or value < 0:
+            raise ConfigError(f"{type(obj).__name__}.{f.name} = {value!r} must be a finite number >= 0")
+        object.__setattr__(obj, f.name, float(value))
+
+
 def sample_config(cls: type[C], seed: int | None, **overrides: Any) -> C:
     """Draw every field of ``cls`` uniformly in its range; ``overrides`` replace draws.
 

@@ -47,6 +47,7 @@ import mujoco
 import numpy as np
 
 from ...errors import ConfigError
+from ..params import check_non_negative
 
 __all__ = [
     "CATCH_COLLISION_BIT",
@@ -102,10 +103,7 @@ class CatchParams:
     armature: float = 0.005
 
     def __post_init__(self) -> None:
-        for name in self.__dataclass_fields__:
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0.0):
-                raise ConfigError(f"CatchParams.{name} = {value!r} must be a finite number >= 0")
+        check_non_negative(self)
         if not 0.0 < self.engagement <= self.bevel_depth < self.travel + self.engagement:
             raise ConfigError(
                 f"CatchParams: need 0 < engagement ({self.engagement}) <= bevel_depth ({self.bevel_depth})"

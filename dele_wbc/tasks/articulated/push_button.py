@@ -22,9 +22,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import mujoco
-import numpy as np
 
 from ...errors import ConfigError
+from ..params import check_non_negative
 
 __all__ = ["PushButtonParams", "add_push_button", "button_travel"]
 
@@ -63,10 +63,7 @@ class PushButtonParams:
     armature: float = 0.05
 
     def __post_init__(self) -> None:
-        for name in self.__dataclass_fields__:
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0.0):
-                raise ConfigError(f"PushButtonParams.{name} = {value!r} must be a finite number >= 0")
+        check_non_negative(self)
         if not 0.0 < self.press_threshold < self.travel < self.protrusion:
             raise ConfigError(
                 f"PushButtonParams: need 0 < press_threshold ({self.press_threshold}) < travel "

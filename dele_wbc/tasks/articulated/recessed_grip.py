@@ -38,6 +38,7 @@ import mujoco
 import numpy as np
 
 from ...errors import ConfigError
+from ..params import check_non_negative
 
 __all__ = ["GRIP_SOLIMP", "GRIP_SOLREF", "RecessedGripParams", "add_recessed_grip"]
 
@@ -67,10 +68,7 @@ class RecessedGripParams:
     grasp_depth: float = 0.002
 
     def __post_init__(self) -> None:
-        for name in self.__dataclass_fields__:
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0.0):
-                raise ConfigError(f"RecessedGripParams.{name} = {value!r} must be a finite number >= 0")
+        check_non_negative(self)
         if not 0.0 < self.pocket_depth < self.thickness:
             raise ConfigError(
                 f"RecessedGripParams.pocket_depth = {self.pocket_depth} must lie in (0, thickness {self.thickness})"

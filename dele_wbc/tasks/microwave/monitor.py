@@ -33,6 +33,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, fields
 
 from ...errors import ConfigError
+from ..params import check_non_negative
 from ..stages import Stage, StageMonitor
 from .state import MicrowaveState
 
@@ -57,11 +58,7 @@ class MicrowaveMonitorConfig:
     strike_force: float = 50.0
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-                raise ConfigError(f"MicrowaveMonitorConfig.{f.name} = {value!r} must be a finite number >= 0")
-            object.__setattr__(self, f.name, float(value))
+        check_non_negative(self)
         if self.budget_s <= 0.0:
             raise ConfigError(f"MicrowaveMonitorConfig.budget_s = {self.budget_s} must be > 0")
         if not 0.0 < self.open_angle < math.radians(115.0):

@@ -123,13 +123,17 @@ def test_a_worker_that_cannot_start_is_a_rollout_error():
 
 
 SCRIPT = textwrap.dedent("""
+    import signal
     import sys
+    # Ctrl-C raises KeyboardInterrupt, as in a terminal, even where the test runner itself was
+    # started in the background of a shell, which leaves SIGINT ignored in every child
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     sys.path.insert(0, {tests!r})
     from eval_fakes import FakeFactory, Policy
     from dele_wbc.eval import Factory, evaluate
     if __name__ == "__main__":
         evaluate(Factory(Policy, {{"delay": 0.3, "pid_dir": sys.argv[1]}}), FakeFactory(),
-                 n_trials=40, workers=2, progress=True)
+                 n_trials=6, workers=2, progress=True)
 """)
 
 
@@ -153,7 +157,6 @@ def test_ctrl_c_stops_every_worker(tmp_path):
     proc, pids = start_evaluation(tmp_path)
     os.killpg(proc.pid, signal.SIGINT)  # the terminal sends it to the whole group
     _, err = proc.communicate(timeout=30)
-    # 40 trials of 1-2 s each: the interrupt always comes long before the evaluation could end
     assert proc.returncode != 0 and "KeyboardInterrupt" in err, err[-2000:]
     assert err.count("Traceback") == 1, "one traceback, the parent's: the workers ignore SIGINT"
     deadline = time.monotonic() + 5

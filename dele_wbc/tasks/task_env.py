@@ -32,7 +32,6 @@ observation, the commanded EE targets and gripper bits into ``info["steps"]``
 from __future__ import annotations
 
 import os
-import string
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -43,7 +42,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
-from ..actions import ACTION_DIM, ARM_DIM, GRIPPER, ROTATION, TRANSLATION, ActionSpec, DeltaMode
+from ..actions import ActionSpec
 from ..chunk_pipeline import ChunkPipeline
 from ..controller import ControllerConfig, WholeBodyController
 from ..controller.config import BACKENDS
@@ -52,14 +51,11 @@ from ..errors import ConfigError, DeleWbcError
 from ..execution import MujocoRobot
 from ..robot import RobotModel, load_robot
 from .physics import add_floor, add_look_at_camera, configure_physics
+from .rendering import SceneRenderer
+from .spaces import CAMERA_KEYS, INSTRUCTION_CHARSET, action_bounds, observation_space
 
+# CAMERA_KEYS, INSTRUCTION_CHARSET and action_bounds live in .spaces; importable from here as before
 __all__ = ["CAMERA_KEYS", "INSTRUCTION_CHARSET", "Task", "TaskEnv", "action_bounds"]
-
-CAMERA_KEYS = ("head", "left_wrist", "right_wrist")
-"""The policy's cameras, by role (``RobotModel.camera(role)``), in observation order."""
-
-INSTRUCTION_CHARSET = string.ascii_letters + string.digits + string.punctuation + " "
-INSTRUCTION_MAX_LENGTH = 256
 
 
 @dataclass(frozen=True)
@@ -110,26 +106,6 @@ class Task:
     def overview_camera(self) -> str:
         """Name of the overview camera in the scene."""
         return f"{self.name}_overview"
-
-
-def action_bounds(spec: ActionSpec, horizon: int) -> tuple[np.ndarray, np.ndarray]:
-    """(H, 14) lower and upper bounds of a chunk under ``spec``.
-
-    Per step and arm: translation ``+-max_translation``, Euler ``+-max_rotation``,
-    gripper ``[0, 1]``. In ``CHUNK_RELATIVE`` mode step k is an offset from the
-    chunk start, so its bound is ``(k + 1)`` steps' (rotations at most pi).
-    """
-    steps = np.arange(1, horizon + 1, dtype=float)[:, None]
-    if spec.delta_mode is not DeltaMode.CHUNK_RELATIVE:
-        steps = np.ones_like(steps)
-    high = np.empty((horizon, 2, ARM_DIM))
-    with np.errstate(invalid="ignore"):
-        high[..., TRANSLATION] = (steps * spec.max_translation)[..., None]
-    high[..., ROTATION] = np.minimum(steps * spec.max_rotation, np.pi)[..., None]
-    high[..., GRIPPER] = 1.0
-    low = -high
-    low[..., GRIPPER] = 0.0
-    return low.reshape(horizon, ACTION_DIM), high.reshape(horizon, ACTION_DIM)
 
 
 class TaskEnv(gym.Env):
@@ -194,9 +170,9 @@ class TaskEnv(gym.Env):
         self._steps: list[dict] = []
         self.gripper_command = np.zeros(2, dtype=np.int8)
         self.action_space = gym.spaces.Box(*action_bounds(self.action_spec, horizon), dtype=np.float64)
-        self.observation_space = self._observation_space()
+        self.observation_space = observation_space(self.robot, self.image_size, self.task.extra_spaces)
         self.model = None
-        self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        self._renderer: SceneRenderer | None = None
 
     # ------------------------------------------------------------------ gymnasium API
 
@@ -205,9 +181,10 @@ class TaskEnv(gym.Env):
         seed = self._seed if seed is None else seed
         self._seed = 0 if seed is None else int(seed)
         self.config = self.task.config_type.sample(self._seed, **self._overrides)
-        self._close_renderers()
+        self._close_renderer()
         self.model = self._build_scene()
         self.data = mujoco.MjData(self.model)
+        self._renderer = SceneRenderer(self.model)
         self.sim = MujocoRobot(self.robot, self.model, self.data)
         # the task's static geoms (this seed's) become the controller's obstacles
         obstacles = self.controller_config.obstacles + obstacles_from_model(self.model, self.task.obstacle_prefixes)
@@ -272,7 +249,7 @@ class TaskEnv(gym.Env):
         return self.render_frame()
 
     def close(self):
-        self._close_renderers()
+        self._close_renderer()
 
     # ------------------------------------------------------------------ internals
 
@@ -343,47 +320,10 @@ class TaskEnv(gym.Env):
         info.update(extra)
         return info
 
-    def _observation_space(self) -> gym.spaces.Dict:
-        nq = self.robot.nq
-        stroke = self.robot.gripper_stroke
-        spaces: dict[str, gym.Space] = {
-            "q": gym.spaces.Box(-np.inf, np.inf, shape=(nq,), dtype=np.float64),
-            "qd": gym.spaces.Box(-np.inf, np.inf, shape=(nq,), dtype=np.float64),
-            "ee_poses": gym.spaces.Box(-np.inf, np.inf, shape=(2, 4, 4), dtype=np.float64),
-            # the fingers' travel, with 5 mm for the soft travel stops
-            "gripper": gym.spaces.Box(-0.005, stroke + 0.005, shape=(2,), dtype=np.float64),
-            "instruction": gym.spaces.Text(INSTRUCTION_MAX_LENGTH, min_length=0, charset=INSTRUCTION_CHARSET),
-        }
-        if self.image_size is not None:
-            image = gym.spaces.Box(0, 255, shape=(*self.image_size, 3), dtype=np.uint8)
-            spaces["images"] = gym.spaces.Dict({key: image for key in CAMERA_KEYS})
-        spaces.update(self.task.extra_spaces)
-        return gym.spaces.Dict(spaces)
-
-    def _renderer(self, size: tuple[int, int]) -> mujoco.Renderer:
-        if size not in self._renderers:
-            try:
-                renderer = mujoco.Renderer(self.model, height=size[0], width=size[1])
-            except mujoco.FatalError as exc:
-                raise DeleWbcError(
-                    f"cannot render ({exc}); without a display set MUJOCO_GL=egl before mujoco is "
-                    "imported (importing dele_wbc first does it)"
-                ) from exc
-            self._renderers[size] = renderer
-        return self._renderers[size]
-
-    def _render(self, camera: str, size: tuple[int, int]) -> np.ndarray:
-        renderer = self._renderer(size)
-        renderer.update_scene(self.data, camera=camera)
-        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0  # 10x faster on llvmpipe
-        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
-        return renderer.render().copy()
-
     def render_frame(self, size: tuple[int, int] = (240, 320)) -> np.ndarray:
         """Head view beside the overview camera, for videos (uint8 H x 2W x 3)."""
-        return np.concatenate(
-            [self._render(self.robot.camera("head"), size), self._render(self.task.overview_camera, size)], axis=1
-        )
+        views = [self.robot.camera("head"), self.task.overview_camera]
+        return np.concatenate([self._renderer.render(self.data, camera, size) for camera in views], axis=1)
 
     def _observe(self) -> dict:
         state = self.sim.read_state()
@@ -395,12 +335,13 @@ class TaskEnv(gym.Env):
             "instruction": self.task.instruction,
         }
         if self.image_size is not None:
-            obs["images"] = {key: self._render(self.robot.camera(key), self.image_size) for key in CAMERA_KEYS}
+            render = self._renderer.render
+            obs["images"] = {key: render(self.data, self.robot.camera(key), self.image_size) for key in CAMERA_KEYS}
         if self.task.observation_extras is not None:
             obs.update(self.task.observation_extras(self))
         return obs
 
-    def _close_renderers(self) -> None:
-        for renderer in self._renderers.values():
-            renderer.close()
-        self._renderers = {}
+    def _close_renderer(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

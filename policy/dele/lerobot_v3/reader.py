@@ -13,6 +13,7 @@ from ..errors import DatasetError
 from .layout import (
     CODEBASE_VERSION,
     DATA_PATH,
+    EPISODE_COLUMNS,
     INDEX_FEATURES,
     INFO_KEYS,
     INFO_PATH,
@@ -118,15 +119,7 @@ class LeRobotV3Dataset:
         paths = sorted(folder.glob("chunk-*/file-*.parquet"))
         if not paths:
             raise DatasetLayoutError(folder, "no episodes parquet (chunk-XXX/file-XXX.parquet)")
-        needed = [
-            "episode_index",
-            "tasks",
-            "length",
-            "data/chunk_index",
-            "data/file_index",
-            "dataset_from_index",
-            "dataset_to_index",
-        ]
+        needed = list(EPISODE_COLUMNS)
         for key in self.video_keys:
             needed += [f"videos/{key}/{c}" for c in ("chunk_index", "file_index", "from_timestamp", "to_timestamp")]
         out: list[EpisodeInfo] = []

@@ -19,6 +19,7 @@ from .layout import (
     DEFAULT_CHUNK_SIZE,
     DEFAULT_DATA_FILE_SIZE_IN_MB,
     DEFAULT_VIDEO_FILE_SIZE_IN_MB,
+    EPISODE_COLUMNS,
     EPISODES_PATH,
     INDEX_FEATURES,
     INFO_PATH,
@@ -375,15 +376,7 @@ class DatasetWriter:
         kinds.update(self.episode_columns)
         types = {"int64": pa.int64(), "float64": pa.float64(), "bool": pa.bool_(), "string": pa.string()}
         order = (
-            [
-                "episode_index",
-                "tasks",
-                "length",
-                "data/chunk_index",
-                "data/file_index",
-                "dataset_from_index",
-                "dataset_to_index",
-            ]
+            list(EPISODE_COLUMNS)
             + [k for k in kinds if k.startswith("videos/")]
             + ["meta/episodes/chunk_index", "meta/episodes/file_index"]
             + list(self.episode_columns)

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 import torch
-from dele.data import CACHE_FILE, ChunkDataset, FeatureCache, compute_stats, synthetic_cache
+from dele.data import CACHE_FILE, ChunkDataset, FeatureCache, compute_stats, concatenate_caches, synthetic_cache
 from dele.errors import DatasetError
 from policy_helpers import tiny_config
 
@@ -91,3 +91,30 @@ def test_checks_name_the_problem(cfg, tmp_path):
     (tmp_path / CACHE_FILE).write_bytes(b"junk")
     with pytest.raises(DatasetError, match="unreadable"):
         FeatureCache.load(tmp_path)
+
+
+def test_concatenated_caches_keep_episodes_apart(cfg):
+    a = synthetic_cache(cfg, episodes=2, frames=16, seed=0)
+    b = synthetic_cache(cfg, episodes=3, frames=16, seed=1, failed=(1,))
+    both = concatenate_caches([a, b])
+    assert len(both) == len(a) + len(b)
+    np.testing.assert_array_equal(both.vision[len(a) :], b.vision)
+    np.testing.assert_array_equal(both.actions[: len(a)], a.actions)
+    # five distinct episodes; every future row stays in its own episode (validate checks it too)
+    assert sorted(set(both.episode_index.tolist())) == [0, 1, 2, 3, 4]
+    np.testing.assert_array_equal(both.future_index[len(a) :], b.future_index + len(a))
+    assert both.episode_index[both.future_index].tolist() == both.episode_index.tolist()
+    # the same instruction is one task
+    assert both.instructions == ("open the door",) and set(both.task_index.tolist()) == {0}
+    assert both.success.tolist() == a.success.tolist() + b.success.tolist()
+    assert [m["source"] for m in both.meta["sources"]] == ["synthetic", "synthetic"]
+
+
+def test_concatenating_mismatched_caches_names_the_field(cfg):
+    a = synthetic_cache(cfg, episodes=1, frames=16, seed=0)
+    b = synthetic_cache(cfg, episodes=1, frames=16, seed=1)
+    b.meta["delta_mode"] = "absolute"
+    with pytest.raises(DatasetError, match="delta_mode"):
+        concatenate_caches([a, b])
+    with pytest.raises(DatasetError, match="no cache"):
+        concatenate_caches([])

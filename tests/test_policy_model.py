@@ -99,7 +99,8 @@ def test_euler_steps_integrate_from_noise(setup):
     noise = torch.randn(3, cfg.horizon, cfg.action_dim, generator=torch.Generator().manual_seed(4))
     one = sample_actions(model, *cond, noise=noise, steps=1)
     cache = model.encode_condition(*cond)
-    assert torch.allclose(one, noise + model.action_velocity(cache, noise, torch.zeros(3)), atol=1e-6)
+    # the step schedule's time conditioning is computed for one row, not three: float32 rounding only
+    assert torch.allclose(one, noise + model.action_velocity(cache, noise, torch.zeros(3)), rtol=1e-5, atol=1e-5)
     assert sample_actions(model, *cond, noise=noise).shape == (3, cfg.horizon, cfg.action_dim)
 
 
@@ -202,3 +203,36 @@ def test_inference_gives_a_strict_valid_chunk(randomize):
     assert set(np.unique(actions[:, list(cfg.gripper_dims)])) <= {0.0, 1.0}
     chunk = ActionChunk.from_array(actions, ActionSpec(strict_gripper=True))
     assert chunk.deltas.shape == (60, 2, 6)
+
+
+@torch.no_grad()
+def test_step_schedule_is_the_time_conditioning_of_each_step(setup):
+    cfg, model, cond, _, _, _ = setup
+    schedule = model.step_schedule(4)
+    assert schedule.steps == 4 and schedule.taus.tolist() == [0.0, 0.25, 0.5, 0.75]
+    cache = model.encode_condition(*cond)
+    scheduled = model.encode_condition(*cond, schedule=schedule)  # t_c's modulation precomputed
+    for x, y in zip([t for kv in cache.kv for t in kv], [t for kv in scheduled.kv for t in kv], strict=True):
+        assert torch.allclose(x, y, rtol=1e-5, atol=1e-5)
+    x = torch.randn(3, cfg.horizon, cfg.action_dim, generator=torch.Generator().manual_seed(5))
+    for k in range(4):
+        direct = model.action_velocity(cache, x, torch.full((3,), k / 4))
+        assert torch.allclose(model.scheduled_velocity(cache, x, schedule, k), direct, rtol=1e-5, atol=1e-5)
+    # a schedule passed in is used as is, and its step count wins
+    noise = torch.randn(3, cfg.horizon, cfg.action_dim, generator=torch.Generator().manual_seed(6))
+    a = sample_actions(model, *cond, noise=noise, steps=4)
+    b = sample_actions(model, *cond, noise=noise, steps=9, schedule=schedule)
+    assert torch.equal(a, b)
+
+
+@torch.no_grad()
+def test_unpadded_condition_attends_without_a_mask():
+    cfg = tiny_config(text_tokens=1)
+    model = randomized_model(cfg)
+    text, mask, vision, state = condition_inputs(cfg, batch=2)
+    cache = model.encode_condition(text, torch.ones_like(mask), vision, state)
+    assert cache.all_valid
+    noise = torch.randn(2, cfg.horizon, cfg.action_dim, generator=torch.Generator().manual_seed(7))
+    cached = sample_actions(model, text, torch.ones_like(mask), vision, state, noise=noise)
+    uncached = sample_actions(model, text, torch.ones_like(mask), vision, state, noise=noise, cache=False)
+    assert torch.allclose(cached, uncached, rtol=1e-5, atol=1e-5)

@@ -70,12 +70,13 @@ def merge_heads(x: Tensor) -> Tensor:
     return x.transpose(1, 2).reshape(b, s, h * hd)
 
 
-def attend(q: Tensor, k: Tensor, v: Tensor, mask: Tensor, temperature: Tensor) -> Tensor:
+def attend(q: Tensor, k: Tensor, v: Tensor, mask: Tensor | None, temperature: Tensor) -> Tensor:
     """``softmax(temperature * q k^T + mask) v`` with q and k already QK-normalised.
 
     Args:
         q: (B, h, Sq, hd); k, v: (B, h, Sk, hd).
         mask: bool, broadcastable to (B, h, Sq, Sk); every query needs one True key.
+            None: every query attends every key.
         temperature: (h,) per-head logit scale.
 
     Returns:
@@ -100,9 +101,7 @@ class SelfAttentionLayer(nn.Module):
         self.qkv = nn.Linear(dim, 3 * dim)
         self.out = nn.Linear(dim, dim)
         self.norm2 = nn.RMSNorm(dim, eps=eps)
-        self.mlp = nn.Sequential(
-            nn.Linear(dim, mlp_ratio * dim), nn.GELU(approximate="tanh"), nn.Linear(mlp_ratio * dim, dim)
-        )
+        self.mlp = nn.Sequential(nn.Linear(dim, mlp_ratio * dim), nn.GELU(), nn.Linear(mlp_ratio * dim, dim))
         self.temperature = nn.Parameter(torch.full((heads,), float(temperature)))
 
     def forward(self, x: Tensor, mask: Tensor) -> Tensor:

@@ -12,7 +12,9 @@ future group is dropped: ``inference_tokens = condition_tokens + horizon``.
 Named configs (``named_config``):
 
 - ``small`` (the default ``DeleConfig()``): hidden 128, 1 single-stream
-  condition layer + 4 joint blocks, 4 heads, MLP ratio 4 (2.8 M parameters),
+  condition layer + 4 joint blocks, 4 heads, MLP ratio 2 (2.2 M parameters;
+  ratio 4, 2.8 M, took 0.49 s of CPU per training step against 0.43 and
+  missed the inference budget by a few ms),
   96 px views at the encoder's native 3 x 3 grid: 1 + 27 + 1 condition, 60
   action and 27 future tokens, 116 in training, 89 at inference. Sized for a
   2-core CPU: one training step on 32 sequences took 0.5 s on one thread here
@@ -111,7 +113,7 @@ class DeleConfig:
     heads: int = 4
     cond_depth: int = 1
     depth: int = 4
-    mlp_ratio: int = 4
+    mlp_ratio: int = 2
     horizon: int = 60
     action_dim: int = 14
     gripper_dims: tuple[int, ...] = (6, 13)
@@ -221,7 +223,9 @@ class DeleConfig:
 
 def paper_config() -> DeleConfig:
     """The paper's sizes: hidden 1024 (depth and heads are not given there; 12 and 16 here)."""
-    return DeleConfig(hidden=1024, heads=16, cond_depth=1, depth=12, image_size=224, vision_grid=(7, 7), text_tokens=32)
+    return DeleConfig(
+        hidden=1024, heads=16, cond_depth=1, depth=12, mlp_ratio=4, image_size=224, vision_grid=(7, 7), text_tokens=32
+    )
 
 
 CONFIGS: dict[str, DeleConfig] = {"small": DeleConfig(), "paper": paper_config()}
@@ -269,7 +273,7 @@ class TrainConfig:
         save_every: steps between checkpoints (0: only at the end).
     """
 
-    steps: int = 3000
+    steps: int = 5000
     batch_size: int = 32
     lr: float = 3e-4
     weight_decay: float = 0.01

@@ -208,6 +208,73 @@ class FeatureCache:
         return cache
 
 
+def concatenate_caches(caches: list[FeatureCache]) -> FeatureCache:
+    """One cache of several (datasets collected apart: other seeds, other days), rows in the given order.
+
+    Episode indices are renumbered so episodes of different caches stay apart
+    (``future_index`` never crosses into another episode), ``future_index`` is
+    shifted by each cache's row offset, and tasks are merged by instruction
+    (the same instruction is one task, its text features taken from the first
+    cache that has it). ``meta`` is the first cache's, with ``sources`` listing
+    every cache's ``meta``.
+
+    Raises:
+        DatasetError: no cache, or caches whose per-sample shapes, encoders,
+            delta mode or horizon differ.
+    """
+    if not caches:
+        raise DatasetError("concatenate_caches: no cache given")
+    if len(caches) == 1:
+        return caches[0]
+    first = caches[0]
+    agree = ("delta_mode", "text_encoder", "vision_encoder", "horizon", "image_size", "vision_grid", "views")
+    for i, c in enumerate(caches[1:], start=1):
+        for name in ("text", "vision", "state", "actions"):
+            if getattr(c, name).shape[1:] != getattr(first, name).shape[1:]:
+                raise DatasetError(
+                    f"concatenate_caches: cache {i} has {name} of per-sample shape {getattr(c, name).shape[1:]}, "
+                    f"cache 0 {getattr(first, name).shape[1:]}"
+                )
+        for key in agree:
+            if c.meta.get(key) != first.meta.get(key):
+                raise DatasetError(
+                    f"concatenate_caches: cache {i} has {key} {c.meta.get(key)!r}, cache 0 {first.meta.get(key)!r}"
+                )
+    instructions: list[str] = []
+    text_rows: list[np.ndarray] = []
+    mask_rows: list[np.ndarray] = []
+    parts: dict[str, list[np.ndarray]] = {k: [] for k in _ARRAYS if k not in ("text", "text_mask")}
+    row_offset = episode_offset = 0
+    for c in caches:
+        remap = np.empty(len(c.instructions), np.int64)
+        for i, text in enumerate(c.instructions):
+            if text not in instructions:
+                instructions.append(text)
+                text_rows.append(c.text[i])
+                mask_rows.append(c.text_mask[i])
+            remap[i] = instructions.index(text)
+        _, episodes = np.unique(c.episode_index, return_inverse=True)
+        parts["vision"].append(c.vision)
+        parts["state"].append(c.state)
+        parts["actions"].append(c.actions)
+        parts["action_mask"].append(c.action_mask)
+        parts["success"].append(c.success)
+        parts["future_index"].append(c.future_index + row_offset)
+        parts["task_index"].append(remap[c.task_index])
+        parts["episode_index"].append(episodes.astype(np.int64) + episode_offset)
+        row_offset += len(c)
+        episode_offset += int(episodes.max()) + 1
+    cache = FeatureCache(
+        text=np.stack(text_rows),
+        text_mask=np.stack(mask_rows),
+        **{k: np.concatenate(v) for k, v in parts.items()},
+        instructions=tuple(instructions),
+        meta={**first.meta, "sources": [c.meta for c in caches]},
+    )
+    cache.validate()
+    return cache
+
+
 def compute_stats(
     cache: FeatureCache, cfg: DeleConfig, max_vision_frames: int = 4096, frames: np.ndarray | None = None
 ) -> PolicyStats:

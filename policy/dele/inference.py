@@ -6,7 +6,8 @@ statistics and the frozen encoders the checkpoint names. ``predict`` then
 1. encodes the instruction (once per distinct instruction: cached),
 2. encodes the views (``VIEWS`` order) with the frozen vision encoder,
 3. normalises q_t and the vision features with the checkpoint's statistics,
-4. integrates the action velocity with Euler steps (condition K/V cached),
+4. integrates the action velocity with Euler steps (condition K/V cached per
+   chunk, the steps' time conditioning once per policy: ``StepSchedule``),
 5. decodes: continuous dimensions unnormalised (clamped to the data's range
    when the config says so), gripper bits thresholded to exactly 0 or 1.
 
@@ -30,7 +31,7 @@ from .checkpoint import load_checkpoint
 from .config import DeleConfig
 from .encoders import TextEncoder, VisionEncoder
 from .errors import EncoderError
-from .model import DeleModel, sample_actions
+from .model import DeleModel, StepSchedule, sample_actions
 from .normalize import PolicyStats, decode_actions
 
 VIEWS = ("head", "left_wrist", "right_wrist")
@@ -78,6 +79,15 @@ class DelePolicy:
     steps: int | None = None
     device: torch.device = field(default_factory=lambda: torch.device("cpu"))
     instruction_cache: dict[str, tuple[torch.Tensor, torch.Tensor]] = field(default_factory=dict)
+    _schedule: StepSchedule | None = field(default=None, repr=False)
+
+    def step_schedule(self) -> StepSchedule:
+        """The Euler steps' time conditioning, computed once (the weights are frozen here)."""
+        n = self.steps or self.config.euler_steps
+        if self._schedule is None or self._schedule.steps != n:
+            with torch.inference_mode():
+                self._schedule = self.model.step_schedule(n, next(self.model.parameters()).dtype)
+        return self._schedule
 
     @property
     def config(self) -> DeleConfig:
@@ -130,6 +140,7 @@ class DelePolicy:
             steps=self.steps,
             cache=cache,
             generator=generator,
+            schedule=self.step_schedule() if cache else None,
         )
         return decode_actions(
             y[0], self.stats.actions, cfg.gripper_dims, cfg.gripper_threshold, clamp=cfg.clamp_to_data_range

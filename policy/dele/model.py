@@ -36,7 +36,10 @@ Heads: ``u_a = W_a(RMSNorm(x_A) * gamma_out)`` (H, 14) and
 Inference (``sample_actions``): ``A <- A + (1 / n) u_a(A, tau_k)``,
 ``tau_k = k / n``, k = 0..n-1, from ``A = eps`` at tau = 0 to data at tau = 1,
 action tokens only. With ``cache=True`` the condition stream runs once and its
-per-block keys and values are reused at every step (``ConditionCache``).
+per-block keys and values are reused at every step (``ConditionCache``),
+and the steps' time conditioning, which depends on the step count only, is
+computed once per policy (``StepSchedule``). The MLPs use the exact GELU:
+torch's tanh approximation took three times as long on this CPU.
 """
 
 from __future__ import annotations
@@ -82,9 +85,7 @@ class StreamLayer(nn.Module):
         self.qkv_proj = nn.Linear(dim, 3 * dim)
         if not pre_only:
             self.out = nn.Linear(dim, dim)
-            self.mlp = nn.Sequential(
-                nn.Linear(dim, mlp_ratio * dim), nn.GELU(approximate="tanh"), nn.Linear(mlp_ratio * dim, dim)
-            )
+            self.mlp = nn.Sequential(nn.Linear(dim, mlp_ratio * dim), nn.GELU(), nn.Linear(mlp_ratio * dim, dim))
 
     def modulation(self, t: Tensor) -> tuple[Tensor, ...]:
         """(B, d) embedding -> per-token modulation vectors, each (B, 1, d)."""
@@ -122,16 +123,24 @@ class JointBlock(nn.Module):
         x_c = None if self.cond.pre_only else self.cond.post(x_c, mod_c, o[:, :, :n_c])
         return x_c, self.noise.post(x_n, mod_n, o[:, :, n_c:]), (kc, vc)
 
-    def condition(self, x_c: Tensor, t_c: Tensor, mask: Tensor):
-        """Condition half alone (its queries see only condition keys); returns ``(x_c', (K_c, V_c))``."""
-        mod_c = self.cond.modulation(t_c)
+    def condition(self, x_c: Tensor, t_c: Tensor | None, mask: Tensor, mod_c=None):
+        """Condition half alone (its queries see only condition keys); returns ``(x_c', (K_c, V_c))``.
+
+        ``mod_c``, when given, is ``self.cond.modulation(t_c)`` computed beforehand (``StepSchedule``).
+        """
+        mod_c = self.cond.modulation(t_c) if mod_c is None else mod_c
         qc, kc, vc = self.cond.qkv(x_c, mod_c)
         x_c = None if self.cond.pre_only else self.cond.post(x_c, mod_c, attend(qc, kc, vc, mask, self.temperature))
         return x_c, (kc, vc)
 
-    def noise_step(self, x_n: Tensor, t_n: Tensor, kv_c: tuple[Tensor, Tensor], mask: Tensor) -> Tensor:
-        """Noise half against cached condition keys/values; mask is (.., S_n, S_c + S_n)."""
-        mod_n = self.noise.modulation(t_n)
+    def noise_step(
+        self, x_n: Tensor, t_n: Tensor | None, kv_c: tuple[Tensor, Tensor], mask: Tensor | None, mod_n=None
+    ) -> Tensor:
+        """Noise half against cached condition keys/values; mask is (.., S_n, S_c + S_n), or None (all keys).
+
+        ``mod_n``, when given, is ``self.noise.modulation(t_n)`` computed beforehand (``StepSchedule``).
+        """
+        mod_n = self.noise.modulation(t_n) if mod_n is None else mod_n
         qn, kn, vn = self.noise.qkv(x_n, mod_n)
         kc, vc = kv_c
         o = attend(qn, torch.cat([kc, kn], 2), torch.cat([vc, vn], 2), mask, self.temperature)
@@ -145,10 +154,42 @@ class ConditionCache:
     Attributes:
         kv: per joint block, (K_c, V_c) each (B, heads, C, head_dim).
         valid: (B, C) bool, False at padded text positions.
+        all_valid: no padded position: the action tokens then attend to
+            every key, and attention runs without a mask.
     """
 
     kv: list[tuple[Tensor, Tensor]]
     valid: Tensor
+    all_valid: bool = False
+
+
+@dataclass
+class StepSchedule:
+    """The noise stream's time conditioning at each Euler step, ``tau_k = k / n``.
+
+    It depends on the step count only, never on the observation, so a
+    policy computes it once and reuses it for every chunk: per step k,
+    ``t_n = TimestepEmbedding(tau_k)``, each joint block's noise modulation
+    ``W t_n + b`` and the output head's ``gamma_out - 1``.
+
+    The condition stream's modulation, from the constant ``t_c =
+    TimestepEmbedding(1)``, is kept with it.
+
+    Attributes:
+        taus: (n,) the flow times.
+        block_mods: per step, per joint block, the noise half's modulation tuple.
+        final: per step, (1, 1, d) ``final_ada(t_n)``.
+        condition_mods: per joint block, the condition half's modulation tuple.
+    """
+
+    taus: Tensor
+    block_mods: list[list[tuple[Tensor, ...]]]
+    final: list[Tensor]
+    condition_mods: list[tuple[Tensor, ...]]
+
+    @property
+    def steps(self) -> int:
+        return int(self.taus.shape[0])
 
 
 @dataclass
@@ -269,27 +310,54 @@ class DeleModel(nn.Module):
         u_a, o_a = self._heads(x_n, t_n, actions_tau.shape[1])
         return ModelOutput(u_a, o_a, kv)
 
-    def encode_condition(self, text: Tensor, text_mask: Tensor, vision: Tensor, state: Tensor) -> ConditionCache:
-        """Run the condition stream once: its per-block keys and values."""
+    def encode_condition(
+        self, text: Tensor, text_mask: Tensor, vision: Tensor, state: Tensor, schedule: StepSchedule | None = None
+    ) -> ConditionCache:
+        """Run the condition stream once: its per-block keys and values (time modulation from ``schedule``)."""
         x_c, valid = self.embed_condition(text, text_mask, vision, state)
-        t_c = self._condition_time(x_c)
+        t_c = self._condition_time(x_c) if schedule is None else None
+        mods = [None] * len(self.blocks) if schedule is None else schedule.condition_mods
         mask = valid[:, None, None, :]
         kv = []
-        for block in self.blocks:
-            x_c, kv_c = block.condition(x_c, t_c, mask)
+        for block, mod_c in zip(self.blocks, mods, strict=True):
+            x_c, kv_c = block.condition(x_c, t_c, mask, mod_c=mod_c)
             kv.append(kv_c)
-        return ConditionCache(kv, valid)
+        return ConditionCache(kv, valid, all_valid=bool(valid.all()))
+
+    def step_schedule(self, steps: int, dtype: torch.dtype | None = None) -> StepSchedule:
+        """The ``StepSchedule`` of ``steps`` Euler steps (weights as they are now)."""
+        ref = self.final_ada.weight
+        taus = torch.arange(steps, dtype=dtype or ref.dtype, device=ref.device) / steps
+        t_n = self.time(taus)  # (n, d)
+        per_block = [block.noise.modulation(t_n) for block in self.blocks]  # each: tuple of (n, 1, d)
+        block_mods = [[tuple(m[k : k + 1] for m in mods) for mods in per_block] for k in range(steps)]
+        final = self.final_ada(t_n)[:, None, :]
+        t_c = self._condition_time(ref)
+        condition_mods = [block.cond.modulation(t_c) for block in self.blocks]
+        return StepSchedule(taus, block_mods, [final[k : k + 1] for k in range(steps)], condition_mods)
+
+    def scheduled_velocity(self, cache: ConditionCache, actions_tau: Tensor, schedule: StepSchedule, k: int) -> Tensor:
+        """``action_velocity`` at step k of ``schedule`` (the time conditioning precomputed)."""
+        x_n = self.action_in(actions_tau) + self.action_pos
+        mask = None if cache.all_valid else self._action_key_mask(cache, actions_tau.shape[1])
+        for block, kv_c, mod_n in zip(self.blocks, cache.kv, schedule.block_mods[k], strict=True):
+            x_n = block.noise_step(x_n, None, kv_c, mask, mod_n=mod_n)
+        return self.action_head(rms_norm(x_n, self.cfg.norm_eps) * (1.0 + schedule.final[k]))
+
+    def _action_key_mask(self, cache: ConditionCache, horizon: int) -> Tensor:
+        """(B, 1, H, C + H) mask of the action queries over the cached condition keys and the action keys."""
+        groups_n = torch.full((horizon,), ACTION, device=cache.valid.device)
+        key_groups = torch.cat([torch.full((cache.valid.shape[1],), CONDITION, device=cache.valid.device), groups_n])
+        key_valid = torch.cat(
+            [cache.valid, torch.ones(cache.valid.shape[0], horizon, dtype=torch.bool, device=cache.valid.device)],
+            dim=1,
+        )
+        return block_mask(groups_n, key_groups, key_valid)
 
     def action_velocity(self, cache: ConditionCache, actions_tau: Tensor, tau: Tensor) -> Tensor:
         """u_a from the cached condition and the action tokens only: (B, H, action_dim)."""
-        x_n, groups_n = self._noise_tokens(actions_tau, None)
-        n_c = cache.valid.shape[1]
-        key_groups = torch.cat([torch.full((n_c,), CONDITION, device=x_n.device), groups_n])
-        key_valid = torch.cat(
-            [cache.valid, torch.ones(cache.valid.shape[0], groups_n.shape[0], dtype=torch.bool, device=x_n.device)],
-            dim=1,
-        )
-        mask = block_mask(groups_n, key_groups, key_valid)
+        x_n, _ = self._noise_tokens(actions_tau, None)
+        mask = self._action_key_mask(cache, actions_tau.shape[1])
         t_n = self.time(tau)
         for block, kv_c in zip(self.blocks, cache.kv, strict=True):
             x_n = block.noise_step(x_n, t_n, kv_c, mask)
@@ -353,6 +421,7 @@ def sample_actions(
     noise: Tensor | None = None,
     generator: torch.Generator | None = None,
     future_tokens: Tensor | None = None,
+    schedule: StepSchedule | None = None,
 ) -> Tensor:
     """Euler integration of u_a from tau = 0 (noise) to tau = 1: normalised actions (B, H, A).
 
@@ -364,6 +433,8 @@ def sample_actions(
         future_tokens: uncached path only: (B, N_v, C) future latents kept in
             the sequence at every step; by the block mask they leave the
             actions unchanged (a test of that).
+        schedule: the cached path's time conditioning (``model.step_schedule``;
+            computed here when None); its step count wins over ``steps``.
     """
     cfg = model.cfg
     n = cfg.euler_steps if steps is None else int(steps)
@@ -374,12 +445,14 @@ def sample_actions(
     if future_tokens is not None and cache:
         raise ValueError("future_tokens is for the uncached path (cache=False)")
     x = noise
-    cond = model.encode_condition(text, text_mask, vision, state) if cache else None
+    if cache:
+        schedule = model.step_schedule(n, x.dtype) if schedule is None else schedule
+        cond = model.encode_condition(text, text_mask, vision, state, schedule)
+        n = schedule.steps
+        for k in range(n):
+            x = x + model.scheduled_velocity(cond, x, schedule, k) / n
+        return x
     for k in range(n):
         tau = torch.full((b,), k / n, dtype=x.dtype, device=x.device)
-        if cond is not None:
-            u = model.action_velocity(cond, x, tau)
-        else:
-            u = model(text, text_mask, vision, state, x, tau, future_tokens).action_velocity
-        x = x + u / n
+        x = x + model(text, text_mask, vision, state, x, tau, future_tokens).action_velocity / n
     return x

@@ -3,7 +3,8 @@
 ``DIR`` holds a feature cache (``data.FeatureCache.save``: the frozen
 encoders' features of every frame, the action chunk labels with their
 padding mask, q_t, episode and task indices; see ``data`` for what the
-LeRobot loader of the collect step must provide). ``--synthetic`` first
+LeRobot loader of the collect step must provide). Several folders
+(``--data A B``) are trained on together (``data.concatenate_caches``). ``--synthetic`` first
 writes a small synthetic cache there (smoke runs).
 
 What a run does:
@@ -41,7 +42,7 @@ import torch
 
 from .checkpoint import TRAIN_STATE_FILE, load_checkpoint, load_train_state, save_checkpoint
 from .config import CONFIGS, DeleConfig, TrainConfig, named_config
-from .data import ChunkDataset, FeatureCache, compute_stats, synthetic_cache
+from .data import ChunkDataset, FeatureCache, compute_stats, concatenate_caches, synthetic_cache
 from .errors import CheckpointError, DelePolicyError
 from .model import DeleModel, flow_matching_loss
 from .normalize import PolicyStats
@@ -255,7 +256,13 @@ def train(
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m dele.train", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--data", required=True, type=Path, help="folder with a feature cache (features.safetensors)")
+    parser.add_argument(
+        "--data",
+        required=True,
+        type=Path,
+        nargs="+",
+        help="folder(s) with a feature cache (features.safetensors); several are trained on together",
+    )
     parser.add_argument("--out", required=True, type=Path, help="checkpoint folder to write")
     parser.add_argument("--config", default="small", choices=sorted(CONFIGS), help="named model config")
     parser.add_argument("--steps", type=int, default=TrainConfig.steps)
@@ -287,8 +294,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.device == "cuda" and not torch.cuda.is_available():
             raise DelePolicyError("--device cuda: torch sees no CUDA device")
         if args.synthetic:
-            synthetic_cache(cfg, episodes=4, frames=64, seed=args.seed).save(args.data)
-        cache = FeatureCache.load(args.data)
+            for folder in args.data:
+                synthetic_cache(cfg, episodes=4, frames=64, seed=args.seed).save(folder)
+        cache = concatenate_caches([FeatureCache.load(folder) for folder in args.data])
         result = train(
             cache,
             args.out,
@@ -298,7 +306,7 @@ def main(argv: list[str] | None = None) -> int:
             resume=args.resume,
             success_only=not args.all_episodes,
             progress=not args.no_progress,
-            data_source=str(args.data),
+            data_source=" ".join(str(folder) for folder in args.data),
         )
     except DelePolicyError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -4,8 +4,8 @@
 (URDF links) with their joint, inertia and primitive geometry, plus the planar
 chassis, the parallel grippers, tool sites, cameras, home posture, collision
 groups and gravity compensation. ``parse_description`` validates it and expands
-the chassis and grippers into ordinary bodies, so the exporters (``export.py``)
-and the loader (``model.py``) see one uniform tree.
+the chassis and grippers into ordinary bodies, so the writers (``mjcf.py``,
+``urdf.py``) and the loader (``model.py``) see one uniform tree.
 
 The records are in ``specs.py`` (frames: a body's ``pos``/``rpy`` place its frame
 in its parent's, exactly like a URDF joint origin), the table readers in

@@ -291,7 +291,7 @@ def _check_side(side: str) -> str:
 
 def _collision_groups(desc: Description) -> tuple[tuple[tuple[str, ...], tuple[str, ...]], ...]:
     """Geom-name pairs for self-collision avoidance; grippers count as their arm."""
-    from .export import excluded_body_pairs
+    from .exclusions import excluded_body_pairs
 
     excluded = {frozenset(p) for p in excluded_body_pairs(desc)}
     geoms_of: dict[str, list[tuple[str, str]]] = {}

@@ -66,9 +66,10 @@ future-latent target of frame t is frame ``min(t + H, last)``.
 
 Modules, one concept each: ``layout`` (names, paths, ``Feature``, Arrow
 columns, ``DatasetLayoutError``), ``video`` (the codec, mp4 in and out),
-``stats`` (``meta/stats.json``), ``writer`` (``DatasetWriter``), ``reader``
-(``LeRobotV3Dataset``), ``features`` (``training_rows``, ``feature_cache``);
-``python -m dele.lerobot_v3`` is ``__main__``.
+``stats`` (the statistics of ``meta/stats.json``), ``writer``
+(``DatasetWriter``), ``meta`` (the ``meta/`` files it writes at close),
+``reader`` (``LeRobotV3Dataset``), ``features`` (``training_rows``,
+``feature_cache``); ``python -m dele.lerobot_v3`` is ``__main__``.
 """
 
 from .features import feature_cache, training_rows

@@ -1,9 +1,13 @@
-"""``DatasetWriter``: episodes in, the v3.0 files out (the package docstring describes them)."""
+"""``DatasetWriter``: episodes in, the v3.0 files out (the package docstring describes them).
+
+The writer fills the data parquet and the mp4s episode by episode and keeps
+the episodes' rows, tasks and running statistics; at close ``meta.py`` writes
+them into ``meta/``.
+"""
 
 from __future__ import annotations
 
-import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -14,17 +18,11 @@ import pyarrow.parquet as pq
 
 from ..errors import DatasetError
 from .layout import (
-    CODEBASE_VERSION,
     DATA_PATH,
     DEFAULT_CHUNK_SIZE,
     DEFAULT_DATA_FILE_SIZE_IN_MB,
     DEFAULT_VIDEO_FILE_SIZE_IN_MB,
-    EPISODE_COLUMNS,
-    EPISODES_PATH,
     INDEX_FEATURES,
-    INFO_PATH,
-    STATS_PATH,
-    TASKS_PATH,
     VIDEO_PATH,
     DatasetLayoutError,
     Feature,
@@ -33,6 +31,7 @@ from .layout import (
     leaf_path,
     to_arrow,
 )
+from .meta import write_episodes, write_info, write_stats, write_tasks
 from .stats import RunningStats, spaced
 from .video import LOSSLESS, VideoCodec, VideoFile
 
@@ -57,37 +56,6 @@ class EpisodeBuffer:
 
 def _next_file(chunk: int, file: int, chunks_size: int) -> tuple[int, int]:
     return (chunk + 1, 0) if file == chunks_size - 1 else (chunk, file + 1)
-
-
-def _pandas_index_metadata(index: str, columns: Sequence[tuple[str, str]]) -> bytes:
-    """The schema metadata pandas reads to restore ``index`` as the DataFrame's index."""
-    kinds = {"int64": ("int64", "int64"), "string": ("unicode", "object")}
-    return json.dumps(
-        {
-            "index_columns": [index],
-            "column_indexes": [
-                {
-                    "name": None,
-                    "field_name": None,
-                    "pandas_type": "unicode",
-                    "numpy_type": "object",
-                    "metadata": {"encoding": "UTF-8"},
-                }
-            ],
-            "columns": [
-                {
-                    "name": name,
-                    "field_name": name,
-                    "pandas_type": kinds[kind][0],
-                    "numpy_type": kinds[kind][1],
-                    "metadata": None,
-                }
-                for name, kind in columns
-            ],
-            "creator": {"library": "pyarrow", "version": pa.__version__},
-            "pandas_version": "2.2.3",
-        }
-    ).encode()
 
 
 class DatasetWriter:
@@ -342,99 +310,20 @@ class DatasetWriter:
             self.abort()
 
     def _write_meta(self) -> None:
-        meta = self.root / "meta"
-        # tasks: the task string is the pandas index, as lerobot writes it
-        tasks = sorted(self.tasks, key=self.tasks.get)
-        table = pa.table(
-            {"task_index": pa.array([self.tasks[t] for t in tasks], pa.int64()), "task": pa.array(tasks, pa.string())}
+        write_tasks(self.root, self.tasks)
+        write_episodes(self.root, self.episodes, self.video_keys, self.episode_columns)
+        write_stats(self.root, {k: s.result() for k, s in self._stats.items()}, self._image_frames)
+        write_info(
+            self.root,
+            self.features,
+            codec=self.codec,
+            fps=self.fps,
+            robot_type=self.robot_type,
+            total_episodes=len(self.episodes),
+            total_frames=self.total_frames,
+            total_tasks=len(self.tasks),
+            chunks_size=self.chunks_size,
+            data_files_size_in_mb=self.data_mb,
+            video_files_size_in_mb=self.video_mb,
+            extra_info=self.extra_info,
         )
-        table = table.replace_schema_metadata(
-            {b"pandas": _pandas_index_metadata("task", [("task_index", "int64"), ("task", "string")])}
-        )
-        meta.mkdir(parents=True, exist_ok=True)
-        pq.write_table(table, str(self.root / TASKS_PATH))
-        # episodes
-        kinds = {
-            "episode_index": "int64",
-            "length": "int64",
-            "data/chunk_index": "int64",
-            "data/file_index": "int64",
-            "dataset_from_index": "int64",
-            "dataset_to_index": "int64",
-            "meta/episodes/chunk_index": "int64",
-            "meta/episodes/file_index": "int64",
-        }
-        for key in self.video_keys:
-            kinds.update(
-                {
-                    f"videos/{key}/chunk_index": "int64",
-                    f"videos/{key}/file_index": "int64",
-                    f"videos/{key}/from_timestamp": "float64",
-                    f"videos/{key}/to_timestamp": "float64",
-                }
-            )
-        kinds.update(self.episode_columns)
-        types = {"int64": pa.int64(), "float64": pa.float64(), "bool": pa.bool_(), "string": pa.string()}
-        order = (
-            list(EPISODE_COLUMNS)
-            + [k for k in kinds if k.startswith("videos/")]
-            + ["meta/episodes/chunk_index", "meta/episodes/file_index"]
-            + list(self.episode_columns)
-        )
-        arrays = {}
-        for name in order:
-            col = [row[name] for row in self.episodes]
-            arrays[name] = pa.array(col, pa.list_(pa.string()) if name == "tasks" else types[kinds[name]])
-        path = self.root / EPISODES_PATH.format(chunk_index=0, file_index=0)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        pq.write_table(pa.table(arrays), str(path))
-        # stats
-        stats = {k: s.result() for k, s in self._stats.items()}
-        for key in self.video_keys:
-            if stats.get(key) is not None:
-                stats[key] = {
-                    k: ([self._image_frames[key]] if k == "count" else [[[x]] for x in v])
-                    for k, v in stats[key].items()
-                }
-        (self.root / STATS_PATH).write_text(json.dumps({k: v for k, v in stats.items() if v is not None}, indent=1))
-        # info
-        features = {}
-        for key, feature in self.features.items():
-            if feature.dtype == "video":
-                h, w, _ = feature.shape
-                feature = Feature(
-                    "video",
-                    feature.shape,
-                    ["height", "width", "channels"],
-                    {
-                        "video.height": h,
-                        "video.width": w,
-                        "video.codec": self.codec.codec,
-                        "video.pix_fmt": self.codec.pix_fmt,
-                        "video.is_depth_map": False,
-                        "video.fps": self.fps,
-                        "video.channels": 3,
-                        "has_audio": False,
-                        "video.encoder": self.codec.encoder,
-                        "video.lossless": self.codec.lossless,
-                        **dict(feature.info or {}),
-                    },
-                )
-            features[key] = feature.to_json()
-        info = {
-            "codebase_version": CODEBASE_VERSION,
-            "robot_type": self.robot_type,
-            "total_episodes": len(self.episodes),
-            "total_frames": self.total_frames,
-            "total_tasks": len(self.tasks),
-            "chunks_size": self.chunks_size,
-            "data_files_size_in_mb": self.data_mb,
-            "video_files_size_in_mb": self.video_mb,
-            "fps": self.fps,
-            "splits": {"train": f"0:{len(self.episodes)}"},
-            "data_path": DATA_PATH,
-            "video_path": VIDEO_PATH if self.video_keys else None,
-            "features": features,
-        }
-        info.update(self.extra_info)
-        (self.root / INFO_PATH).write_text(json.dumps(info, indent=4))

@@ -39,3 +39,31 @@ def test_predict_from_raw_observation(policy):
     assert np.allclose(chunk, uncached, atol=1e-5)
     with pytest.raises(EncoderError, match="views"):
         policy.predict({"head": images["head"]}, state, "open the door")
+
+
+def test_noise_scale_sets_the_sampler_s_starting_noise(policy):
+    rng = np.random.default_rng(1)
+    images = {v: rng.integers(0, 256, size=(96, 96, 3), dtype=np.uint8) for v in VIEWS}
+    state = observation_state({"q": rng.normal(size=23), "gripper": np.zeros(2)})
+    g = lambda seed: torch.Generator().manual_seed(seed)  # noqa: E731
+    try:
+        # scale 1 is the flow's own sample: the noise sample_actions would draw itself
+        policy.noise_scale = 1.0
+        own = policy.predict(images, state, "open the door", generator=g(0))
+        cfg = policy.config
+        vision = policy.stats.vision.normalize(policy.vision(np.stack([images[v] for v in VIEWS])[None]))
+        text, mask = policy.encode_instruction("open the door")
+        q = policy.stats.state.normalize(torch.as_tensor(state, dtype=torch.float32)[None])
+        from dele.model import sample_actions
+        from dele.normalize import decode_actions
+
+        direct = sample_actions(policy.model, text, mask, vision, q, generator=g(0))
+        want = decode_actions(direct[0], policy.stats.actions, cfg.gripper_dims, cfg.gripper_threshold, clamp=True)
+        assert np.allclose(own, want, atol=1e-5)
+        # scale 0 starts every chunk from zero: the generator no longer matters
+        policy.noise_scale = 0.0
+        a = policy.predict(images, state, "open the door", generator=g(0))
+        b = policy.predict(images, state, "open the door", generator=g(7))
+        assert np.array_equal(a, b) and not np.allclose(a, own)
+    finally:
+        policy.noise_scale = 1.0

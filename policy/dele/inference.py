@@ -70,6 +70,8 @@ class DelePolicy:
             already in ``instruction_cache``.
         steps: Euler steps per chunk (default the config's).
         device: where the model runs.
+        noise_scale: the sampler starts from ``noise_scale * eps`` (1: the
+            flow's own distribution; below 1 a lower-temperature sample).
     """
 
     model: DeleModel
@@ -78,6 +80,7 @@ class DelePolicy:
     text: TextEncoder | None = None
     steps: int | None = None
     device: torch.device = field(default_factory=lambda: torch.device("cpu"))
+    noise_scale: float = 1.0
     instruction_cache: dict[str, tuple[torch.Tensor, torch.Tensor]] = field(default_factory=dict)
     _schedule: StepSchedule | None = field(default=None, repr=False)
 
@@ -131,6 +134,8 @@ class DelePolicy:
         dtype = next(self.model.parameters()).dtype
         vision = self.stats.vision.normalize(vision.to(self.device, dtype))
         q = torch.as_tensor(np.asarray(state, dtype=np.float64).reshape(1, -1), dtype=dtype, device=self.device)
+        noise = torch.randn((1, cfg.horizon, cfg.action_dim), generator=generator, dtype=dtype)
+        noise = (self.noise_scale * noise).to(self.device)
         y = sample_actions(
             self.model,
             text.to(self.device, dtype),
@@ -139,7 +144,7 @@ class DelePolicy:
             self.stats.state.normalize(q),
             steps=self.steps,
             cache=cache,
-            generator=generator,
+            noise=noise,
             schedule=self.step_schedule() if cache else None,
         )
         return decode_actions(

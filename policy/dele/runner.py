@@ -53,6 +53,7 @@ class DeleChunkPolicy:
         device: ``"cpu"`` or ``"cuda"``.
         threads: torch CPU threads.
         steps: Euler steps per chunk (default: the checkpoint's config).
+        noise_scale: scale of the sampler's starting noise (``DelePolicy.noise_scale``).
 
     Raises:
         dele.errors.CheckpointError: the checkpoint is missing or broken (the message names the file).
@@ -61,13 +62,19 @@ class DeleChunkPolicy:
     privileged = False
 
     def __init__(
-        self, checkpoint: str | Path | None = None, device: str = "cpu", threads: int = 1, steps: int | None = None
+        self,
+        checkpoint: str | Path | None = None,
+        device: str = "cpu",
+        threads: int = 1,
+        steps: int | None = None,
+        noise_scale: float = 1.0,
     ):
         torch.set_num_threads(int(threads))
         self.checkpoint = Path(checkpoint) if checkpoint is not None else DEFAULT_CHECKPOINT
         self.policy = DelePolicy.from_checkpoint(self.checkpoint, device=device)
         if steps is not None:
             self.policy.steps = int(steps)
+        self.policy.noise_scale = float(noise_scale)
         self.name = f"dele[{self.checkpoint.name}]"
         self.spec = ActionSpec()
         self.faults = 0

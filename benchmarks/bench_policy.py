@@ -17,8 +17,8 @@ import time
 
 import numpy as np
 import torch
+from dele.flow import sample_actions
 from dele.inference import VIEWS, DelePolicy, stack_views
-from dele.model import sample_actions
 from dele.runner import DEFAULT_CHECKPOINT
 
 

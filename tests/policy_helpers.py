@@ -49,3 +49,21 @@ def condition_inputs(cfg: DeleConfig, batch: int = 2, seed: int = 1, pad_text: b
     vision = torch.randn(batch, cfg.vision_tokens, cfg.vision_dim, generator=g)
     state = torch.randn(batch, cfg.state_dim, generator=g)
     return text, mask, vision, state
+
+
+def model_setup():
+    """``(cfg, model, (text, mask, vision, state), actions, future, tau)``: a randomized tiny model,
+    three samples (text padded) and their actions, future latents and flow times."""
+    cfg = tiny_config()
+    model = randomized_model(cfg)
+    text, mask, vision, state = condition_inputs(cfg, batch=3)
+    g = torch.Generator().manual_seed(5)
+    actions = torch.randn(3, cfg.horizon, cfg.action_dim, generator=g)
+    future = torch.randn(3, cfg.vision_tokens, cfg.vision_dim, generator=g)
+    tau = torch.rand(3, generator=g)
+    return cfg, model, (text, mask, vision, state), actions, future, tau
+
+
+def flat_kv(out) -> list[torch.Tensor]:
+    """A ``ModelOutput``'s condition keys and values, block by block, in one list."""
+    return [t for kv in out.condition_kv for t in kv]

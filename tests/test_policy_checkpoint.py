@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 import torch
 from dele.checkpoint import CONFIG_FILE, WEIGHTS_FILE, load_checkpoint, save_checkpoint
-from dele.data import compute_stats, synthetic_cache
+from dele.data import compute_stats
 from dele.errors import CheckpointError
-from dele.model import sample_actions
+from dele.flow import sample_actions
+from dele.synthetic import synthetic_cache
 from policy_helpers import condition_inputs, randomized_model, tiny_config
 
 

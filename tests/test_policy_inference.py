@@ -7,9 +7,10 @@ import pytest
 import torch
 from dele.checkpoint import save_checkpoint
 from dele.config import DeleConfig
-from dele.data import compute_stats, synthetic_cache
+from dele.data import compute_stats
 from dele.errors import EncoderError
 from dele.inference import VIEWS, DelePolicy, observation_state
+from dele.synthetic import synthetic_cache
 from policy_helpers import randomized_model
 
 from dele_wbc.actions import ActionChunk, ActionSpec
@@ -54,7 +55,7 @@ def test_noise_scale_sets_the_sampler_s_starting_noise(policy):
         vision = policy.stats.vision.normalize(policy.vision(np.stack([images[v] for v in VIEWS])[None]))
         text, mask = policy.encode_instruction("open the door")
         q = policy.stats.state.normalize(torch.as_tensor(state, dtype=torch.float32)[None])
-        from dele.model import sample_actions
+        from dele.flow import sample_actions
         from dele.normalize import decode_actions
 
         direct = sample_actions(policy.model, text, mask, vision, q, generator=g(0))

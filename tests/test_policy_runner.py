@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 from dele.checkpoint import save_checkpoint
 from dele.config import DeleConfig
-from dele.data import compute_stats, synthetic_cache
+from dele.data import compute_stats
 from dele.errors import CheckpointError
 from dele.runner import DeleChunkPolicy
+from dele.synthetic import synthetic_cache
 from policy_helpers import randomized_model
 
 from dele_wbc.actions import ActionChunk

@@ -9,8 +9,8 @@ import pytest
 import torch
 from dele.checkpoint import load_checkpoint, load_train_state
 from dele.config import TrainConfig
-from dele.data import synthetic_cache
 from dele.errors import CheckpointError
+from dele.synthetic import synthetic_cache
 from dele.train import LOSS_PLOT, batch_rows, lr_factor, main, train
 from policy_helpers import tiny_config
 

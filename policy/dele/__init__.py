@@ -10,13 +10,15 @@ Modules (one concept each):
 - ``embeddings``: the paper's timestep embedding.
 - ``attention``: RMSNorm, QKNorm, the block mask and masked attention.
 - ``model``: ``DeleModel`` (condition stream, noise stream, joint blocks,
-  velocity heads), the flow-matching loss and Euler sampling with the
-  condition stream's keys and values cached.
+  velocity heads), the condition stream's cached keys and values and the
+  steps' precomputed time conditioning.
+- ``flow``: the flow-matching loss and Euler sampling.
 - ``normalize``: per-dimension statistics and the action decoding (gripper
   bits thresholded).
 - ``checkpoint``: safetensors weights plus a JSON config holding the
   normalisation statistics and the encoders' names.
 - ``data``: the training dataset interface over cached encoder features.
+- ``synthetic``: a small learnable feature cache for tests and smoke runs.
 - ``train``: ``python -m dele.train --data DIR --out CKPT``.
 - ``inference``: ``DelePolicy``, a checkpoint and its encoders: raw
   observation (three views, q_t, instruction) -> one (H, 14) chunk.

@@ -31,7 +31,8 @@ from .checkpoint import load_checkpoint
 from .config import DeleConfig
 from .encoders import TextEncoder, VisionEncoder
 from .errors import EncoderError
-from .model import DeleModel, StepSchedule, sample_actions
+from .flow import sample_actions
+from .model import DeleModel, StepSchedule
 from .normalize import PolicyStats, decode_actions
 
 VIEWS = ("head", "left_wrist", "right_wrist")

@@ -12,7 +12,7 @@ What a run does:
 - normalisation statistics from the training frames (actions over unpadded
   steps with the gripper bits left out, q_t, vision features per channel);
   frames of failed episodes are left out unless ``--all-episodes``;
-- the flow-matching loss ``L = L_a + lambda L_o`` (``model.flow_matching_loss``);
+- the flow-matching loss ``L = L_a + lambda L_o`` (``flow.flow_matching_loss``);
 - AdamW (weight decay on matrices only), linear warm-up then cosine decay
   (``TrainConfig``), global gradient-norm clipping, EMA weights (the
   checkpoint's deployed weights);
@@ -42,10 +42,12 @@ import torch
 
 from .checkpoint import TRAIN_STATE_FILE, load_checkpoint, load_train_state, save_checkpoint
 from .config import CONFIGS, DeleConfig, TrainConfig, named_config
-from .data import ChunkDataset, FeatureCache, compute_stats, concatenate_caches, synthetic_cache
+from .data import ChunkDataset, FeatureCache, compute_stats, concatenate_caches
 from .errors import CheckpointError, DelePolicyError
-from .model import DeleModel, flow_matching_loss
+from .flow import flow_matching_loss
+from .model import DeleModel
 from .normalize import PolicyStats
+from .synthetic import synthetic_cache
 
 LOSS_PLOT = "loss.png"
 """The loss curve written into the checkpoint folder."""

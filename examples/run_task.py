@@ -50,11 +50,15 @@ PAPER_MACRO = (81.3, 62.5)
 """The paper's Macro Prog. and Overall Succ. over its four tasks (door, Pepsi, add ice, microwave)."""
 
 
-def policy_factory(name: str, task: str, checkpoint: Path | None = None) -> Factory:
+def policy_factory(name: str, task: str, checkpoint: Path | None = None, euler_steps: int | None = None) -> Factory:
     if name == "dele":
-        return Factory(DELE_POLICY, {"checkpoint": None if checkpoint is None else str(checkpoint)})
-    if checkpoint is not None:
-        raise SystemExit(f"--checkpoint is for --policy dele, not {name!r}")
+        if euler_steps is not None and euler_steps < 1:
+            raise SystemExit(f"--euler-steps must be a positive int, got {euler_steps}")
+        return Factory(
+            DELE_POLICY, {"checkpoint": None if checkpoint is None else str(checkpoint), "steps": euler_steps}
+        )
+    if checkpoint is not None or euler_steps is not None:
+        raise SystemExit(f"--checkpoint and --euler-steps are for --policy dele, not {name!r}")
     path = expert_path(task)
     if path is None:
         raise SystemExit(f"task {task!r} has no scripted expert")
@@ -69,7 +73,7 @@ def run_viewer(task: str, args) -> None:
     import mujoco.viewer
 
     env = make_env(task, image_size=None, n_exec=args.n_exec, backend=args.backend)
-    policy = policy_factory(args.policy, task, args.checkpoint).build()
+    policy = policy_factory(args.policy, task, args.checkpoint, args.euler_steps).build()
     obs, info = env.reset(seed=args.seed)
     policy.reset(args.seed)
     with mujoco.viewer.launch_passive(env.model, env.data) as viewer:
@@ -92,7 +96,7 @@ def run_one(task: str, args, video: Path | None) -> EvalResult:
     )
     video_dir = Path(tempfile.mkdtemp(prefix="dele_wbc_video_")) if video else None
     result = evaluate(
-        policy_factory(args.policy, task, args.checkpoint),
+        policy_factory(args.policy, task, args.checkpoint, args.euler_steps),
         env,
         n_trials=args.trials,
         start_seed=args.seed,
@@ -161,6 +165,12 @@ def main(argv: list[str] | None = None, task: str | None = None, description: st
         "--checkpoint",
         type=Path,
         help="DELE checkpoint folder for --policy dele (default: the committed door checkpoint)",
+    )
+    parser.add_argument(
+        "--euler-steps",
+        type=int,
+        help="Euler steps per chunk for --policy dele (default: the checkpoint's, 10; 30 opened the door more "
+        "often at about twice the inference time)",
     )
     parser.add_argument("--trials", type=int, default=20, help="trials per task (default: 20, the paper's)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first trial; trial i uses seed + i")

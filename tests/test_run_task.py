@@ -60,3 +60,13 @@ def test_unknown_task_is_a_usage_error(capsys):
     with pytest.raises(SystemExit) as info:
         run_task.main(["--task", "laundry"])
     assert info.value.code == 2 and "invalid choice" in capsys.readouterr().err
+
+
+def test_euler_steps_reach_the_dele_policy_and_only_it():
+    factory = run_task.policy_factory("dele", "door", None, 30)
+    assert factory.kwargs["steps"] == 30 and factory.kwargs["checkpoint"] is None
+    assert run_task.policy_factory("dele", "door").kwargs["steps"] is None  # the checkpoint's own (10)
+    with pytest.raises(SystemExit, match="for --policy dele"):
+        run_task.policy_factory("expert", "door", None, 30)
+    with pytest.raises(SystemExit, match="positive"):
+        run_task.policy_factory("dele", "door", None, 0)

@@ -169,8 +169,8 @@ def main(argv: list[str] | None = None, task: str | None = None, description: st
     parser.add_argument(
         "--euler-steps",
         type=int,
-        help="Euler steps per chunk for --policy dele (default: the checkpoint's, 10; 30 opened the door more "
-        "often at about twice the inference time)",
+        help="Euler steps per chunk for --policy dele (default: the checkpoint's; 15 for the committed door "
+        "checkpoint, which opened 15 of 20 at 10 steps and 17 of 20 at 15)",
     )
     parser.add_argument("--trials", type=int, default=20, help="trials per task (default: 20, the paper's)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first trial; trial i uses seed + i")

@@ -89,3 +89,11 @@ def test_limit_to_bounds_keeps_chunks_inside_the_interface():
     assert out[3, 0] == -0.05 and out[4, 10] == 0.5 and out[5, 6] == 1.0
     assert np.isnan(out[6, 1])  # left for validation to reject
     ActionChunk.from_array(np.nan_to_num(out), ActionSpec())
+
+
+@pytest.mark.parametrize("scale", [-0.1, float("nan"), float("inf"), True, "1"])
+def test_a_bad_noise_scale_is_a_config_error(checkpoint, scale):
+    from dele.errors import PolicyConfigError
+
+    with pytest.raises(PolicyConfigError, match="noise_scale"):
+        DeleChunkPolicy(checkpoint, noise_scale=scale)

@@ -163,6 +163,8 @@ def test_step_schedule_is_the_time_conditioning_of_each_step(setup):
     schedule = model.step_schedule(4)
     assert schedule.steps == 4 and schedule.taus.tolist() == [0.0, 0.25, 0.5, 0.75]
     cache = model.encode_condition(*cond)
+    assert not cache.all_valid  # padded text: the action queries' mask is built once per chunk
+    assert cache.action_mask.shape == (3, 1, cfg.horizon, cache.valid.shape[1] + cfg.horizon)
     scheduled = model.encode_condition(*cond, schedule=schedule)  # t_c's modulation precomputed
     for x, y in zip([t for kv in cache.kv for t in kv], [t for kv in scheduled.kv for t in kv], strict=True):
         assert torch.allclose(x, y, rtol=1e-5, atol=1e-5)
@@ -183,7 +185,7 @@ def test_unpadded_condition_attends_without_a_mask():
     model = randomized_model(cfg)
     text, mask, vision, state = condition_inputs(cfg, batch=2)
     cache = model.encode_condition(text, torch.ones_like(mask), vision, state)
-    assert cache.all_valid
+    assert cache.all_valid and cache.action_mask is None
     noise = torch.randn(2, cfg.horizon, cfg.action_dim, generator=torch.Generator().manual_seed(7))
     cached = sample_actions(model, text, torch.ones_like(mask), vision, state, noise=noise)
     uncached = sample_actions(model, text, torch.ones_like(mask), vision, state, noise=noise, cache=False)

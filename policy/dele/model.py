@@ -150,11 +150,15 @@ class ConditionCache:
         valid: (B, C) bool, False at padded text positions.
         all_valid: no padded position: the action tokens then attend to
             every key, and attention runs without a mask.
+        action_mask: (B, 1, H, C + H) mask of the action queries over these
+            keys and the action keys, built once per chunk; None when
+            ``all_valid``.
     """
 
     kv: list[tuple[Tensor, Tensor]]
     valid: Tensor
     all_valid: bool = False
+    action_mask: Tensor | None = None
 
 
 @dataclass
@@ -316,7 +320,10 @@ class DeleModel(nn.Module):
         for block, mod_c in zip(self.blocks, mods, strict=True):
             x_c, kv_c = block.condition(x_c, t_c, mask, mod_c=mod_c)
             kv.append(kv_c)
-        return ConditionCache(kv, valid, all_valid=bool(valid.all()))
+        cache = ConditionCache(kv, valid, all_valid=bool(valid.all()))
+        if not cache.all_valid:
+            cache.action_mask = self._action_key_mask(cache, self.cfg.horizon)
+        return cache
 
     def step_schedule(self, steps: int, dtype: torch.dtype | None = None) -> StepSchedule:
         """The ``StepSchedule`` of ``steps`` Euler steps (weights as they are now)."""
@@ -333,9 +340,8 @@ class DeleModel(nn.Module):
     def scheduled_velocity(self, cache: ConditionCache, actions_tau: Tensor, schedule: StepSchedule, k: int) -> Tensor:
         """``action_velocity`` at step k of ``schedule`` (the time conditioning precomputed)."""
         x_n = self.action_in(actions_tau) + self.action_pos
-        mask = None if cache.all_valid else self._action_key_mask(cache, actions_tau.shape[1])
         for block, kv_c, mod_n in zip(self.blocks, cache.kv, schedule.block_mods[k], strict=True):
-            x_n = block.noise_step(x_n, None, kv_c, mask, mod_n=mod_n)
+            x_n = block.noise_step(x_n, None, kv_c, cache.action_mask, mod_n=mod_n)
         return self.action_head(rms_norm(x_n, self.cfg.norm_eps) * (1.0 + schedule.final[k]))
 
     def _action_key_mask(self, cache: ConditionCache, horizon: int) -> Tensor:

@@ -15,4 +15,4 @@ def test_the_light_points_from_source_to_target():
     aim = np.array([2.0, 0.0, -1.6]) / np.linalg.norm([2.0, 0.0, -1.6])
     assert light.pos == pytest.approx([-2.0, 0.0, 2.6]) and light.dir == pytest.approx(aim)
     assert light.diffuse == pytest.approx([0.7] * 3) and light.ambient == pytest.approx([0.2] * 3)
-    assert bool(light.castshadow) and float(light.cutoff) == pytest.approx(60.0)
+    assert bool(light.castshadow) and light.cutoff.item() == pytest.approx(60.0)

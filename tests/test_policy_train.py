@@ -88,11 +88,14 @@ def test_command_line_on_synthetic_data(tmp_path, capsys):
             "--no-progress",
             "--lambda-o",
             "0",
+            "--ema-decay",
+            "0.999",
         ]
     )
     assert rc == 0
     out = capsys.readouterr().out
     assert "trained 2 steps" in out and "L_o" in out
-    assert load_checkpoint(tmp_path / "ck").config.lambda_o == 0.0
+    ckpt = load_checkpoint(tmp_path / "ck")
+    assert ckpt.config.lambda_o == 0.0 and ckpt.summary["train_config"]["ema_decay"] == 0.999
     assert main(["--data", str(tmp_path / "empty"), "--out", str(tmp_path / "ck2")]) == 2
     assert "no feature cache" in capsys.readouterr().err

@@ -273,6 +273,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--warmup", type=int, default=TrainConfig.warmup_steps)
     parser.add_argument("--lambda-o", type=float, default=None, help="weight of L_o (default: the config's)")
     parser.add_argument("--seed", type=int, default=TrainConfig.seed)
+    parser.add_argument("--ema-decay", type=float, default=TrainConfig.ema_decay, help="EMA decay (deployed weights)")
     parser.add_argument("--save-every", type=int, default=TrainConfig.save_every)
     parser.add_argument("--device", default="cpu", choices=("cpu", "cuda"))
     parser.add_argument("--threads", type=int, default=TrainConfig.threads, help="torch threads on the CPU")
@@ -290,6 +291,7 @@ def main(argv: list[str] | None = None) -> int:
             lr=args.lr,
             warmup_steps=args.warmup,
             seed=args.seed,
+            ema_decay=args.ema_decay,
             save_every=args.save_every,
             threads=args.threads,
         )

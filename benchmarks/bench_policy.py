@@ -82,7 +82,9 @@ def main() -> None:
     row("chunk, condition cache", cached)
     row("chunk, recomputed each step (base)", uncached)
     med = float(np.median(cached))
-    print(f"encoder share {np.median(enc) / med:.0%}, model share {np.median(model_only) / med:.0%}")
+    # Measured apart, the two medians need not sum to the chunk's; the shares are of their sum.
+    e, m = float(np.median(enc)), float(np.median(model_only))
+    print(f"encoder share {e / (e + m):.0%}, model share {m / (e + m):.0%} (of encoder + model, {e + m:.1f} ms)")
     speedup = float(np.median(uncached) / med)
     print(f"policy_chunk_ms median={med:.2f} p90={np.percentile(cached, 90):.2f} cache_speedup={speedup:.2f}")
 

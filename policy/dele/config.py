@@ -45,7 +45,8 @@ def _check_int(owner: str, name: str, value: Any, minimum: int) -> None:
         raise PolicyConfigError(f"{owner}.{name} must be an int >= {minimum}, got {value!r}")
 
 
-def _check_real(owner: str, name: str, value: Any, low: float, high: float, *, open_low: bool = False) -> None:
+def check_real(owner: str, name: str, value: Any, low: float, high: float, *, open_low: bool = False) -> None:
+    """``PolicyConfigError`` unless ``value`` is a finite real, not a bool, in [low, high] (open_low: (low, high])."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise PolicyConfigError(f"{owner}.{name} must be a finite real number, got {value!r}")
     if value < low or value > high or (open_low and value == low):
@@ -169,12 +170,12 @@ class DeleConfig:
                 f"{own}.gripper_dims must be distinct indices in [0, {self.action_dim}), got {dims}"
             )
         object.__setattr__(self, "gripper_dims", dims)
-        _check_real(own, "gripper_threshold", self.gripper_threshold, 0.0, 1.0, open_low=True)
-        _check_real(own, "lambda_o", self.lambda_o, 0.0, 1e6)
-        _check_real(own, "timestep_scale", self.timestep_scale, 0.0, 1e9, open_low=True)
-        _check_real(own, "norm_eps", self.norm_eps, 0.0, 1.0, open_low=True)
+        check_real(own, "gripper_threshold", self.gripper_threshold, 0.0, 1.0, open_low=True)
+        check_real(own, "lambda_o", self.lambda_o, 0.0, 1e6)
+        check_real(own, "timestep_scale", self.timestep_scale, 0.0, 1e9, open_low=True)
+        check_real(own, "norm_eps", self.norm_eps, 0.0, 1.0, open_low=True)
         if self.qk_temperature is not None:
-            _check_real(own, "qk_temperature", self.qk_temperature, 0.0, 1e4, open_low=True)
+            check_real(own, "qk_temperature", self.qk_temperature, 0.0, 1e4, open_low=True)
         if not isinstance(self.clamp_to_data_range, bool):
             raise PolicyConfigError(f"{own}.clamp_to_data_range must be a bool, got {self.clamp_to_data_range!r}")
         for name in ("text_encoder", "vision_encoder"):
@@ -293,16 +294,16 @@ class TrainConfig:
             _check_int(own, name, getattr(self, name), 1)
         for name in ("warmup_steps", "seed", "save_every"):
             _check_int(own, name, getattr(self, name), 0)
-        _check_real(own, "lr", self.lr, 0.0, 1.0, open_low=True)
-        _check_real(own, "weight_decay", self.weight_decay, 0.0, 10.0)
-        _check_real(own, "min_lr_ratio", self.min_lr_ratio, 0.0, 1.0)
-        _check_real(own, "grad_clip", self.grad_clip, 0.0, 1e6)
-        _check_real(own, "ema_decay", self.ema_decay, 0.0, 1.0)
+        check_real(own, "lr", self.lr, 0.0, 1.0, open_low=True)
+        check_real(own, "weight_decay", self.weight_decay, 0.0, 10.0)
+        check_real(own, "min_lr_ratio", self.min_lr_ratio, 0.0, 1.0)
+        check_real(own, "grad_clip", self.grad_clip, 0.0, 1e6)
+        check_real(own, "ema_decay", self.ema_decay, 0.0, 1.0)
         betas = tuple(self.betas) if isinstance(self.betas, (tuple, list)) else None
         if betas is None or len(betas) != 2:
             raise PolicyConfigError(f"{own}.betas must be a pair, got {self.betas!r}")
         for b in betas:
-            _check_real(own, "betas", b, 0.0, 1.0)
+            check_real(own, "betas", b, 0.0, 1.0)
             if b >= 1.0:
                 raise PolicyConfigError(f"{own}.betas must be < 1, got {betas}")
         object.__setattr__(self, "betas", betas)

@@ -34,7 +34,7 @@ import torch
 from dele_wbc.actions import ACTION_DIM, ARM_DIM, ROTATION, TRANSLATION, ActionChunk, ActionSpec
 from dele_wbc.errors import ActionError
 
-from .errors import PolicyConfigError
+from .config import check_real
 from .inference import DelePolicy, observation_state
 
 # the action layout's translation and rotation columns of both arms
@@ -58,7 +58,7 @@ class DeleChunkPolicy:
 
     Raises:
         dele.errors.CheckpointError: the checkpoint is missing or broken (the message names the file).
-        dele.errors.PolicyConfigError: a ``noise_scale`` outside [0, 1000) (negative, NaN, infinite).
+        dele.errors.PolicyConfigError: a ``noise_scale`` outside [0, 1000] (negative, NaN, infinite, not a number).
     """
 
     privileged = False
@@ -71,8 +71,7 @@ class DeleChunkPolicy:
         steps: int | None = None,
         noise_scale: float = 1.0,
     ):
-        if isinstance(noise_scale, bool) or not isinstance(noise_scale, (int, float)) or not 0 <= noise_scale < 1e3:
-            raise PolicyConfigError(f"noise_scale must be a real number in [0, 1000), got {noise_scale!r}")
+        check_real("DeleChunkPolicy", "noise_scale", noise_scale, 0.0, 1e3)
         torch.set_num_threads(int(threads))
         self.checkpoint = Path(checkpoint) if checkpoint is not None else DEFAULT_CHECKPOINT
         self.policy = DelePolicy.from_checkpoint(self.checkpoint, device=device)

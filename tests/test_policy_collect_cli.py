@@ -29,3 +29,9 @@ def test_python_dash_m_runs_the_command_line():
     done = subprocess.run([sys.executable, "-m", "dele.collect", "--help"], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert "--episodes EPISODES" in done.stdout and "--image-size IMAGE_SIZE" in done.stdout
+
+
+def test_a_perturbation_out_of_range_exits_with_status_2_and_the_field(tmp_path, capsys):
+    assert main(["--episodes", "1", "--out", str(tmp_path / "z"), "--perturb", "1.5"]) == 2
+    assert "Perturbation.probability must be a number in [0, 1.0], got 1.5" in capsys.readouterr().err
+    assert not (tmp_path / "z").exists()

@@ -12,6 +12,8 @@ Modules, one concept each:
   the collectable ``TASKS``; ``CollectError``.
 - ``frames``: the dataset's features (the table), a trial's step records as
   frames and labels, and those as the writer's episode.
+- ``perturb``: DART-style demonstrations: ``PerturbedExpert`` drifts the
+  executed chunks, ``clean_targets`` recovers the expert's targets for the labels.
 - ``recorder``: ``EpisodeRecorder``, the trial observer that writes each
   trial's episode where it ran, and ``read_episode``.
 - ``collection``: ``collect``, which runs the trials and merges their episodes
@@ -34,6 +36,17 @@ from .cli import main  # noqa: E402
 from .collection import CollectResult, collect  # noqa: E402
 from .config import CAMERAS, DEFAULT_START_SEED, EVAL_SEEDS, FPS, HORIZON, TASKS, CollectError  # noqa: E402, F401
 from .frames import EPISODE_COLUMNS, door_features, episode_arrays, episode_buffer  # noqa: E402, F401
+from .perturb import Perturbation, PerturbedExpert, clean_targets  # noqa: E402, F401
 from .recorder import EPISODE_FILE, EPISODE_META, EpisodeRecorder, read_episode  # noqa: E402, F401
 
-__all__ = ["CollectError", "CollectResult", "EpisodeRecorder", "collect", "door_features", "episode_arrays", "main"]
+__all__ = [
+    "CollectError",
+    "CollectResult",
+    "EpisodeRecorder",
+    "Perturbation",
+    "PerturbedExpert",
+    "collect",
+    "door_features",
+    "episode_arrays",
+    "main",
+]

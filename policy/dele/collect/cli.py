@@ -14,6 +14,7 @@ from pathlib import Path
 from ..errors import DatasetError
 from .collection import collect
 from .config import DEFAULT_START_SEED, HORIZON, TASKS
+from .perturb import Perturbation
 
 __all__ = ["main"]
 
@@ -35,9 +36,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-chunks", type=int, default=None, help="end each trial after this many chunks")
     parser.add_argument("--backend", default="mink", choices=("mink", "placo"))
     parser.add_argument("--horizon", type=int, default=HORIZON, help=f"H of the label chunks (default {HORIZON})")
+    parser.add_argument(
+        "--perturb",
+        type=float,
+        default=0.0,
+        metavar="P",
+        help="DART-style: drift each chunk with probability P, labels stay the expert's clean targets (default 0)",
+    )
+    parser.add_argument("--perturb-offset", type=float, default=Perturbation.max_offset, help="largest drift [m]")
+    parser.add_argument("--perturb-angle", type=float, default=Perturbation.max_angle, help="largest drift [rad]")
     parser.add_argument("--allow-eval-seeds", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     try:
+        perturbation = None
+        if args.perturb > 0:
+            perturbation = Perturbation(args.perturb, args.perturb_offset, args.perturb_angle)
         result = collect(
             args.task,
             args.episodes,
@@ -50,6 +63,7 @@ def main(argv: list[str] | None = None) -> int:
             backend=args.backend,
             horizon=args.horizon,
             allow_eval_seeds=args.allow_eval_seeds,
+            perturbation=perturbation,
         )
     except DatasetError as exc:
         print(f"error: {exc}", file=sys.stderr)

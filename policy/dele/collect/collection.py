@@ -8,7 +8,8 @@ the episodes into the dataset in seed order as they become ready (encoding
 the videos), so the dataset is the same whatever ran the trials.
 
 ``info.json`` records under ``"dele"`` the label's delta mode and horizon,
-the expert, seeds, ``n_exec``, image size and controller backend.
+the expert, seeds, ``n_exec``, image size and controller backend, and the
+``perturbation`` (DART-style drift of the executed chunks, ``perturb``) or None.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import shutil
 import tempfile
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +29,7 @@ from dele_wbc.actions import ActionSpec
 from ..lerobot_v3 import DatasetWriter
 from .config import CAMERAS, DEFAULT_START_SEED, FPS, HORIZON, TASKS, CollectError, check_seeds
 from .frames import EPISODE_COLUMNS, door_features, episode_buffer
+from .perturb import Perturbation
 from .recorder import read_episode
 
 __all__ = ["CollectResult", "collect"]
@@ -85,6 +87,7 @@ def collect(
     progress: bool = True,
     allow_eval_seeds: bool = False,
     env_overrides: Mapping[str, Any] | None = None,
+    perturbation: Perturbation | None = None,
     on_episode: Callable[[dict[str, Any], dict[str, np.ndarray]], None] | None = None,
 ) -> CollectResult:
     """Run the task's expert for ``episodes`` trials and write them as a LeRobot v3.0 dataset at ``out``.
@@ -102,6 +105,8 @@ def collect(
         progress: draw the runner's progress bar.
         allow_eval_seeds: permit seeds the evaluation uses (never for training data).
         env_overrides: further ``make_env`` overrides (``DoorConfig`` fields).
+        perturbation: run the expert's chunks with this drift (``PerturbedExpert``;
+            its ``steps`` are set to ``n_exec``), labelled with its clean targets.
         on_episode: called with each recorded trial's ``(meta, arrays)`` (``read_episode``)
             just before it is written, in seed order (checks, tests).
 
@@ -126,8 +131,12 @@ def collect(
     conf = TASKS[task]
     n_exec = conf["n_exec"] if n_exec is None else int(n_exec)
     overrides = {**dict(env_overrides or {}), "record_steps": True}
+    policy = Factory(conf["expert"])
+    if perturbation is not None:
+        perturbation = replace(perturbation, steps=n_exec)
+        policy = Factory("dele.collect:PerturbedExpert", {"expert": conf["expert"], **asdict(perturbation)})
     spec = RolloutSpec(
-        policy=Factory(conf["expert"]),
+        policy=policy,
         env=EnvSpec(task, overrides=overrides, n_exec=n_exec, backend=backend, image_size=(image_size, image_size)),
         n_trials=episodes,
         start_seed=start_seed,
@@ -152,6 +161,7 @@ def collect(
             "image_size": image_size,
             "backend": backend,
             "max_chunks": max_chunks,
+            "perturbation": None if perturbation is None else asdict(perturbation),
             "cameras": list(CAMERAS),
             "state": "q (23, RobotModel.joint_names order) then gripper closures [m]",
         }

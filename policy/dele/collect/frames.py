@@ -13,6 +13,7 @@ observation.state               float32    (25,)        q_t (23 joints, the robo
 observation.velocity            float32    (23,)        qd_t
 observation.ee_pose             float64    (2, 4, 4)    measured world tool poses E_t (left, right)
 command.ee_pose                 float64    (2, 4, 4)    the step's commanded world EE targets T_t
+                                                        (the expert's clean ones under ``perturb``)
 command.gripper                 int64      (2,)         the step's commanded gripper bits g_t (1 = close)
 action                          float32    (H, 14)      frame t's label chunk (``labels.chunk_labels``)
 action_is_pad                   bool       (H,)         label steps past the episode's end
@@ -27,7 +28,9 @@ The episodes table adds ``success`` (full success within the budget), ``seed``,
 ``unsafe`` and ``label_violations`` (label components beyond the per-step
 bounds, all frames together: where a label crosses one of the expert's
 re-planning joins it carries the tracking error there: 6.9 cm at one join
-of four door episodes measured; ``labels.EpisodeLabels.violations``). Failed
+of four door episodes measured; ``labels.EpisodeLabels.violations``) and
+``perturbed_chunks`` (chunks executed with a drift, ``perturb``; 0 for a
+clean demonstration). Failed
 episodes are kept and flagged; loaders default to the successful ones.
 
 Poses are kept in float64 so labels can be recomputed exactly (another delta
@@ -83,6 +86,7 @@ EPISODE_COLUMNS = {
     "sim_time": "float64",
     "unsafe": "bool",
     "label_violations": "int64",
+    "perturbed_chunks": "int64",
 }
 """The episodes table's extra columns."""
 

@@ -5,6 +5,11 @@ that runs the trial) computes the trial's frames and labels where the trial ran
 (:func:`~dele.collect.frames.episode_arrays`) and writes them, with the trial's
 outcome, to the trial's own directory (``EPISODE_FILE``, ``EPISODE_META``);
 :func:`read_episode` reads them back in the collecting process.
+
+Under a :class:`~dele.collect.perturb.PerturbedExpert` the recorder labels with
+the expert's clean targets: for each perturbed chunk (the policy's
+``last_clean`` is set) the executed targets are turned back into the clean
+ones (:func:`~dele.collect.perturb.clean_targets`) before they become labels.
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ from dele_wbc.actions import ActionChunk, ActionSpec
 
 from .config import HORIZON, CollectError
 from .frames import episode_arrays
+from .perturb import clean_targets
 
 __all__ = ["EPISODE_FILE", "EPISODE_META", "EpisodeRecorder", "read_episode"]
 
@@ -37,7 +43,7 @@ class EpisodeRecorder:
     directory. ``finish`` returns ``{"directory", "length"}`` (length 0 when
     the trial recorded nothing). The expert's own chunks and their first
     frames are kept too (``expert_chunks``, ``chunk_starts``): a check of
-    the labels, not part of the dataset.
+    the labels, not part of the dataset (the clean ones, when perturbed).
 
     Args:
         horizon: H of the labels.
@@ -52,21 +58,32 @@ class EpisodeRecorder:
         self._chunks: list[np.ndarray] = []
         self._starts: list[int] = []
         self._instruction = ""
+        self._obs: dict = {}
+        self._perturbed = 0
 
     def start(self, trial, obs: dict, info: dict) -> None:
         if trial.directory is None:
             raise CollectError("EpisodeRecorder needs the rollout's record_dir (each trial writes its episode there)")
         self._trial, self._steps, self._chunks, self._starts = trial, [], [], []
         self._instruction = str(obs.get("instruction", ""))
+        self._obs, self._perturbed = obs, 0
 
     def chunk(self, chunk: Any, obs: dict, reward: float, info: dict) -> None:
         steps = info.get("steps")
         if steps is None:
             raise CollectError("the environment does not record its steps: build it with record_steps=True")
+        clean = getattr(getattr(self._trial, "policy", None), "last_clean", None)
+        if clean is not None and steps:
+            executed = np.stack([s["target_poses"] for s in steps])
+            wanted = clean_targets(executed, chunk, clean, self._obs)
+            steps = [{**s, "target_poses": w} for s, w in zip(steps, wanted, strict=True)]
+            self._perturbed += 1
+            chunk = clean
         a = chunk.to_array() if isinstance(chunk, ActionChunk) else np.asarray(chunk, dtype=float)
         self._starts.append(len(self._steps))
         self._chunks.append(a)
         self._steps.extend(steps)
+        self._obs = obs
 
     def finish(self, record) -> dict[str, Any]:
         directory = Path(self._trial.directory)
@@ -85,6 +102,7 @@ class EpisodeRecorder:
             "instruction": self._instruction,
             "length": len(self._steps),
             "label_violations": 0,
+            "perturbed_chunks": self._perturbed,
         }
         if self._steps:
             arrays = episode_arrays(self._steps, self.horizon, self.spec)

@@ -73,7 +73,8 @@ class EpisodeRecorder:
         if steps is None:
             raise CollectError("the environment does not record its steps: build it with record_steps=True")
         clean = getattr(getattr(self._trial, "policy", None), "last_clean", None)
-        if clean is not None and steps:
+        # a chunk that faulted was not executed (the robot held): its recorded targets are the hold's
+        if clean is not None and steps and info.get("fault") is None:
             executed = np.stack([s["target_poses"] for s in steps])
             wanted = clean_targets(executed, chunk, clean, self._obs)
             steps = [{**s, "target_poses": w} for s, w in zip(steps, wanted, strict=True)]

@@ -62,3 +62,35 @@ def test_an_empty_trial_writes_its_outcome_only(tmp_path):
     assert meta["length"] == 0 and arrays is None
     with pytest.raises(CollectError, match="unreadable"):
         read_episode(tmp_path / "missing")
+
+
+def _perturbed_pair():
+    from dele.collect.perturb import perturb_chunk
+
+    from dele_wbc.actions import ActionChunk
+
+    clean = ActionChunk.hold(HORIZON)
+    drift = np.zeros((2, 6))
+    drift[0, 0] = 0.02
+    return clean, perturb_chunk(clean, drift, 3)
+
+
+@pytest.mark.parametrize("fault, moved", [(None, True), ("planning failed, holding: ...", False)])
+def test_a_perturbed_chunk_is_recorded_with_the_clean_targets_unless_it_faulted(tmp_path, fault, moved):
+    clean, noisy = _perturbed_pair()
+    policy = SimpleNamespace(last_clean=clean)
+    recorder = EpisodeRecorder(horizon=HORIZON)
+    start = steps(1)[0]["observation"]
+    recorder.start(SimpleNamespace(directory=str(tmp_path), policy=policy), start, {})
+    records = steps(3)
+    recorder.chunk(noisy, records[-1]["observation"], 0.0, {"steps": records, "fault": fault})
+    recorder.finish(SimpleNamespace(**RECORD))
+    meta, arrays = read_episode(tmp_path)
+    recorded = np.stack([r["target_poses"] for r in records])
+    shift = arrays["targets"][:, 0, :3, 3] - recorded[:, 0, :3, 3]
+    if moved:  # the drift taken back: 2 cm over 3 steps, along the chassis x (yaw 0)
+        np.testing.assert_allclose(shift[:, 0], [-0.02 / 3, -0.04 / 3, -0.02], atol=1e-12)
+        np.testing.assert_array_equal(arrays["expert_chunks"][0], clean.to_array())
+    else:
+        np.testing.assert_array_equal(arrays["targets"], recorded)
+    assert meta["perturbed_chunks"] == int(moved)

@@ -33,5 +33,7 @@ def test_python_dash_m_runs_the_command_line():
 
 def test_a_perturbation_out_of_range_exits_with_status_2_and_the_field(tmp_path, capsys):
     assert main(["--episodes", "1", "--out", str(tmp_path / "z"), "--perturb", "1.5"]) == 2
-    assert "Perturbation.probability must be a number in [0, 1.0], got 1.5" in capsys.readouterr().err
+    assert "got 1.5" in capsys.readouterr().err
+    assert main(["--episodes", "1", "--out", str(tmp_path / "z"), "--perturb", "-0.2"]) == 2
+    assert "Perturbation.probability must be a number in [0, 1.0], got -0.2" in capsys.readouterr().err
     assert not (tmp_path / "z").exists()

@@ -49,7 +49,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         perturbation = None
-        if args.perturb > 0:
+        if args.perturb != 0.0:  # a negative or NaN P reaches Perturbation's range check
             perturbation = Perturbation(args.perturb, args.perturb_offset, args.perturb_angle)
         result = collect(
             args.task,

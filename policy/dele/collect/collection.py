@@ -199,7 +199,11 @@ def collect(
 
     t0 = time.perf_counter()
     try:
-        bar = ProgressBar(episodes, f"{task} expert -> {out.name}") if progress else None
+        bar = (
+            ProgressBar(episodes, f"{task} expert{' (perturbed)' if perturbation else ''} -> {out.name}")
+            if progress
+            else None
+        )
         outcomes = run_rollouts(spec, workers=workers, progress=bar, on_trial=merge)
         if not writer.episodes:
             raise CollectError(f"no trial recorded any step: {skipped}")

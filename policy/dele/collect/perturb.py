@@ -40,7 +40,7 @@ from dele_wbc.errors import ActionError
 
 from .config import CollectError
 
-__all__ = ["Perturbation", "PerturbedExpert", "clean_targets"]
+__all__ = ["Perturbation", "PerturbedExpert", "clean_targets", "perturb_chunk"]
 
 
 @dataclass(frozen=True)

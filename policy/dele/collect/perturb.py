@@ -110,7 +110,7 @@ class PerturbedExpert:
     Attributes:
         last_clean: the expert's own chunk behind the last perturbed chunk
             returned, or None when the last chunk was returned unchanged.
-        perturbed: chunks perturbed in this trial; chunks: chunks returned.
+        perturbed: chunks perturbed in this trial.
     """
 
     privileged = True
@@ -123,22 +123,21 @@ class PerturbedExpert:
         self.name = f"{getattr(self.expert, 'name', type(self.expert).__name__)}+dart"
         self._rng = np.random.default_rng(0)
         self.last_clean: ActionChunk | None = None
-        self.perturbed = self.chunks = 0
+        self.perturbed = 0
 
     def reset(self, seed: int) -> None:
         self.expert.reset(seed)
         # a stream of its own: the expert's seed draws stay as they were
         self._rng = np.random.default_rng([int(seed), 0xDA27])
-        self.last_clean, self.perturbed, self.chunks = None, 0, 0
+        self.last_clean, self.perturbed = None, 0
 
     def act(self, obs: dict, info: dict | None) -> ActionChunk:
         chunk = self.expert.act(obs, info)
         if not isinstance(chunk, ActionChunk):
             chunk = ActionChunk.from_array(chunk, ActionSpec())
-        self.chunks += 1
         self.last_clean = None
         p = self.perturbation
-        if p.probability == 0.0 or self._rng.uniform() >= p.probability:
+        if self._rng.uniform() >= p.probability:
             return chunk
         try:
             out = perturb_chunk(chunk, p.drift(self._rng), p.steps)

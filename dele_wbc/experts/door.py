@@ -24,6 +24,15 @@ always holds it, and the hands hand the door over. Phases:
    hand swings the door to ``open_angle``; 11. hold it there against the closer
    (the task's success needs 3 s beyond 45 degrees).
 
+A grasp that misses is tried again: an approach that stalls (the fingers on
+the lever instead of around it) for ``approach_timeout``, a grasp whose tool
+site ends farther than ``grasp_tolerance`` from the grip, or a grip lost while
+turning sends the right hand back to ``reach`` with the gripper open, and it
+approaches again. ``first_grasp_offset`` shifts the first approach's target
+(zero by default): demonstrations of that recovery, for learning
+(``dele.collect --miss``); ``rehearsing`` says when the expert is on that
+deliberately wrong path.
+
 Every door-following target leads the measured door angle by at most
 ``lead_angle``, so a door that does not move (still latched, jammed) never
 builds up force. When the door's reach leaves the arm's workspace, the
@@ -80,6 +89,9 @@ class DoorExpertConfig:
     open_angle: float = 0.95  # door angle to hold [rad] (45 deg = 0.785)
     lead_angle: float = 0.15  # door-following targets lead the door by this [rad]
     reach_tolerance: float = 0.012
+    approach_timeout: float = 2.5  # an approach not on the grip by then has stalled [s]
+    grasp_tolerance: float = 0.02  # tool site to the grip after the grasp, and while turning [m]
+    first_grasp_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)  # world shift of the first approach [m]
     tuck_offset: tuple[float, float, float] = (-0.22, 0.04, -0.12)  # left hand, base frame [m]
 
 
@@ -110,6 +122,20 @@ class DoorExpert:
         self.phase_start = 0.0
         self._tuck = None
         self._hold_goal = None
+        self.attempts = 0  # approaches started
+
+    @property
+    def rehearsing(self) -> bool:
+        """Whether the last chunk was on the first approach's shifted path (``first_grasp_offset``)."""
+        return self.attempts == 1 and self.phase in ("approach", "grasp") and any(self.config.first_grasp_offset)
+
+    def _grasp_target(self) -> np.ndarray:
+        """The grip pose the approach aims at: the first attempt's shifted by ``first_grasp_offset``."""
+        if self.attempts != 1:
+            return self._grasp0
+        target = self._grasp0.copy()
+        target[:3, 3] += self.config.first_grasp_offset
+        return target
 
     # ------------------------------------------------------------------ geometry
 
@@ -166,22 +192,28 @@ class DoorExpert:
     def _enter(self, phase: str, t: float) -> None:
         assert phase in PHASES, phase
         self.phase, self.phase_start = phase, t
+        self.attempts += phase == "approach"
 
     def _advance(self, t, door, ee, hinge, lever_turn) -> None:
         """Move to the next phase when the current one's exit condition holds."""
         cfg = self.config
         left, right = ee[0][:3, 3], ee[1][:3, 3]
-        grasp0 = self._grasp0
-        pregrasp = grasp0.copy()
+        pregrasp = self._grasp0.copy()
         pregrasp[0, 3] -= cfg.pregrasp_distance
+        # the grip where it is now (it turns with the lever and swings with the door)
+        off_grip = np.linalg.norm(right - np.asarray(door.handle_pose)[:3, 3])
         dwell = t - self.phase_start
         phase = self.phase
         if phase == "reach" and np.linalg.norm(right - pregrasp[:3, 3]) < 0.02:
             self._enter("approach", t)
-        elif phase == "approach" and np.linalg.norm(right - grasp0[:3, 3]) < 0.006:
+        elif phase == "approach" and np.linalg.norm(right - self._grasp_target()[:3, 3]) < 0.006:
             self._enter("grasp", t)
+        elif phase == "approach" and dwell >= cfg.approach_timeout:
+            self._enter("reach", t)  # stalled on the lever: back off, open, and try again
         elif phase == "grasp" and dwell >= cfg.grasp_time:
-            self._enter("turn", t)
+            self._enter("turn" if off_grip <= cfg.grasp_tolerance else "reach", t)
+        elif phase == "turn" and off_grip > cfg.grasp_tolerance:
+            self._enter("reach", t)  # the grip slipped out of the fingers
         elif phase == "turn" and not door.latched and door.lever_angle > 0.5 * cfg.lever_goal:
             self._enter("push", t)
         elif phase == "push" and door.door_angle >= cfg.release_door_angle:
@@ -216,9 +248,9 @@ class DoorExpert:
             pregrasp[0, 3] -= cfg.pregrasp_distance
             return pregrasp, 0
         if phase == "approach":
-            return grasp0, 0
+            return self._grasp_target(), 0
         if phase == "grasp":
-            return grasp0, 1
+            return self._grasp_target(), 1
         if phase == "turn":
             return lever_turn @ grasp0, 1
         if phase in ("push", "left_reach", "left_press"):

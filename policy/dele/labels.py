@@ -20,6 +20,15 @@ normalised space would decode to the data mean instead), in the
 chunk-relative mode it repeats the last real offset exactly. ``pad_t`` masks those
 steps out of the loss.
 
+Steps that must never be asked for (``masked``: a recovery demonstration's
+deliberately missed approach, ``dele.collect.rehearse``) are masked the same
+way in every label that contains them, with the step after each (in the
+incremental mode a step's delta is taken from the target before it)::
+
+    pad_t[j] |= masked[k_j] or (j > 0 and masked[k_{j-1}])
+
+Their deltas stay what was commanded.
+
 Frame t's first steps are the expert's own chunk where t is a chunk start
 (the expert's chunk is anchored at the same measured state); elsewhere the
 label runs across the expert's re-planning boundaries, as a policy that
@@ -47,7 +56,7 @@ class EpisodeLabels:
     Attributes:
         actions: (N, H, 14) float64, frame t's chunk in the policy layout
             ``[left: dx dy dz droll dpitch dyaw g, right: same]``.
-        is_pad: (N, H) bool, True for steps past the episode's end.
+        is_pad: (N, H) bool, True for steps past the episode's end or masked.
         violations: (N,) int, components of frame t's chunk beyond the spec's
             per-step bounds (``ActionChunk.violations``; a policy emitting that
             chunk in strict mode would be rejected). The expert's own chunks keep
@@ -87,6 +96,7 @@ def chunk_labels(
     gripper: np.ndarray,
     horizon: int = 60,
     spec: ActionSpec | None = None,
+    masked: np.ndarray | None = None,
 ) -> EpisodeLabels:
     """Frame t's label chunk for every frame of an episode (see the module docstring).
 
@@ -97,6 +107,7 @@ def chunk_labels(
         gripper: (N, 2) commanded gripper bits ``g_t`` (0 open, 1 close).
         horizon: H, steps per chunk.
         spec: ``ActionSpec()`` if None; its ``delta_mode`` selects the deltas.
+        masked: (N,) bool, steps that are no label (None: none).
 
     Raises:
         DatasetError: shapes that do not agree, non-finite values, bits not 0/1,
@@ -116,6 +127,9 @@ def chunk_labels(
     _check("gripper", gripper, (n, 2))
     if not np.all((gripper == 0) | (gripper == 1)):
         raise DatasetError("chunk_labels: gripper commands must be 0 or 1")
+    masked = np.zeros(n, dtype=bool) if masked is None else np.asarray(masked)
+    if masked.shape != (n,) or masked.dtype != bool:
+        raise DatasetError(f"chunk_labels: masked must be ({n},) bool, got {masked.shape} {masked.dtype}")
     j = np.arange(horizon)
     actions = np.empty((n, horizon, 14))
     is_pad = np.empty((n, horizon), dtype=bool)
@@ -128,7 +142,7 @@ def chunk_labels(
         except ValueError as exc:  # ActionError: a pose that is not rigid
             raise DatasetError(f"chunk_labels: frame {t}: {exc}") from exc
         actions[t] = chunk.to_array()
-        is_pad[t] = t + j > n - 1
+        is_pad[t] = (t + j > n - 1) | masked[k] | np.concatenate([[False], masked[k[:-1]]])
         violations[t] = len(chunk.violations())
     # a held target's delta is exactly zero (incremental, EE-frame) or the last offset (chunk-relative);
     # chunk_from_poses leaves ~1e-17 of rotation round-off there

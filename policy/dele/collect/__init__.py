@@ -14,6 +14,8 @@ Modules, one concept each:
   frames and labels, and those as the writer's episode.
 - ``perturb``: DART-style demonstrations: ``PerturbedExpert`` drifts the
   executed chunks, ``clean_targets`` recovers the expert's targets for the labels.
+- ``rehearse``: recovery demonstrations: ``RehearsingExpert`` misses the
+  first grasp on purpose, the expert grasps again, the miss is masked out of the labels.
 - ``recorder``: ``EpisodeRecorder``, the trial observer that writes each
   trial's episode where it ran, and ``read_episode``.
 - ``collection``: ``collect``, which runs the trials and merges their episodes
@@ -38,13 +40,16 @@ from .config import CAMERAS, DEFAULT_START_SEED, EVAL_SEEDS, FPS, HORIZON, TASKS
 from .frames import EPISODE_COLUMNS, door_features, episode_arrays, episode_buffer  # noqa: E402, F401
 from .perturb import Perturbation, PerturbedExpert, clean_targets  # noqa: E402, F401
 from .recorder import EPISODE_FILE, EPISODE_META, EpisodeRecorder, read_episode  # noqa: E402, F401
+from .rehearse import MissRehearsal, RehearsingExpert  # noqa: E402, F401
 
 __all__ = [
     "CollectError",
     "CollectResult",
     "EpisodeRecorder",
+    "MissRehearsal",
     "Perturbation",
     "PerturbedExpert",
+    "RehearsingExpert",
     "collect",
     "door_features",
     "episode_arrays",

@@ -15,6 +15,7 @@ from ..errors import DatasetError
 from .collection import collect
 from .config import DEFAULT_START_SEED, HORIZON, TASKS
 from .perturb import Perturbation
+from .rehearse import MissRehearsal
 
 __all__ = ["main"]
 
@@ -45,12 +46,20 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--perturb-offset", type=float, default=Perturbation.max_offset, help="largest drift [m]")
     parser.add_argument("--perturb-angle", type=float, default=Perturbation.max_angle, help="largest drift [rad]")
+    parser.add_argument(
+        "--miss",
+        type=float,
+        default=0.0,
+        metavar="P",
+        help="recovery demonstrations: miss the first grasp on purpose with probability P per trial (default 0)",
+    )
     parser.add_argument("--allow-eval-seeds", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     try:
         perturbation = None
         if args.perturb != 0.0:  # a negative or NaN P reaches Perturbation's range check
             perturbation = Perturbation(args.perturb, args.perturb_offset, args.perturb_angle)
+        rehearsal = MissRehearsal(args.miss) if args.miss != 0.0 else None
         result = collect(
             args.task,
             args.episodes,
@@ -64,6 +73,7 @@ def main(argv: list[str] | None = None) -> int:
             horizon=args.horizon,
             allow_eval_seeds=args.allow_eval_seeds,
             perturbation=perturbation,
+            rehearsal=rehearsal,
         )
     except DatasetError as exc:
         print(f"error: {exc}", file=sys.stderr)

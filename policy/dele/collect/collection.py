@@ -31,6 +31,7 @@ from .config import CAMERAS, DEFAULT_START_SEED, FPS, HORIZON, TASKS, CollectErr
 from .frames import EPISODE_COLUMNS, door_features, episode_buffer
 from .perturb import Perturbation
 from .recorder import read_episode
+from .rehearse import MissRehearsal
 
 __all__ = ["CollectResult", "collect"]
 
@@ -88,6 +89,7 @@ def collect(
     allow_eval_seeds: bool = False,
     env_overrides: Mapping[str, Any] | None = None,
     perturbation: Perturbation | None = None,
+    rehearsal: MissRehearsal | None = None,
     on_episode: Callable[[dict[str, Any], dict[str, np.ndarray]], None] | None = None,
 ) -> CollectResult:
     """Run the task's expert for ``episodes`` trials and write them as a LeRobot v3.0 dataset at ``out``.
@@ -107,6 +109,9 @@ def collect(
         env_overrides: further ``make_env`` overrides (``DoorConfig`` fields).
         perturbation: run the expert's chunks with this drift (``PerturbedExpert``;
             its ``steps`` are set to ``n_exec``), labelled with its clean targets.
+        rehearsal: miss the first grasp on purpose in some trials and record the
+            expert's recovery (``RehearsingExpert``; the missed path masked out of
+            the labels). Not together with ``perturbation``.
         on_episode: called with each recorded trial's ``(meta, arrays)`` (``read_episode``)
             just before it is written, in seed order (checks, tests).
 
@@ -115,7 +120,8 @@ def collect(
     ``info["dele"]["interrupted"]``; with none merged it leaves no folder.
 
     Raises:
-        CollectError: an unknown task, evaluation seeds, a non-empty ``out``.
+        CollectError: an unknown task, evaluation seeds, a non-empty ``out``,
+            both ``perturbation`` and ``rehearsal``.
     """
     from dele_wbc.eval import EnvSpec, Factory, RolloutSpec, run_rollouts
     from dele_wbc.eval.progress import ProgressBar
@@ -125,6 +131,8 @@ def collect(
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise CollectError(f"episodes must be a positive int, got {episodes!r}")
     check_seeds(start_seed, episodes, allow_eval_seeds)
+    if perturbation is not None and rehearsal is not None:
+        raise CollectError("perturbation and rehearsal are separate collections: give one of them")
     out = Path(out)
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise CollectError(f"{out}: exists and is not empty; collect into a new folder")
@@ -135,6 +143,8 @@ def collect(
     if perturbation is not None:
         perturbation = replace(perturbation, steps=n_exec)
         policy = Factory("dele.collect:PerturbedExpert", {"expert": conf["expert"], **asdict(perturbation)})
+    if rehearsal is not None:
+        policy = Factory("dele.collect:RehearsingExpert", {"expert": conf["expert"], **asdict(rehearsal)})
     spec = RolloutSpec(
         policy=policy,
         env=EnvSpec(task, overrides=overrides, n_exec=n_exec, backend=backend, image_size=(image_size, image_size)),
@@ -162,6 +172,7 @@ def collect(
             "backend": backend,
             "max_chunks": max_chunks,
             "perturbation": None if perturbation is None else asdict(perturbation),
+            "rehearsal": None if rehearsal is None else asdict(rehearsal),
             "cameras": list(CAMERAS),
             "state": "q (23, RobotModel.joint_names order) then gripper closures [m]",
         }
@@ -200,7 +211,7 @@ def collect(
     t0 = time.perf_counter()
     try:
         bar = (
-            ProgressBar(episodes, f"{task} expert{' (perturbed)' if perturbation else ''} -> {out.name}")
+            ProgressBar(episodes, f"{task} expert{_variant(perturbation, rehearsal)} -> {out.name}")
             if progress
             else None
         )
@@ -234,3 +245,10 @@ def collect(
         trial_wall_s=[o.record.wall_s for o in outcomes],
         bytes=size,
     )
+
+
+def _variant(perturbation: Perturbation | None, rehearsal: MissRehearsal | None) -> str:
+    """The progress bar's note on how the expert runs."""
+    if perturbation is not None:
+        return " (perturbed)"
+    return " (rehearsing misses)" if rehearsal is not None else ""

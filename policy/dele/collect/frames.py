@@ -16,7 +16,8 @@ command.ee_pose                 float64    (2, 4, 4)    the step's commanded wor
                                                         (the expert's clean ones under ``perturb``)
 command.gripper                 int64      (2,)         the step's commanded gripper bits g_t (1 = close)
 action                          float32    (H, 14)      frame t's label chunk (``labels.chunk_labels``)
-action_is_pad                   bool       (H,)         label steps past the episode's end
+action_is_pad                   bool       (H,)         label steps past the episode's end, or on a
+                                                        rehearsed miss's path (``rehearse``)
 sim_time                        float64    (1,)         the simulation time of the frame [s]
 ==============================  =========  ===========  ======================================================
 
@@ -30,7 +31,8 @@ bounds, all frames together: where a label crosses one of the expert's
 re-planning joins it carries the tracking error there: 6.9 cm at one join
 of four door episodes measured; ``labels.EpisodeLabels.violations``) and
 ``perturbed_chunks`` (chunks executed with a drift, ``perturb``; 0 for a
-clean demonstration). Failed
+clean demonstration) and ``masked_chunks`` (chunks on a deliberately missed
+first approach, ``rehearse``, masked out of every label). Failed
 episodes are kept and flagged; loaders default to the successful ones.
 
 Poses are kept in float64 so labels can be recomputed exactly (another delta
@@ -87,6 +89,7 @@ EPISODE_COLUMNS = {
     "unsafe": "bool",
     "label_violations": "int64",
     "perturbed_chunks": "int64",
+    "masked_chunks": "int64",
 }
 """The episodes table's extra columns."""
 
@@ -100,6 +103,7 @@ def episode_arrays(steps: list[dict], horizon: int = HORIZON, spec: ActionSpec |
         ``gripper_command`` (N, 2), ``sim_time`` (N,), and the labels
         ``action`` (N, H, 14) float64, ``action_is_pad`` (N, H), and
         ``label_violations`` (N,): components of each label beyond the per-step bounds.
+        A step record with ``"masked": True`` is masked out of every label (``chunk_labels``).
 
     Raises:
         CollectError: no steps, or steps without images.
@@ -117,8 +121,15 @@ def episode_arrays(steps: list[dict], horizon: int = HORIZON, spec: ActionSpec |
     out["targets"] = np.stack([s["target_poses"] for s in steps]).astype(np.float64)
     out["gripper_command"] = np.stack([s["gripper_command"] for s in steps]).astype(np.int64)
     out["sim_time"] = np.asarray([s["time"] for s in steps], dtype=np.float64)
+    masked = np.asarray([bool(s.get("masked", False)) for s in steps])
     labels = chunk_labels(
-        out["ee_poses"], base_poses(out["q"]), out["targets"], out["gripper_command"], horizon=horizon, spec=spec
+        out["ee_poses"],
+        base_poses(out["q"]),
+        out["targets"],
+        out["gripper_command"],
+        horizon=horizon,
+        spec=spec,
+        masked=masked,
     )
     out["action"], out["action_is_pad"] = labels.actions, labels.is_pad
     out["label_violations"] = labels.violations

@@ -10,6 +10,9 @@ Under a :class:`~dele.collect.perturb.PerturbedExpert` the recorder labels with
 the expert's clean targets: for each perturbed chunk (the policy's
 ``last_clean`` is set) the executed targets are turned back into the clean
 ones (:func:`~dele.collect.perturb.clean_targets`) before they become labels.
+Under a :class:`~dele.collect.rehearse.RehearsingExpert` the steps of a chunk
+on the deliberately missed path (the policy's ``last_masked``) are marked
+``masked``, and no label asks for them.
 """
 
 from __future__ import annotations
@@ -59,20 +62,21 @@ class EpisodeRecorder:
         self._starts: list[int] = []
         self._instruction = ""
         self._obs: dict = {}
-        self._perturbed = 0
+        self._perturbed = self._masked = 0
 
     def start(self, trial, obs: dict, info: dict) -> None:
         if trial.directory is None:
             raise CollectError("EpisodeRecorder needs the rollout's record_dir (each trial writes its episode there)")
         self._trial, self._steps, self._chunks, self._starts = trial, [], [], []
         self._instruction = str(obs.get("instruction", ""))
-        self._obs, self._perturbed = obs, 0
+        self._obs, self._perturbed, self._masked = obs, 0, 0
 
     def chunk(self, chunk: Any, obs: dict, reward: float, info: dict) -> None:
         steps = info.get("steps")
         if steps is None:
             raise CollectError("the environment does not record its steps: build it with record_steps=True")
-        clean = getattr(getattr(self._trial, "policy", None), "last_clean", None)
+        policy = getattr(self._trial, "policy", None)
+        clean = getattr(policy, "last_clean", None)
         # a chunk that faulted was not executed (the robot held): its recorded targets are the hold's
         if clean is not None and steps and info.get("fault") is None:
             executed = np.stack([s["target_poses"] for s in steps])
@@ -80,6 +84,9 @@ class EpisodeRecorder:
             steps = [{**s, "target_poses": w} for s, w in zip(steps, wanted, strict=True)]
             self._perturbed += 1
             chunk = clean
+        if getattr(policy, "last_masked", False):
+            steps = [{**s, "masked": True} for s in steps]
+            self._masked += 1
         a = chunk.to_array() if isinstance(chunk, ActionChunk) else np.asarray(chunk, dtype=float)
         self._starts.append(len(self._steps))
         self._chunks.append(a)
@@ -104,6 +111,7 @@ class EpisodeRecorder:
             "length": len(self._steps),
             "label_violations": 0,
             "perturbed_chunks": self._perturbed,
+            "masked_chunks": self._masked,
         }
         if self._steps:
             arrays = episode_arrays(self._steps, self.horizon, self.spec)

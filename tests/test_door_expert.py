@@ -58,3 +58,25 @@ def test_reset_restarts_the_script():
 def test_config_is_frozen(field):
     with pytest.raises(AttributeError):
         setattr(DoorExpert().config, field, 1.0)
+
+
+@pytest.mark.parametrize("offset", [(-0.05, 0.0, 0.0), (0.0, 0.0, 0.05)])
+def test_a_missed_first_grasp_is_tried_again_and_the_door_opens(offset):
+    """Shallow: the fingers close on air; high: the open fingers land on the lever and the approach stalls."""
+    from dele_wbc.experts import DoorExpertConfig
+
+    env = make_env("door", image_size=None, n_exec=15)
+    obs, info = env.reset(seed=10001)
+    expert = DoorExpert(DoorExpertConfig(first_grasp_offset=offset))
+    rehearsed, phases = [], []
+    for _ in range(80):
+        chunk = expert.act(obs, info)
+        rehearsed.append(expert.rehearsing)
+        phases.append((expert.phase, expert.attempts))
+        obs, _, terminated, truncated, info = env.step(chunk)
+        if terminated or truncated:
+            break
+    env.close()
+    assert info["success"], phases
+    assert expert.attempts == 2 and ("reach", 1) in phases[phases.index(("approach", 1)) :], phases
+    assert any(rehearsed) and not any(rehearsed[phases.index(("approach", 2)) :])

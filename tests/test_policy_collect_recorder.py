@@ -94,3 +94,21 @@ def test_a_perturbed_chunk_is_recorded_with_the_clean_targets_unless_it_faulted(
     else:
         np.testing.assert_array_equal(arrays["targets"], recorded)
     assert meta["perturbed_chunks"] == int(moved)
+
+
+def test_a_masked_chunk_is_flagged_in_every_label_that_contains_its_steps(tmp_path):
+    recorder = EpisodeRecorder(horizon=HORIZON)
+    policy = SimpleNamespace(last_masked=False)
+    recorder.start(SimpleNamespace(directory=str(tmp_path), policy=policy), {"instruction": "open the door"}, {})
+    records = steps()
+    recorder.chunk(np.zeros((HORIZON, 14)), {}, 0.0, {"steps": records[:2]})
+    policy.last_masked = True
+    recorder.chunk(np.zeros((HORIZON, 14)), {}, 0.0, {"steps": records[2:4]})
+    policy.last_masked = False
+    recorder.chunk(np.zeros((HORIZON, 14)), {}, 0.0, {"steps": records[4:]})
+    recorder.finish(SimpleNamespace(**RECORD))
+    meta, arrays = read_episode(tmp_path)
+    assert meta["masked_chunks"] == 1
+    pad = arrays["action_is_pad"]
+    assert pad[0].tolist() == [False, False, True, True], "steps 2, 3 and the step after them"
+    assert pad[4].tolist() == [False, False, True, True], "an unmasked frame pads past the end only"

@@ -95,3 +95,19 @@ def test_bound_violations_are_counted_per_frame():
     assert chunk_labels(ee, base, targets, bits, horizon=5).violations.sum() == 0
     # frames 2..5 hold the jump between two of their steps; frame 6 from its lagging measured pose
     assert np.flatnonzero(labels.violations).tolist() == [2, 3, 4, 5, 6]
+
+
+def test_masked_steps_and_the_step_after_each_are_left_out_of_every_label():
+    ee, base, targets, bits, _ = _episode(n=12)
+    masked = np.zeros(12, dtype=bool)
+    masked[4:6] = True
+    plain = chunk_labels(ee, base, targets, bits, horizon=5)
+    labels = chunk_labels(ee, base, targets, bits, horizon=5, masked=masked)
+    np.testing.assert_array_equal(labels.actions, plain.actions)  # the deltas stay what was commanded
+    # frame 2's steps are commands 2..6: 4 and 5 masked, and 6, whose incremental delta starts at 5
+    assert labels.is_pad[2].tolist() == [False, False, True, True, True]
+    assert labels.is_pad[4].tolist() == [True, True, True, False, False]
+    assert labels.is_pad[6].tolist() == [False] * 5, "a label starting after the masked run is whole"
+    assert not labels.is_pad[:0].any() and labels.is_pad[0].tolist() == [False] * 4 + [True]
+    with pytest.raises(DatasetError, match="masked"):
+        chunk_labels(ee, base, targets, bits, masked=masked[:-1])

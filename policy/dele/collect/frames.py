@@ -17,7 +17,8 @@ command.ee_pose                 float64    (2, 4, 4)    the step's commanded wor
 command.gripper                 int64      (2,)         the step's commanded gripper bits g_t (1 = close)
 action                          float32    (H, 14)      frame t's label chunk (``labels.chunk_labels``)
 action_is_pad                   bool       (H,)         label steps past the episode's end, or on a
-                                                        rehearsed miss's path (``rehearse``)
+                                                        rehearsed miss's path and the step after
+                                                        (``rehearse``)
 sim_time                        float64    (1,)         the simulation time of the frame [s]
 ==============================  =========  ===========  ======================================================
 

@@ -2,7 +2,7 @@
 
 A learned policy's commonest door failure is a missed grasp: the fingers close
 beside the lever, or the open fingers land on it, and the policy, never shown
-a miss, does not let go and try again. Clean demonstrations contain no miss,
+a miss, does not come back to the grip and try again. Clean demonstrations contain no miss,
 and drifting the expert's chunks (``perturb``) does not make one either: the
 expert corrects a drift before it grasps.
 

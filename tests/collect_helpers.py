@@ -27,3 +27,14 @@ def steps(n: int = N_STEPS, images: bool = True) -> list[dict]:
             {"observation": obs, "target_poses": target, "gripper_command": np.array([t >= 3, 0]), "time": 0.04 * t}
         )
     return out
+
+
+def collect_recorded(root, episodes: int = 1, **options):
+    """``dele.collect.collect`` of the door into ``root`` (32 px views, no progress bar), with
+    what the recorder handed over for each episode: ``(result, [(meta, arrays), ...])``."""
+    from dele.collect import collect
+
+    recorded = []
+    options = {"image_size": 32, "progress": False, **options}
+    result = collect("door", episodes, root, on_episode=lambda meta, arrays: recorded.append((meta, arrays)), **options)
+    return result, recorded

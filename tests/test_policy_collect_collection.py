@@ -11,6 +11,7 @@ import json
 
 import numpy as np
 import pytest
+from collect_helpers import collect_recorded
 from dele.collect import EVAL_SEEDS, CollectError, collect, door_features
 from dele.labels import base_poses, label_targets
 from dele.lerobot_v3 import LeRobotV3Dataset
@@ -23,17 +24,8 @@ CHUNKS = 2
 
 @pytest.fixture(scope="module")
 def collected(tmp_path_factory):
-    recorded = []
     root = tmp_path_factory.mktemp("collect") / "door"
-    result = collect(
-        "door",
-        2,
-        root,
-        max_chunks=CHUNKS,
-        image_size=32,
-        progress=False,
-        on_episode=lambda meta, arrays: recorded.append((meta, arrays)),
-    )
+    result, recorded = collect_recorded(root, 2, max_chunks=CHUNKS)
     return result, recorded, LeRobotV3Dataset(root)
 
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from dele.collect import CollectError, Perturbation, PerturbedExpert, clean_targets, collect
+from collect_helpers import collect_recorded
+from dele.collect import CollectError, Perturbation, PerturbedExpert, clean_targets
 from dele.collect.perturb import perturb_chunk
 from dele.lerobot_v3 import LeRobotV3Dataset
 
@@ -131,19 +132,8 @@ def test_perturbed_expert_keeps_the_clean_chunk_and_is_seeded():
 
 
 def test_a_perturbed_collection_labels_with_the_clean_expert_chunks(tmp_path):
-    recorded = []
     root = tmp_path / "door"
-    collect(
-        "door",
-        1,
-        root,
-        max_chunks=3,
-        image_size=32,
-        progress=False,
-        perturbation=Perturbation(probability=1.0),
-        on_episode=lambda meta, arrays: recorded.append((meta, arrays)),
-    )
-    meta, arrays = recorded[0]
+    _, [(meta, arrays)] = collect_recorded(root, max_chunks=3, perturbation=Perturbation(probability=1.0))
     assert meta["perturbed_chunks"] == 3
     starts = arrays["chunk_starts"]
     # at a chunk start the label is the expert's clean chunk, not the executed one

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from collect_helpers import collect_recorded
 from dele.collect import CollectError, MissRehearsal, Perturbation, RehearsingExpert, collect
 from dele.collect.rehearse import DIRECTIONS
 from dele.lerobot_v3 import LeRobotV3Dataset
@@ -62,20 +63,9 @@ def test_an_expert_that_cannot_rehearse_is_refused():
 
 
 def test_a_rehearsal_collection_masks_the_missed_approach(tmp_path):
-    recorded = []
     root = tmp_path / "door"
-    collect(
-        "door",
-        1,
-        root,
-        start_seed=10600,
-        max_chunks=6,
-        image_size=32,
-        progress=False,
-        rehearsal=MissRehearsal(probability=1.0),
-        on_episode=lambda meta, arrays: recorded.append((meta, arrays)),
-    )
-    meta, arrays = recorded[0]
+    rehearsal = MissRehearsal(probability=1.0)
+    _, [(meta, arrays)] = collect_recorded(root, start_seed=10600, max_chunks=6, rehearsal=rehearsal)
     assert meta["masked_chunks"] >= 1
     starts, pad = arrays["chunk_starts"], arrays["action_is_pad"]
     masked_starts = [s for s in starts if pad[s, 0]]

@@ -11,7 +11,17 @@ from typing import Any
 
 from ..errors import DatasetError
 
-__all__ = ["CAMERAS", "DEFAULT_START_SEED", "EVAL_SEEDS", "FPS", "HORIZON", "TASKS", "CollectError", "check_seeds"]
+__all__ = [
+    "CAMERAS",
+    "DEFAULT_START_SEED",
+    "EVAL_SEEDS",
+    "FPS",
+    "HORIZON",
+    "TASKS",
+    "CollectError",
+    "check_number",
+    "check_seeds",
+]
 
 FPS = 30
 """Frames per second: the action rate (``ControllerConfig.action_rate``)."""
@@ -43,3 +53,10 @@ def check_seeds(start_seed: int, episodes: int, allow_eval_seeds: bool) -> None:
             f"{clash[:5]}{' ...' if len(clash) > 5 else ''}; collect elsewhere (default start "
             f"{DEFAULT_START_SEED})"
         )
+
+
+def check_number(owner: str, name: str, value: Any, low: float, high: float) -> float:
+    """``value`` as a float, or ``CollectError`` unless it is a number (not a bool) in [low, high]."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
+        raise CollectError(f"{owner}.{name} must be a number in [{low}, {high}], got {value!r}")
+    return float(value)

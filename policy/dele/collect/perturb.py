@@ -38,7 +38,7 @@ from dele_wbc.actions import ActionChunk, ActionSpec, ChunkAnchor, DeltaMode
 from dele_wbc.controller import chassis_pose
 from dele_wbc.errors import ActionError
 
-from .config import CollectError
+from .config import CollectError, check_number
 
 __all__ = ["Perturbation", "PerturbedExpert", "clean_targets", "perturb_chunk"]
 
@@ -65,10 +65,7 @@ class Perturbation:
 
     def __post_init__(self) -> None:
         for name, high in (("probability", 1.0), ("max_offset", 0.2), ("max_angle", 0.5)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value <= high:
-                raise CollectError(f"Perturbation.{name} must be a number in [0, {high}], got {value!r}")
-            object.__setattr__(self, name, float(value))
+            object.__setattr__(self, name, check_number("Perturbation", name, getattr(self, name), 0, high))
         if isinstance(self.steps, bool) or not isinstance(self.steps, int) or self.steps < 1:
             raise CollectError(f"Perturbation.steps must be an int >= 1, got {self.steps!r}")
 

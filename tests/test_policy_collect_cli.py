@@ -35,13 +35,13 @@ def test_a_perturbation_out_of_range_exits_with_status_2_and_the_field(tmp_path,
     assert main(["--episodes", "1", "--out", str(tmp_path / "z"), "--perturb", "1.5"]) == 2
     assert "got 1.5" in capsys.readouterr().err
     assert main(["--episodes", "1", "--out", str(tmp_path / "z"), "--perturb", "-0.2"]) == 2
-    assert "Perturbation.probability must be a number in [0, 1.0], got -0.2" in capsys.readouterr().err
+    assert "Perturbation.probability must be in [0, 1.0], got -0.2" in capsys.readouterr().err
     assert not (tmp_path / "z").exists()
 
 
 def test_a_miss_rate_out_of_range_or_with_a_perturbation_exits_with_status_2(tmp_path, capsys):
     assert main(["--episodes", "1", "--out", str(tmp_path / "z"), "--miss", "1.5"]) == 2
-    assert "MissRehearsal.probability must be a number in [0.0, 1.0], got 1.5" in capsys.readouterr().err
+    assert "MissRehearsal.probability must be in [0.0, 1.0], got 1.5" in capsys.readouterr().err
     assert main(["--episodes", "1", "--out", str(tmp_path / "z"), "--miss", "0.5", "--perturb", "0.3"]) == 2
     assert "give one of them" in capsys.readouterr().err
     assert not (tmp_path / "z").exists()

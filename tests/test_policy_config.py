@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 import torch
-from dele.config import CONFIGS, DeleConfig, TrainConfig, named_config
+from dele.config import CONFIGS, DeleConfig, TrainConfig, check_real, named_config
 from dele.errors import PolicyConfigError
 from dele.model import DeleModel
 
@@ -67,3 +67,12 @@ def test_unknown_names_and_fields():
     for bad in (dict(steps=0), dict(lr=0.0), dict(betas=(0.9, 1.0)), dict(ema_decay=1.5)):
         with pytest.raises(PolicyConfigError):
             TrainConfig(**bad)
+
+
+def test_check_real_returns_a_float_or_raises_the_asked_error():
+    assert check_real("Owner", "x", 1, 0.0, 2.0) == 1.0 and isinstance(check_real("Owner", "x", 1, 0, 2), float)
+    with pytest.raises(PolicyConfigError, match=r"Owner.x must be in \(0.0, 2.0\], got 0.0"):
+        check_real("Owner", "x", 0.0, 0.0, 2.0, open_low=True)
+    for bad in (float("nan"), True, "1"):
+        with pytest.raises(ValueError, match="Owner.x must be a finite real number"):
+            check_real("Owner", "x", bad, 0.0, 2.0, error=ValueError)

@@ -45,13 +45,27 @@ def _check_int(owner: str, name: str, value: Any, minimum: int) -> None:
         raise PolicyConfigError(f"{owner}.{name} must be an int >= {minimum}, got {value!r}")
 
 
-def check_real(owner: str, name: str, value: Any, low: float, high: float, *, open_low: bool = False) -> None:
-    """``PolicyConfigError`` unless ``value`` is a finite real, not a bool, in [low, high] (open_low: (low, high])."""
+def check_real(
+    owner: str,
+    name: str,
+    value: Any,
+    low: float,
+    high: float,
+    *,
+    open_low: bool = False,
+    error: type[Exception] = PolicyConfigError,
+) -> float:
+    """``value`` as a float if it is a finite real, not a bool, in [low, high] (open_low: (low, high]).
+
+    Raises:
+        error: (``PolicyConfigError`` unless given) naming ``owner.name``, the range and the value.
+    """
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise PolicyConfigError(f"{owner}.{name} must be a finite real number, got {value!r}")
+        raise error(f"{owner}.{name} must be a finite real number, got {value!r}")
     if value < low or value > high or (open_low and value == low):
         bracket = "(" if open_low else "["
-        raise PolicyConfigError(f"{owner}.{name} must be in {bracket}{low}, {high}], got {value!r}")
+        raise error(f"{owner}.{name} must be in {bracket}{low}, {high}], got {value!r}")
+    return float(value)
 
 
 def _from_dict(cls, owner: str, data: Any):

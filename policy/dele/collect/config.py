@@ -19,7 +19,6 @@ __all__ = [
     "HORIZON",
     "TASKS",
     "CollectError",
-    "check_number",
     "check_seeds",
 ]
 
@@ -53,10 +52,3 @@ def check_seeds(start_seed: int, episodes: int, allow_eval_seeds: bool) -> None:
             f"{clash[:5]}{' ...' if len(clash) > 5 else ''}; collect elsewhere (default start "
             f"{DEFAULT_START_SEED})"
         )
-
-
-def check_number(owner: str, name: str, value: Any, low: float, high: float) -> float:
-    """``value`` as a float, or ``CollectError`` unless it is a number (not a bool) in [low, high]."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
-        raise CollectError(f"{owner}.{name} must be a number in [{low}, {high}], got {value!r}")
-    return float(value)

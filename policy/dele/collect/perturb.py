@@ -38,7 +38,8 @@ from dele_wbc.actions import ActionChunk, ActionSpec, ChunkAnchor, DeltaMode
 from dele_wbc.controller import chassis_pose
 from dele_wbc.errors import ActionError
 
-from .config import CollectError, check_number
+from ..config import check_real
+from .config import CollectError
 
 __all__ = ["Perturbation", "PerturbedExpert", "clean_targets", "perturb_chunk"]
 
@@ -65,7 +66,8 @@ class Perturbation:
 
     def __post_init__(self) -> None:
         for name, high in (("probability", 1.0), ("max_offset", 0.2), ("max_angle", 0.5)):
-            object.__setattr__(self, name, check_number("Perturbation", name, getattr(self, name), 0, high))
+            value = check_real("Perturbation", name, getattr(self, name), 0, high, error=CollectError)
+            object.__setattr__(self, name, value)
         if isinstance(self.steps, bool) or not isinstance(self.steps, int) or self.steps < 1:
             raise CollectError(f"Perturbation.steps must be an int >= 1, got {self.steps!r}")
 

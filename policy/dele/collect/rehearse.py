@@ -37,7 +37,8 @@ import numpy as np
 
 from dele_wbc.actions import ActionChunk
 
-from .config import CollectError, check_number
+from ..config import check_real
+from .config import CollectError
 
 __all__ = ["MissRehearsal", "RehearsingExpert"]
 
@@ -63,7 +64,8 @@ class MissRehearsal:
 
     def __post_init__(self) -> None:
         for name, low, high in (("probability", 0.0, 1.0), ("min_offset", 1e-3, 0.1), ("max_offset", 1e-3, 0.1)):
-            object.__setattr__(self, name, check_number("MissRehearsal", name, getattr(self, name), low, high))
+            value = check_real("MissRehearsal", name, getattr(self, name), low, high, error=CollectError)
+            object.__setattr__(self, name, value)
         if self.min_offset > self.max_offset:
             raise CollectError(f"MissRehearsal: min_offset {self.min_offset} > max_offset {self.max_offset}")
 

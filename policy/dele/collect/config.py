@@ -11,16 +11,7 @@ from typing import Any
 
 from ..errors import DatasetError
 
-__all__ = [
-    "CAMERAS",
-    "DEFAULT_START_SEED",
-    "EVAL_SEEDS",
-    "FPS",
-    "HORIZON",
-    "TASKS",
-    "CollectError",
-    "check_seeds",
-]
+__all__ = ["CAMERAS", "DEFAULT_START_SEED", "EVAL_SEEDS", "FPS", "HORIZON", "TASKS", "CollectError", "check_seeds"]
 
 FPS = 30
 """Frames per second: the action rate (``ControllerConfig.action_rate``)."""

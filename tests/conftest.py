@@ -1,4 +1,4 @@
-"""Shared fixtures: the robot, and the path of the manufacturer's reference description."""
+"""Shared fixtures: the robot, the path of the manufacturer's reference description, the controllers."""
 
 from __future__ import annotations
 
@@ -8,6 +8,8 @@ from pathlib import Path
 import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+
+from controller_helpers import BACKENDS  # noqa: E402 (mujoco, which it imports, reads MUJOCO_GL once)
 
 REFERENCE_DIR = Path(__file__).resolve().parents[2] / "shared" / "reference" / "astribot_s1"
 REFERENCE_URDF = REFERENCE_DIR / "urdf" / "astribot_s1_urdf" / "astribot_whole_body_with_head.urdf"
@@ -28,3 +30,63 @@ def reference_urdf() -> Path:
             "conformance against it cannot be checked on this machine"
         )
     return REFERENCE_URDF
+
+
+# --------------------------------------------------------------------------- the controller's test modules
+# (test_controller, test_collision, test_backend, test_placo_backend, test_controller_config);
+# helpers and tolerances in controller_helpers.py
+
+
+@pytest.fixture(scope="module")
+def controllers(robot):
+    """One controller per backend, default config, shared by the module (plan() resets)."""
+    from dele_wbc.controller import WholeBodyController
+
+    return {name: WholeBodyController(robot, name) for name in BACKENDS}
+
+
+@pytest.fixture(scope="module", params=BACKENDS)
+def ctrl(request, controllers):
+    """Each backend's default controller in turn."""
+    return controllers[request.param]
+
+
+@pytest.fixture(scope="module")
+def home(robot):
+    """The robot at rest in its home configuration."""
+    import numpy as np
+
+    from dele_wbc.state import RobotState
+
+    return RobotState(q=robot.home.copy(), qd=np.zeros(robot.nq), gripper=np.zeros(2))
+
+
+@pytest.fixture(scope="module")
+def distances(robot):
+    """Distances of every pair of ``robot.collision_pairs`` (``controller_helpers.PairDistances``)."""
+    from controller_helpers import PairDistances
+
+    return PairDistances(robot)
+
+
+@pytest.fixture(scope="module")
+def full_fk(robot):
+    """World tool poses from MuJoCo FK on the full robot MJCF (independent of the backends)."""
+    import mujoco
+    import numpy as np
+
+    model = robot.build_mujoco_model()
+    data = mujoco.MjData(model)
+    ix = robot.mujoco_indices(model)
+
+    def fk(q: np.ndarray) -> np.ndarray:
+        data.qpos[:] = 0.0
+        data.qpos[ix.qpos] = q
+        mujoco.mj_kinematics(model, data)
+        out = np.zeros((2, 4, 4))
+        out[:, 3, 3] = 1.0
+        out[:, :3, :3] = data.site_xmat[ix.ee_sites].reshape(2, 3, 3)
+        out[:, :3, 3] = data.site_xpos[ix.ee_sites]
+        return out
+
+    return fk

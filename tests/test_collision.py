@@ -1,4 +1,9 @@
-"""Collision pairs: distances, mink's rows, the broadphase and the step guard."""
+"""Collision pairs: distances, mink's rows, the broadphase and the step guard; the controller keeping the margin.
+
+Self-collision is held to ``controller_helpers.COLLISION_TOLERANCE``: no pair of
+``robot.collision_pairs`` closer than the configured margin minus 2 mm at any waypoint,
+distances from ``mujoco.mj_geomDistance`` on the controller's MuJoCo model (``distances``).
+"""
 
 from __future__ import annotations
 
@@ -6,8 +11,9 @@ import mink
 import mujoco
 import numpy as np
 import pytest
+from controller_helpers import COLLISION_TOLERANCE, assert_velocity_bounded, assert_within_limits, chunk, state_at
 
-from dele_wbc.controller import ControllerConfig
+from dele_wbc.controller import ControllerConfig, WholeBodyController
 from dele_wbc.controller.collision import CollisionPairs, collision_limit, collision_pairs, solid_distance
 from dele_wbc.controller.mink_backend import controller_model
 from dele_wbc.controller.obstacles import Obstacle
@@ -139,3 +145,63 @@ def test_solid_distance_is_a_lower_bound(shape):
         assert bound <= max(true, 0.0) + 1e-6  # a lower bound (inside: not positive)
         if true > 1e-3 and shape in ("box", "capsule", "sphere"):
             assert bound == pytest.approx(true, abs=1e-6)  # exact for these
+
+
+# --------------------------------------------------------------------------- the controller keeps the margin
+
+CROSS = {  # left hand moves right across the body, right hand moves left
+    "cross": dict(left=(0, -0.012, 0, 0, 0, 0), right=(0, 0.012, 0, 0, 0, 0)),
+    "cross slowly": dict(left=(0, -0.006, 0, 0, 0, 0), right=(0, 0.006, 0, 0, 0, 0)),
+    "cross low and forward": dict(left=(0.003, -0.015, -0.004, 0, 0, 0), right=(0.003, 0.015, -0.004, 0, 0, 0)),
+}
+
+
+@pytest.mark.parametrize("case", list(CROSS))
+def test_crossing_arms_keep_the_margin(robot, ctrl, home, distances, case):
+    plan = ctrl.plan(chunk(60, **CROSS[case]), home)
+    margin = ctrl.config.collision_margin
+    d = np.array([distances(q) for q in plan.q])
+    k, i = np.unravel_index(np.argmin(d), d.shape)
+    assert d[k, i] >= margin - COLLISION_TOLERANCE, (
+        f"waypoint {k}: {distances.name(i)} at {1e3 * d[k, i]:.1f} mm, margin {1e3 * margin:.0f} mm"
+    )
+    assert plan.collision_limited.any()
+    assert not plan.all_reached  # the hands cannot pass through each other
+    assert_within_limits(robot, plan)
+    assert_velocity_bounded(robot, plan)
+
+
+def test_crossing_without_avoidance_collides(robot, home, distances):
+    """The crossing chunk does bring pairs together when avoidance is off (the test above
+    is not vacuous), and nothing is flagged."""
+    ctrl = WholeBodyController(robot, "mink", ControllerConfig(collision_avoidance=False))
+    plan = ctrl.plan(chunk(60, **CROSS["cross"]), home)
+    assert distances.min_over(plan.q) < 0.0
+    assert not plan.collision_limited.any()
+
+
+def test_configured_margin_is_kept(robot, home, distances):
+    cfg = ControllerConfig(collision_margin=0.04, collision_detection=0.1)
+    ctrl = WholeBodyController(robot, "mink", cfg)
+    plan = ctrl.plan(chunk(40, **CROSS["cross"]), home)
+    assert distances.min_over(plan.q) >= 0.04 - COLLISION_TOLERANCE
+    assert plan.collision_limited.any()
+
+
+def test_start_in_collision_does_not_get_worse(robot, controllers, home, distances):
+    """From a state with the palms interpenetrating, no pair gets closer than it was
+    (or than margin - tolerance), and the plan does not raise."""
+    loose = WholeBodyController(robot, "mink", ControllerConfig(collision_avoidance=False))
+    q_bad = loose.plan(chunk(60, **CROSS["cross"]), home).q[-1]
+    d0 = distances(q_bad)
+    assert d0.min() < 0.0
+    margin = controllers["mink"].config.collision_margin
+    for ctrl in controllers.values():
+        plan = ctrl.plan(chunk(20, **CROSS["cross"]), state_at(robot, q_bad))
+        floor = np.minimum(d0, margin - 1e-3) - 1e-6
+        for k, q in enumerate(plan.q):
+            d = distances(q)
+            worse = d < floor
+            assert not worse.any(), (
+                f"{ctrl.backend_name} waypoint {k}: {[distances.name(i) for i in np.flatnonzero(worse)]} got closer"
+            )

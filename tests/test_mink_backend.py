@@ -1,7 +1,7 @@
 """mink backend: its QP is mink's (objective, boxes, rows), and its compiled kernels.
 
-The controller's behaviour (tracking, limits, collisions, best effort) is tested in
-``test_controller.py``; here the backend's assembly is held to mink's own objects
+The controller's behaviour (tracking, limits, best effort) is tested in
+``test_controller.py``, its collision avoidance in ``test_collision.py``; here the backend's assembly is held to mink's own objects
 at the same configurations.
 """
 

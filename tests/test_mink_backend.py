@@ -1,8 +1,8 @@
 """mink backend: its QP is mink's (objective, boxes, rows), and its compiled kernels.
 
 The controller's behaviour (tracking, limits, best effort) is tested in
-``test_controller.py``, its collision avoidance in ``test_collision.py``; here the backend's assembly is held to mink's own objects
-at the same configurations.
+``test_controller.py``, its collision avoidance in ``test_collision.py``; here the
+backend's assembly is held to mink's own objects at the same configurations.
 """
 
 from __future__ import annotations

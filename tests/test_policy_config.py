@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 import torch
-from dele.config import CONFIGS, DeleConfig, TrainConfig, check_real, named_config
+from dele.config import CONFIGS, DeleConfig, TrainConfig, check_real, named_config, parse_overrides
 from dele.errors import PolicyConfigError
 from dele.model import DeleModel
 
@@ -76,3 +76,17 @@ def test_check_real_returns_a_float_or_raises_the_asked_error():
     for bad in (float("nan"), True, "1"):
         with pytest.raises(ValueError, match="Owner.x must be a finite real number"):
             check_real("Owner", "x", bad, 0.0, 2.0, error=ValueError)
+
+
+def test_overrides_parse_as_json_and_reach_the_config():
+    got = parse_overrides(
+        ["hidden=192", "euler_steps = 12", "vision_grid=[1, 1]", "text_encoder=some-name", "lambda_o=0"]
+    )
+    assert got == {"hidden": 192, "euler_steps": 12, "vision_grid": (1, 1), "text_encoder": "some-name", "lambda_o": 0}
+    cfg = named_config("small", **got)
+    assert (cfg.hidden, cfg.euler_steps, cfg.vision_grid, cfg.lambda_o) == (192, 12, (1, 1), 0.0)
+    for bad, words in ((["hidden"], "FIELD=VALUE"), (["=3"], "FIELD=VALUE"), (["depth=2", "depth=3"], "twice")):
+        with pytest.raises(PolicyConfigError, match=words):
+            parse_overrides(bad)
+    with pytest.raises(PolicyConfigError, match="hidden"):
+        named_config("small", **parse_overrides(["hidden=wide"]))

@@ -99,3 +99,9 @@ def test_command_line_on_synthetic_data(tmp_path, capsys):
     assert ckpt.config.lambda_o == 0.0 and ckpt.summary["train_config"]["ema_decay"] == 0.999
     assert main(["--data", str(tmp_path / "empty"), "--out", str(tmp_path / "ck2")]) == 2
     assert "no feature cache" in capsys.readouterr().err
+    args = ["--data", str(tmp_path / "data"), "--out", str(tmp_path / "ck3"), "--steps", "1", "--batch-size", "2"]
+    assert main([*args, "--warmup", "1", "--no-progress", "--set", "hidden=64", "--set", "euler_steps=12"]) == 0
+    wide = load_checkpoint(tmp_path / "ck3").config
+    assert (wide.hidden, wide.euler_steps) == (64, 12)
+    assert main([*args, "--set", "width=3"]) == 2
+    assert "no fields ['width']" in capsys.readouterr().err

@@ -28,6 +28,7 @@ Named configs (``named_config``):
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
@@ -260,6 +261,32 @@ def named_config(name: str, **overrides: Any) -> DeleConfig:
     if unknown:
         raise PolicyConfigError(f"DeleConfig has no fields {unknown}")
     return replace(CONFIGS[name], **overrides)
+
+
+def parse_overrides(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
+    """``["hidden=192", "vision_grid=[2, 2]"]`` -> ``{"hidden": 192, "vision_grid": (2, 2)}``.
+
+    Each value is read as JSON (numbers, booleans, lists; a list becomes a
+    tuple), anything else as a string; ``named_config`` then checks the names
+    and ``DeleConfig`` the values.
+
+    Raises:
+        PolicyConfigError: an item without ``=`` or a field given twice.
+    """
+    out: dict[str, Any] = {}
+    for item in items:
+        name, sep, text = str(item).partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise PolicyConfigError(f"config override {item!r} is not FIELD=VALUE")
+        if name in out:
+            raise PolicyConfigError(f"config override: {name} given twice")
+        try:
+            value = json.loads(text)
+        except ValueError:
+            value = text.strip()
+        out[name] = tuple(value) if isinstance(value, list) else value
+    return out
 
 
 @dataclass(frozen=True)

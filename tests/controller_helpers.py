@@ -21,7 +21,6 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 from hypothesis import HealthCheck, settings
-from hypothesis import strategies as st
 
 from dele_wbc.actions import ActionChunk, ActionSpec, ChunkAnchor
 from dele_wbc.controller import base_pose
@@ -144,16 +143,6 @@ def targets_of(ctrl, ch: ActionChunk, q0: np.ndarray, fk=None) -> np.ndarray:
     """Targets built from an anchor measured independently of the controller's anchor()."""
     ee = fk(q0) if fk else ctrl.ee_poses(q0)
     return ch.to_targets(ChunkAnchor(ee_poses=ee, base_pose=base_pose(ctrl.robot, q0)))
-
-
-small_step = st.tuples(
-    st.floats(-0.005, 0.005),
-    st.floats(-0.005, 0.005),
-    st.floats(-0.005, 0.005),
-    st.floats(-0.02, 0.02),
-    st.floats(-0.02, 0.02),
-    st.floats(-0.02, 0.02),
-)
 
 
 MOVES = {

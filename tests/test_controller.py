@@ -21,7 +21,6 @@ from controller_helpers import (
     assert_velocity_bounded,
     assert_within_limits,
     chunk,
-    small_step,
     state_at,
     targets_of,
 )
@@ -32,6 +31,15 @@ from dele_wbc.actions import ActionChunk, ActionSpec, DeltaMode, chunk_from_pose
 from dele_wbc.controller import ControllerConfig, WholeBodyController
 from dele_wbc.controller.backend import pose_errors
 from dele_wbc.errors import ConfigError, ControllerError
+
+
+def arm_steps(translation: float, rotation: float) -> st.SearchStrategy:
+    """One arm's per-step delta (dx dy dz droll dpitch dyaw), each within +-translation [m] or +-rotation [rad]."""
+    return st.tuples(*[st.floats(-translation, translation)] * 3, *[st.floats(-rotation, rotation)] * 3)
+
+
+small_step = arm_steps(0.005, 0.02)
+
 
 # --------------------------------------------------------------------------- reaching
 
@@ -98,14 +106,7 @@ def test_random_small_chunks_reached(robot, ctrl, home, H, left, right, noise):
 # --------------------------------------------------------------------------- limits
 
 
-big_step = st.tuples(
-    st.floats(-0.05, 0.05),
-    st.floats(-0.05, 0.05),
-    st.floats(-0.05, 0.05),
-    st.floats(-0.5, 0.5),
-    st.floats(-0.5, 0.5),
-    st.floats(-0.5, 0.5),
-)
+big_step = arm_steps(0.05, 0.5)
 
 
 @SLOW

@@ -16,6 +16,8 @@ Modules, one concept each:
   executed chunks, ``clean_targets`` recovers the expert's targets for the labels.
 - ``rehearse``: recovery demonstrations: ``RehearsingExpert`` misses the
   first grasp on purpose, the expert grasps again, the miss is masked out of the labels.
+- ``dagger``: DAgger demonstrations: ``DaggerExpert`` lets a learner checkpoint
+  drive some chunks, and the expert labels every state reached.
 - ``recorder``: ``EpisodeRecorder``, the trial observer that writes each
   trial's episode where it ran, and ``read_episode``.
 - ``collection``: ``collect``, which runs the trials and merges their episodes
@@ -37,6 +39,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 from .cli import main  # noqa: E402
 from .collection import CollectResult, collect  # noqa: E402
 from .config import CAMERAS, DEFAULT_START_SEED, EVAL_SEEDS, FPS, HORIZON, TASKS, CollectError  # noqa: E402, F401
+from .dagger import Dagger, DaggerExpert  # noqa: E402
 from .frames import EPISODE_COLUMNS, door_features, episode_arrays, episode_buffer  # noqa: E402, F401
 from .perturb import Perturbation, PerturbedExpert, clean_targets  # noqa: E402, F401
 from .recorder import EPISODE_FILE, EPISODE_META, EpisodeRecorder, read_episode  # noqa: E402, F401
@@ -45,6 +48,8 @@ from .rehearse import MissRehearsal, RehearsingExpert  # noqa: E402, F401
 __all__ = [
     "CollectError",
     "CollectResult",
+    "Dagger",
+    "DaggerExpert",
     "EpisodeRecorder",
     "MissRehearsal",
     "Perturbation",

@@ -14,6 +14,7 @@ from pathlib import Path
 from ..errors import DatasetError
 from .collection import collect
 from .config import DEFAULT_START_SEED, HORIZON, TASKS
+from .dagger import Dagger
 from .perturb import Perturbation
 from .rehearse import MissRehearsal
 
@@ -53,6 +54,18 @@ def main(argv: list[str] | None = None) -> int:
         metavar="P",
         help="recovery demonstrations: miss the first grasp on purpose with probability P per trial (default 0)",
     )
+    parser.add_argument(
+        "--dagger",
+        default=None,
+        metavar="CKPT",
+        help="DAgger: this DELE checkpoint drives some chunks, the expert labels every state (default: none)",
+    )
+    parser.add_argument(
+        "--dagger-beta",
+        type=float,
+        default=Dagger.expert_probability,
+        help=f"DAgger: chance that a chunk is the expert's (default {Dagger.expert_probability})",
+    )
     parser.add_argument("--allow-eval-seeds", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     try:
@@ -60,6 +73,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.perturb != 0.0:  # a negative or NaN P reaches Perturbation's range check
             perturbation = Perturbation(args.perturb, args.perturb_offset, args.perturb_angle)
         rehearsal = MissRehearsal(args.miss) if args.miss != 0.0 else None
+        dagger = Dagger(args.dagger, args.dagger_beta) if args.dagger is not None else None
         result = collect(
             args.task,
             args.episodes,
@@ -74,6 +88,7 @@ def main(argv: list[str] | None = None) -> int:
             allow_eval_seeds=args.allow_eval_seeds,
             perturbation=perturbation,
             rehearsal=rehearsal,
+            dagger=dagger,
         )
     except DatasetError as exc:
         print(f"error: {exc}", file=sys.stderr)

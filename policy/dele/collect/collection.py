@@ -9,7 +9,9 @@ the videos), so the dataset is the same whatever ran the trials.
 
 ``info.json`` records under ``"dele"`` the label's delta mode and horizon,
 the expert, seeds, ``n_exec``, image size and controller backend, and the
-``perturbation`` (DART-style drift of the executed chunks, ``perturb``) or None.
+``perturbation`` (DART-style drift of the executed chunks, ``perturb``), the
+``rehearsal`` (missed first grasps, ``rehearse``) and the ``dagger`` learner
+(``dagger``), each or None.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from dele_wbc.actions import ActionSpec
 
 from ..lerobot_v3 import DatasetWriter
 from .config import CAMERAS, DEFAULT_START_SEED, FPS, HORIZON, TASKS, CollectError, check_seeds
+from .dagger import Dagger
 from .frames import EPISODE_COLUMNS, door_features, episode_buffer
 from .perturb import Perturbation
 from .recorder import read_episode
@@ -90,6 +93,7 @@ def collect(
     env_overrides: Mapping[str, Any] | None = None,
     perturbation: Perturbation | None = None,
     rehearsal: MissRehearsal | None = None,
+    dagger: Dagger | None = None,
     on_episode: Callable[[dict[str, Any], dict[str, np.ndarray]], None] | None = None,
 ) -> CollectResult:
     """Run the task's expert for ``episodes`` trials and write them as a LeRobot v3.0 dataset at ``out``.
@@ -111,7 +115,10 @@ def collect(
             its ``steps`` are set to ``n_exec``), labelled with its clean targets.
         rehearsal: miss the first grasp on purpose in some trials and record the
             expert's recovery (``RehearsingExpert``; the missed path masked out of
-            the labels). Not together with ``perturbation``.
+            the labels).
+        dagger: a learner checkpoint drives some chunks, the expert labels every
+            state (``DaggerExpert``). At most one of ``perturbation``, ``rehearsal``
+            and ``dagger``.
         on_episode: called with each recorded trial's ``(meta, arrays)`` (``read_episode``)
             just before it is written, in seed order (checks, tests).
 
@@ -121,7 +128,7 @@ def collect(
 
     Raises:
         CollectError: an unknown task, evaluation seeds, a non-empty ``out``,
-            both ``perturbation`` and ``rehearsal``.
+            more than one of ``perturbation``, ``rehearsal`` and ``dagger``.
     """
     from dele_wbc.eval import EnvSpec, Factory, RolloutSpec, run_rollouts
     from dele_wbc.eval.progress import ProgressBar
@@ -131,8 +138,8 @@ def collect(
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise CollectError(f"episodes must be a positive int, got {episodes!r}")
     check_seeds(start_seed, episodes, allow_eval_seeds)
-    if perturbation is not None and rehearsal is not None:
-        raise CollectError("perturbation and rehearsal are separate collections: give one of them")
+    if sum(x is not None for x in (perturbation, rehearsal, dagger)) > 1:
+        raise CollectError("perturbation, rehearsal and dagger are separate collections: give one of them")
     out = Path(out)
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise CollectError(f"{out}: exists and is not empty; collect into a new folder")
@@ -145,6 +152,8 @@ def collect(
         policy = Factory("dele.collect:PerturbedExpert", {"expert": conf["expert"], **asdict(perturbation)})
     if rehearsal is not None:
         policy = Factory("dele.collect:RehearsingExpert", {"expert": conf["expert"], **asdict(rehearsal)})
+    if dagger is not None:
+        policy = Factory("dele.collect:DaggerExpert", {"expert": conf["expert"], **asdict(dagger)})
     spec = RolloutSpec(
         policy=policy,
         env=EnvSpec(task, overrides=overrides, n_exec=n_exec, backend=backend, image_size=(image_size, image_size)),
@@ -173,6 +182,7 @@ def collect(
             "max_chunks": max_chunks,
             "perturbation": None if perturbation is None else asdict(perturbation),
             "rehearsal": None if rehearsal is None else asdict(rehearsal),
+            "dagger": None if dagger is None else asdict(dagger),
             "cameras": list(CAMERAS),
             "state": "q (23, RobotModel.joint_names order) then gripper closures [m]",
         }
@@ -211,7 +221,7 @@ def collect(
     t0 = time.perf_counter()
     try:
         bar = (
-            ProgressBar(episodes, f"{task} expert{_variant(perturbation, rehearsal)} -> {out.name}")
+            ProgressBar(episodes, f"{task} expert{_variant(perturbation, rehearsal, dagger)} -> {out.name}")
             if progress
             else None
         )
@@ -247,8 +257,10 @@ def collect(
     )
 
 
-def _variant(perturbation: Perturbation | None, rehearsal: MissRehearsal | None) -> str:
+def _variant(perturbation: Perturbation | None, rehearsal: MissRehearsal | None, dagger: Dagger | None) -> str:
     """The progress bar's note on how the expert runs."""
     if perturbation is not None:
         return " (perturbed)"
+    if dagger is not None:
+        return f" (DAgger, beta {dagger.expert_probability:g})"
     return " (rehearsing misses)" if rehearsal is not None else ""

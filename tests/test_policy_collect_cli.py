@@ -45,3 +45,12 @@ def test_a_miss_rate_out_of_range_or_with_a_perturbation_exits_with_status_2(tmp
     assert main(["--episodes", "1", "--out", str(tmp_path / "z"), "--miss", "0.5", "--perturb", "0.3"]) == 2
     assert "give one of them" in capsys.readouterr().err
     assert not (tmp_path / "z").exists()
+
+
+def test_a_dagger_beta_out_of_range_or_with_a_rehearsal_exits_with_status_2(tmp_path, capsys):
+    out = ["--episodes", "1", "--out", str(tmp_path / "z"), "--dagger", "ckpt"]
+    assert main([*out, "--dagger-beta", "1.5"]) == 2
+    assert "Dagger.expert_probability must be in [0, 1], got 1.5" in capsys.readouterr().err
+    assert main([*out, "--miss", "0.5"]) == 2
+    assert "give one of them" in capsys.readouterr().err
+    assert not (tmp_path / "z").exists()

@@ -8,7 +8,7 @@ from dele.errors import DatasetError
 
 
 def test_evaluation_seeds_and_the_default_start():
-    assert EVAL_SEEDS == set(range(0, 20)) | set(range(100, 120)) | set(range(1000, 1020))
+    assert EVAL_SEEDS == set(range(0, 20)) | set(range(100, 120)) | set(range(1000, 1020)) | set(range(2000, 2040))
     assert not EVAL_SEEDS & set(range(DEFAULT_START_SEED, DEFAULT_START_SEED + 10000))
 
 

@@ -19,8 +19,9 @@ HORIZON = 60
 """H, steps per label chunk (the design's chunk)."""
 DEFAULT_START_SEED = 10000
 """Collection seeds start here, clear of the evaluation's."""
-EVAL_SEEDS = frozenset([*range(0, 20), *range(100, 120), *range(1000, 1020)])
-"""Seeds the evaluation uses (DESIGN section 10 and issue 10): never collected on."""
+EVAL_SEEDS = frozenset([*range(0, 20), *range(100, 120), *range(1000, 1020), *range(2000, 2040)])
+"""Seeds the evaluation uses (DESIGN section 10 and issue 10; 2000-2039: the DELE checkpoints'
+validation seeds, ``docs/decisions.md``): never collected on."""
 CAMERAS = ("head", "left_wrist", "right_wrist")
 """The policy's views, in the model's view order (``DeleConfig.views``)."""
 

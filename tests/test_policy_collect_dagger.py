@@ -117,9 +117,12 @@ def test_a_dagger_collection_labels_the_learner_chunks_with_the_expert(tmp_path)
     dagger = Dagger(str(DEFAULT_CHECKPOINT), expert_probability=0.0)
     _, [(meta, arrays)] = collect_recorded(root, start_seed=10400, max_chunks=3, dagger=dagger, image_size=96)
     assert meta["perturbed_chunks"] == 3, "every chunk the learner's, relabelled"
-    starts = arrays["chunk_starts"]
-    # at a chunk start the label is the expert's chunk from that state, not the learner's executed one
-    assert np.allclose(arrays["action"][starts][:, :15], arrays["expert_chunks"][:, :15], atol=1e-9)
+    starts, pad = arrays["chunk_starts"], arrays["action_is_pad"]
+    # at a chunk start the label is the expert's whole chunk from that state, not the learner's executed one
+    assert np.allclose(arrays["action"][starts], arrays["expert_chunks"], atol=1e-9)
+    assert not pad[starts].any()
+    # five frames on, the plan's last five steps are past its end: padded, not the next plan's
+    assert pad[starts + 5].tolist() == [[False] * 55 + [True] * 5] * 3
     ds = LeRobotV3Dataset(root)
     recorded = {"checkpoint": str(DEFAULT_CHECKPOINT), "expert_probability": 0.0, "steps": None}
     assert ds.info["dele"]["dagger"] == recorded

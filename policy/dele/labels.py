@@ -29,6 +29,16 @@ incremental mode a step's delta is taken from the target before it)::
 
 Their deltas stay what was commanded.
 
+A frame that a re-plan covers (``Plan``: a chunk the learner drove in a DAgger
+collection, ``dele.collect.dagger``, whose label is the expert's whole chunk
+planned at its start s, P world targets ``P_0 .. P_{P-1}`` and bits ``h``) is
+labelled from that one plan instead, so that no label stitches on the targets of
+later plans, made from states the expert's path never reached::
+
+    k_j   = min(t - s + j, P - 1)
+    A_t   = chunk_from_poses([E_t, P_{k_0}, ..., P_{k_{H-1}}], B_t, [h_{k_0}, ..., h_{k_{H-1}}])
+    pad_t[j] = (t - s + j > P - 1)
+
 Frame t's first steps are the expert's own chunk where t is a chunk start
 (the expert's chunk is anchored at the same measured state); elsewhere the
 label runs across the expert's re-planning boundaries, as a policy that
@@ -37,6 +47,7 @@ re-plans at any step must.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,7 +57,7 @@ from dele_wbc.controller import chassis_pose
 
 from .errors import DatasetError
 
-__all__ = ["EpisodeLabels", "base_poses", "chunk_labels", "label_targets"]
+__all__ = ["EpisodeLabels", "Plan", "base_poses", "chunk_labels", "label_targets"]
 
 
 @dataclass(frozen=True)
@@ -76,6 +87,21 @@ class EpisodeLabels:
         return int(self.actions.shape[1])
 
 
+@dataclass(frozen=True)
+class Plan:
+    """One re-plan's whole chunk as world targets: the label of the frames it covers.
+
+    Attributes:
+        start: the frame it was planned at; stop: one past the last frame it covers.
+        targets: (P, 2, 4, 4) world EE targets; gripper: (P, 2) bits (0 open, 1 close).
+    """
+
+    start: int
+    stop: int
+    targets: np.ndarray
+    gripper: np.ndarray
+
+
 def base_poses(q: np.ndarray) -> np.ndarray:
     """World chassis poses (N, 4, 4) from joint positions (N, >= 3) ordered x, y, yaw first."""
     q = np.asarray(q, dtype=float)
@@ -97,6 +123,7 @@ def chunk_labels(
     horizon: int = 60,
     spec: ActionSpec | None = None,
     masked: np.ndarray | None = None,
+    plans: Sequence[Plan] = (),
 ) -> EpisodeLabels:
     """Frame t's label chunk for every frame of an episode (see the module docstring).
 
@@ -108,10 +135,12 @@ def chunk_labels(
         horizon: H, steps per chunk.
         spec: ``ActionSpec()`` if None; its ``delta_mode`` selects the deltas.
         masked: (N,) bool, steps that are no label (None: none).
+        plans: re-plans whose frames are labelled from the plan alone (the module docstring).
 
     Raises:
         DatasetError: shapes that do not agree, non-finite values, bits not 0/1,
-            or poses that ``chunk_from_poses`` rejects (the message names the frame).
+            plans outside the episode or overlapping, or poses that
+            ``chunk_from_poses`` rejects (the message names the frame).
     """
     spec = ActionSpec() if spec is None else spec
     ee_poses, base = np.asarray(ee_poses, dtype=float), np.asarray(base, dtype=float)
@@ -130,30 +159,62 @@ def chunk_labels(
     masked = np.zeros(n, dtype=bool) if masked is None else np.asarray(masked)
     if masked.shape != (n,) or masked.dtype != bool:
         raise DatasetError(f"chunk_labels: masked must be ({n},) bool, got {masked.shape} {masked.dtype}")
+    plan_of = _plan_of_frames(plans, n)
     j = np.arange(horizon)
     actions = np.empty((n, horizon, 14))
     is_pad = np.empty((n, horizon), dtype=bool)
     violations = np.zeros(n, dtype=np.int64)
     for t in range(n):
-        k = np.minimum(t + j, n - 1)
-        poses = np.concatenate([ee_poses[t][None], targets[k]], axis=0)
+        if plan_of[t] >= 0:
+            plan = plans[plan_of[t]]
+            last = len(plan.targets) - 1
+            k = np.minimum(t - plan.start + j, last)
+            wanted, bits = plan.targets[k], plan.gripper[k]
+            is_pad[t] = t - plan.start + j > last
+            first = last - (t - plan.start) + 1
+        else:
+            k = np.minimum(t + j, n - 1)
+            wanted, bits = targets[k], gripper[k]
+            is_pad[t] = (t + j > n - 1) | masked[k] | np.concatenate([[False], masked[k[:-1]]])
+            first = n - t
+        poses = np.concatenate([ee_poses[t][None], wanted], axis=0)
         try:
-            chunk = chunk_from_poses(poses, base[t], gripper[k], spec)
+            chunk = chunk_from_poses(poses, base[t], bits, spec)
         except ValueError as exc:  # ActionError: a pose that is not rigid
             raise DatasetError(f"chunk_labels: frame {t}: {exc}") from exc
         actions[t] = chunk.to_array()
-        is_pad[t] = (t + j > n - 1) | masked[k] | np.concatenate([[False], masked[k[:-1]]])
         violations[t] = len(chunk.violations())
-    # a held target's delta is exactly zero (incremental, EE-frame) or the last offset (chunk-relative);
-    # chunk_from_poses leaves ~1e-17 of rotation round-off there
-    pose = [c for c in range(14) if c % 7 != 6]
-    for t in range(max(0, n - horizon), n):
-        first = n - t  # first padded step of frame t's chunk
-        if first >= horizon:
-            continue
-        row = actions[t]  # a view: (H, 14)
-        row[first:, pose] = row[first - 1, pose] if spec.delta_mode is DeltaMode.CHUNK_RELATIVE else 0.0
+        if first < horizon:
+            _hold_padding(actions[t], first, spec)
     return EpisodeLabels(actions=actions, is_pad=is_pad, violations=violations, spec=spec)
+
+
+_POSE_COLUMNS = [c for c in range(14) if c % 7 != 6]
+
+
+def _hold_padding(row: np.ndarray, first: int, spec: ActionSpec) -> None:
+    """Steps from ``first`` on hold the last target: their delta exactly zero (incremental,
+    EE-frame) or the last offset (chunk-relative), not chunk_from_poses's ~1e-17 of round-off."""
+    row[first:, _POSE_COLUMNS] = row[first - 1, _POSE_COLUMNS] if spec.delta_mode is DeltaMode.CHUNK_RELATIVE else 0.0
+
+
+def _plan_of_frames(plans: Sequence[Plan], n: int) -> np.ndarray:
+    """(N,) index of the plan that covers each frame, -1 where none does."""
+    plan_of = np.full(n, -1, dtype=np.int64)
+    for i, plan in enumerate(plans):
+        size = len(plan.targets)
+        if not 0 <= plan.start < plan.stop <= min(n, plan.start + size):
+            raise DatasetError(
+                f"chunk_labels: plan {i} ({size} targets) covers frames {plan.start} .. {plan.stop - 1} of {n}"
+            )
+        _check(f"plan {i} targets", np.asarray(plan.targets), (size, 2, 4, 4))
+        _check(f"plan {i} gripper", np.asarray(plan.gripper), (size, 2))
+        if not np.all((np.asarray(plan.gripper) == 0) | (np.asarray(plan.gripper) == 1)):
+            raise DatasetError(f"chunk_labels: plan {i}'s gripper commands must be 0 or 1")
+        if (plan_of[plan.start : plan.stop] >= 0).any():
+            raise DatasetError(f"chunk_labels: plan {i} overlaps an earlier plan")
+        plan_of[plan.start : plan.stop] = i
+    return plan_of
 
 
 def label_targets(

@@ -22,8 +22,14 @@ learner's turns take it where the learner goes. A learner chunk that fails
 validation is not run: the expert's runs in its place (``learner_faults``).
 
 As with a drift (``perturb``), the executed chunk is not the label:
-``last_clean`` holds the expert's chunk behind a learner's, and the recorder
-turns the executed targets into the expert's (``clean_targets``). Failed
+``last_clean`` holds the expert's chunk behind a learner's. The recorder turns
+the executed targets into the expert's (``clean_targets``), and, since the
+class says ``labels_from_plan``, labels each frame the learner's chunk covered
+from the expert's whole chunk alone (``dele.labels.Plan``): frame s + o of a
+chunk planned at s asks for the plan's steps o .. H-1 from where the robot is,
+the rest padded. Stitched on to the next chunk's targets, as a clean
+demonstration's labels are, it would ask for a jump back to wherever the
+learner left the robot at the next re-plan. Failed
 trials are labelled by the expert as well, so a DAgger collection is trained
 on whole (``dele.lerobot_v3 features --all-episodes``, ``dele.train --all-episodes``).
 """
@@ -85,6 +91,7 @@ class DaggerExpert:
     """
 
     privileged = True
+    labels_from_plan = True  # the recorder labels a learner's chunk from the expert's whole chunk
 
     def __init__(self, expert: str, **dagger: Any) -> None:
         from dele_wbc.eval import Factory

@@ -43,14 +43,14 @@ chassis pose of q_t; the label itself is stored in float32.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
 from dele_wbc.actions import ARMS, COMPONENTS, ActionSpec
 
-from ..labels import base_poses, chunk_labels
+from ..labels import Plan, base_poses, chunk_labels
 from ..lerobot_v3 import EpisodeBuffer, Feature
 from .config import CAMERAS, HORIZON, CollectError
 
@@ -95,7 +95,9 @@ EPISODE_COLUMNS = {
 """The episodes table's extra columns."""
 
 
-def episode_arrays(steps: list[dict], horizon: int = HORIZON, spec: ActionSpec | None = None) -> dict[str, np.ndarray]:
+def episode_arrays(
+    steps: list[dict], horizon: int = HORIZON, spec: ActionSpec | None = None, plans: Sequence[Plan] = ()
+) -> dict[str, np.ndarray]:
     """The frames and labels of one trial from the environment's step records (``info["steps"]``).
 
     Returns:
@@ -104,7 +106,8 @@ def episode_arrays(steps: list[dict], horizon: int = HORIZON, spec: ActionSpec |
         ``gripper_command`` (N, 2), ``sim_time`` (N,), and the labels
         ``action`` (N, H, 14) float64, ``action_is_pad`` (N, H), and
         ``label_violations`` (N,): components of each label beyond the per-step bounds.
-        A step record with ``"masked": True`` is masked out of every label (``chunk_labels``).
+        A step record with ``"masked": True`` is masked out of every label (``chunk_labels``);
+        the frames a ``Plan`` covers are labelled from it alone (a DAgger chunk the learner drove).
 
     Raises:
         CollectError: no steps, or steps without images.
@@ -131,6 +134,7 @@ def episode_arrays(steps: list[dict], horizon: int = HORIZON, spec: ActionSpec |
         horizon=horizon,
         spec=spec,
         masked=masked,
+        plans=plans,
     )
     out["action"], out["action_is_pad"] = labels.actions, labels.is_pad
     out["label_violations"] = labels.violations

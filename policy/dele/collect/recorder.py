@@ -10,7 +10,10 @@ Under a :class:`~dele.collect.perturb.PerturbedExpert` the recorder labels with
 the expert's clean targets: for each perturbed chunk (the policy's
 ``last_clean`` is set) the executed targets are turned back into the clean
 ones (:func:`~dele.collect.perturb.clean_targets`) before they become labels.
-Under a :class:`~dele.collect.rehearse.RehearsingExpert` the steps of a chunk
+Under a :class:`~dele.collect.dagger.DaggerExpert` (its ``labels_from_plan``)
+the frames of a chunk the learner drove are labelled from the expert's whole
+chunk planned at its start (a ``dele.labels.Plan``), not stitched on to later
+plans. Under a :class:`~dele.collect.rehearse.RehearsingExpert` the steps of a chunk
 on the deliberately missed path (the policy's ``last_masked``) are marked
 ``masked``, and no label asks for them.
 """
@@ -23,8 +26,10 @@ from typing import Any
 
 import numpy as np
 
-from dele_wbc.actions import ActionChunk, ActionSpec
+from dele_wbc.actions import ActionChunk, ActionSpec, ChunkAnchor
+from dele_wbc.controller import chassis_pose
 
+from ..labels import Plan
 from .config import HORIZON, CollectError
 from .frames import episode_arrays
 from .perturb import clean_targets
@@ -62,6 +67,7 @@ class EpisodeRecorder:
         self._starts: list[int] = []
         self._instruction = ""
         self._obs: dict = {}
+        self._plans: list[Plan] = []
         self._perturbed = self._masked = 0
 
     def start(self, trial, obs: dict, info: dict) -> None:
@@ -70,6 +76,7 @@ class EpisodeRecorder:
         self._trial, self._steps, self._chunks, self._starts = trial, [], [], []
         self._instruction = str(obs.get("instruction", ""))
         self._obs, self._perturbed, self._masked = obs, 0, 0
+        self._plans = []
 
     def chunk(self, chunk: Any, obs: dict, reward: float, info: dict) -> None:
         steps = info.get("steps")
@@ -83,6 +90,12 @@ class EpisodeRecorder:
             wanted = clean_targets(executed, chunk, clean, self._obs)
             steps = [{**s, "target_poses": w} for s, w in zip(steps, wanted, strict=True)]
             self._perturbed += 1
+            if getattr(policy, "labels_from_plan", False):
+                anchor = ChunkAnchor(
+                    ee_poses=np.asarray(self._obs["ee_poses"]), base_pose=chassis_pose(np.asarray(self._obs["q"])[:3])
+                )
+                start = len(self._steps)
+                self._plans.append(Plan(start, start + len(steps), clean.to_targets(anchor), np.asarray(clean.gripper)))
             chunk = clean
         if getattr(policy, "last_masked", False):
             steps = [{**s, "masked": True} for s in steps]
@@ -114,7 +127,7 @@ class EpisodeRecorder:
             "masked_chunks": self._masked,
         }
         if self._steps:
-            arrays = episode_arrays(self._steps, self.horizon, self.spec)
+            arrays = episode_arrays(self._steps, self.horizon, self.spec, plans=self._plans)
             meta["label_violations"] = int(arrays["label_violations"].sum())
             arrays["expert_chunks"] = (
                 np.stack(self._chunks) if len({c.shape for c in self._chunks}) == 1 else np.zeros((0, self.horizon, 14))
@@ -122,7 +135,7 @@ class EpisodeRecorder:
             arrays["chunk_starts"] = np.asarray(self._starts, dtype=np.int64)
             np.savez(directory / EPISODE_FILE, **arrays)
         (directory / EPISODE_META).write_text(json.dumps(meta))
-        self._steps, self._chunks = [], []
+        self._steps, self._chunks, self._plans = [], [], []
         return {"directory": str(directory), "length": meta["length"]}
 
 

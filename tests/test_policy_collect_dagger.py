@@ -118,11 +118,11 @@ def test_a_dagger_collection_labels_the_learner_chunks_with_the_expert(tmp_path)
     _, [(meta, arrays)] = collect_recorded(root, start_seed=10400, max_chunks=3, dagger=dagger, image_size=96)
     assert meta["perturbed_chunks"] == 3, "every chunk the learner's, relabelled"
     starts, pad = arrays["chunk_starts"], arrays["action_is_pad"]
-    # at a chunk start the label is the expert's whole chunk from that state, not the learner's executed one
-    assert np.allclose(arrays["action"][starts], arrays["expert_chunks"], atol=1e-9)
-    assert not pad[starts].any()
-    # five frames on, the plan's last five steps are past its end: padded, not the next plan's
-    assert pad[starts + 5].tolist() == [[False] * 55 + [True] * 5] * 3
+    # at a chunk start the label is the expert's chunk from that state, not the learner's executed one,
+    # for the 15 steps the chunk ran; past them it is padded (neither the expert's holding tail nor the next plan)
+    assert np.allclose(arrays["action"][starts][:, :15], arrays["expert_chunks"][:, :15], atol=1e-9)
+    assert pad[starts].tolist() == [[False] * 15 + [True] * 45] * 3
+    assert pad[starts + 5].tolist() == [[False] * 10 + [True] * 50] * 3
     ds = LeRobotV3Dataset(root)
     recorded = {"checkpoint": str(DEFAULT_CHECKPOINT), "expert_probability": 0.0, "steps": None}
     assert ds.info["dele"]["dagger"] == recorded

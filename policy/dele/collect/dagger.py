@@ -24,14 +24,24 @@ validation is not run: the expert's runs in its place (``learner_faults``).
 As with a drift (``perturb``), the executed chunk is not the label:
 ``last_clean`` holds the expert's chunk behind a learner's. The recorder turns
 the executed targets into the expert's (``clean_targets``), and, since the
-class says ``labels_from_plan``, labels each frame the learner's chunk covered
-from the expert's whole chunk alone (``dele.labels.Plan``): frame s + o of a
-chunk planned at s asks for the plan's steps o .. H-1 from where the robot is,
-the rest padded. Stitched on to the next chunk's targets, as a clean
-demonstration's labels are, it would ask for a jump back to wherever the
-learner left the robot at the next re-plan. Failed
-trials are labelled by the expert as well, so a DAgger collection is trained
-on whole (``dele.lerobot_v3 features --all-episodes``, ``dele.train --all-episodes``).
+class says ``labels_from_plan``, labels each frame of the learner's chunk from
+the expert's chunk alone, up to the chunk's last executed step (a
+``dele.labels.Plan`` of its n executed steps): frame s + o of a chunk planned at
+s asks for the expert's steps o .. n-1 from where the robot is, and the rest of
+its label is padded::
+
+    A_{s+o} = chunk_from_poses([E_{s+o}, P_o, ..., P_{n-1}, (held)], B_{s+o}, ...),
+    pad_{s+o}[j] = (o + j > n - 1)
+
+Why no further (measured, README and ``docs/decisions.md``): the expert re-plans
+every n steps towards goals a little ahead, so one of its chunks reaches its
+goal and holds; labelled with the whole chunk (steps o .. H-1), the policy
+learned to stop (2 of 40 on validation). Stitched on to the next chunk's
+targets, as a clean demonstration's labels are, a label would ask for a jump
+back to wherever the learner left the robot at the next re-plan. Past the
+chunk's executed steps only clean demonstrations say what comes next. Failed
+trials are labelled by the expert as well, so a DAgger collection is trained on
+whole (``dele.lerobot_v3 features --all-episodes``, ``dele.train --all-episodes``).
 """
 
 from __future__ import annotations
@@ -91,7 +101,7 @@ class DaggerExpert:
     """
 
     privileged = True
-    labels_from_plan = True  # the recorder labels a learner's chunk from the expert's whole chunk
+    labels_from_plan = True  # the recorder labels a learner's chunk from the expert's, up to its executed end
 
     def __init__(self, expert: str, **dagger: Any) -> None:
         from dele_wbc.eval import Factory

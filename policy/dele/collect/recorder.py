@@ -11,11 +11,12 @@ the expert's clean targets: for each perturbed chunk (the policy's
 ``last_clean`` is set) the executed targets are turned back into the clean
 ones (:func:`~dele.collect.perturb.clean_targets`) before they become labels.
 Under a :class:`~dele.collect.dagger.DaggerExpert` (its ``labels_from_plan``)
-the frames of a chunk the learner drove are labelled from the expert's whole
-chunk planned at its start (a ``dele.labels.Plan``), not stitched on to later
-plans. Under a :class:`~dele.collect.rehearse.RehearsingExpert` the steps of a chunk
-on the deliberately missed path (the policy's ``last_masked``) are marked
-``masked``, and no label asks for them.
+the frames of a chunk the learner drove are labelled from the expert's chunk
+planned at its start, up to that chunk's last executed step (a
+``dele.labels.Plan``), and padded beyond it. Under a
+:class:`~dele.collect.rehearse.RehearsingExpert` the steps of a chunk on the
+deliberately missed path (the policy's ``last_masked``) are marked ``masked``,
+and no label asks for them.
 """
 
 from __future__ import annotations
@@ -94,8 +95,10 @@ class EpisodeRecorder:
                 anchor = ChunkAnchor(
                     ee_poses=np.asarray(self._obs["ee_poses"]), base_pose=chassis_pose(np.asarray(self._obs["q"])[:3])
                 )
-                start = len(self._steps)
-                self._plans.append(Plan(start, start + len(steps), clean.to_targets(anchor), np.asarray(clean.gripper)))
+                # the plan is a label for the steps it ran and no further (``DaggerExpert``)
+                start, n = len(self._steps), len(steps)
+                plan = Plan(start, start + n, clean.to_targets(anchor)[:n], np.asarray(clean.gripper)[:n])
+                self._plans.append(plan)
             chunk = clean
         if getattr(policy, "last_masked", False):
             steps = [{**s, "masked": True} for s in steps]

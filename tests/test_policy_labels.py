@@ -121,8 +121,14 @@ def test_frames_a_plan_covers_are_labelled_from_the_plan_alone():
     h = 8
     labels = chunk_labels(ee, base, targets, bits, horizon=h, plans=[plan])
     plain = chunk_labels(ee, base, targets, bits, horizon=h)
-    outside = [t for t in range(20) if not 4 <= t < 8]
-    assert np.array_equal(labels.actions[outside], plain.actions[outside]), "other frames keep their labels"
+    after = list(range(8, 20))
+    assert np.array_equal(labels.actions[after], plain.actions[after]), "frames after the plan keep their labels"
+    for t in range(4):  # before it: up to the plan's last covered frame (7), held and padded beyond
+        valid = ~labels.is_pad[t]
+        assert valid.tolist() == [t + j <= 7 for j in range(h)]
+        back = label_targets(labels.actions[t], ee[t], base[t])
+        np.testing.assert_allclose(back[valid], targets[t:8], atol=1e-9, rtol=0)
+        np.testing.assert_allclose(back[~valid], np.broadcast_to(targets[7], back[~valid].shape), atol=1e-9)
     for t in range(4, 8):
         o = t - 4
         valid = ~labels.is_pad[t]

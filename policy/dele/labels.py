@@ -39,6 +39,12 @@ later plans, made from states the expert's path never reached::
     A_t   = chunk_from_poses([E_t, P_{k_0}, ..., P_{k_{H-1}}], B_t, [h_{k_0}, ..., h_{k_{H-1}}])
     pad_t[j] = (t - s + j > P - 1)
 
+and no other frame's label runs past the end of a plan it reaches (past it, the
+robot went where the learner took it, not where the plan led): with e_t the
+last frame that the first plan starting after t covers, N - 1 if none does, the
+first formulas above hold with ``min(t + j, e_t)`` for k_j and ``t + j > e_t``
+for the padding.
+
 Frame t's first steps are the expert's own chunk where t is a chunk start
 (the expert's chunk is anchored at the same measured state); elsewhere the
 label runs across the expert's re-planning boundaries, as a policy that
@@ -160,6 +166,11 @@ def chunk_labels(
     if masked.shape != (n,) or masked.dtype != bool:
         raise DatasetError(f"chunk_labels: masked must be ({n},) bool, got {masked.shape} {masked.dtype}")
     plan_of = _plan_of_frames(plans, n)
+    # a label ends where the episode does, or where the next plan after its frame does
+    ends = np.full(n, n, dtype=np.int64)
+    for plan in plans:
+        before = np.arange(n) < plan.start
+        ends[before] = np.minimum(ends[before], plan.stop)
     j = np.arange(horizon)
     actions = np.empty((n, horizon, 14))
     is_pad = np.empty((n, horizon), dtype=bool)
@@ -173,10 +184,11 @@ def chunk_labels(
             is_pad[t] = t - plan.start + j > last
             first = last - (t - plan.start) + 1
         else:
-            k = np.minimum(t + j, n - 1)
+            end = ends[t]
+            k = np.minimum(t + j, end - 1)
             wanted, bits = targets[k], gripper[k]
-            is_pad[t] = (t + j > n - 1) | masked[k] | np.concatenate([[False], masked[k[:-1]]])
-            first = n - t
+            is_pad[t] = (t + j > end - 1) | masked[k] | np.concatenate([[False], masked[k[:-1]]])
+            first = end - t
         poses = np.concatenate([ee_poses[t][None], wanted], axis=0)
         try:
             chunk = chunk_from_poses(poses, base[t], bits, spec)

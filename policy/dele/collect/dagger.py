@@ -36,7 +36,9 @@ its label is padded::
 Why no further (measured, README and ``docs/decisions.md``): the expert re-plans
 every n steps towards goals a little ahead, so one of its chunks reaches its
 goal and holds; labelled with the whole chunk (steps o .. H-1), the policy
-learned to stop (2 of 40 on validation). Stitched on to the next chunk's
+learned to stop (2 of 40 on validation). With the labels cut as above it opened
+15 of 40, still far below the 32 of the clean data alone: a tool to experiment
+with, not a recipe that helps yet. Stitched on to the next chunk's
 targets, as a clean demonstration's labels are, a label would ask for a jump
 back to wherever the learner left the robot at the next re-plan. Past the
 chunk's executed steps only clean demonstrations say what comes next. Failed

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from dele.errors import DatasetError
-from dele.labels import Plan, base_poses, chunk_labels, label_targets
+from dele.labels import base_poses, chunk_labels, label_targets
 from scipy.spatial.transform import Rotation
 
 from dele_wbc.actions import ActionSpec, DeltaMode
@@ -113,49 +113,27 @@ def test_masked_steps_and_the_step_after_each_are_left_out_of_every_label():
         chunk_labels(ee, base, targets, bits, masked=masked[:-1])
 
 
-def test_frames_a_plan_covers_are_labelled_from_the_plan_alone():
+def test_no_label_runs_past_the_first_cut_after_its_frame():
     ee, base, targets, bits, _ = _episode(n=20)
-    plan_targets = _poses(6, np.random.default_rng(5))
-    plan_bits = np.ones((6, 2), dtype=int)
-    plan = Plan(start=4, stop=8, targets=plan_targets, gripper=plan_bits)
     h = 8
-    labels = chunk_labels(ee, base, targets, bits, horizon=h, plans=[plan])
+    labels = chunk_labels(ee, base, targets, bits, horizon=h, cuts=[4, 8])
     plain = chunk_labels(ee, base, targets, bits, horizon=h)
     after = list(range(8, 20))
-    assert np.array_equal(labels.actions[after], plain.actions[after]), "frames after the plan keep their labels"
-    for t in range(4):  # before it: up to the plan's last covered frame (7), held and padded beyond
+    assert np.array_equal(labels.actions[after], plain.actions[after]), "frames after the last cut keep their labels"
+    pose = [c for c in range(14) if c % 7 != 6]
+    for t in range(8):
+        end = 4 if t < 4 else 8  # the first cut after t
         valid = ~labels.is_pad[t]
-        assert valid.tolist() == [t + j <= 7 for j in range(h)]
+        assert valid.tolist() == [t + j < end for j in range(h)], "steps past the cut are padded"
         back = label_targets(labels.actions[t], ee[t], base[t])
-        np.testing.assert_allclose(back[valid], targets[t:8], atol=1e-9, rtol=0)
-        np.testing.assert_allclose(back[~valid], np.broadcast_to(targets[7], back[~valid].shape), atol=1e-9)
-    for t in range(4, 8):
-        o = t - 4
-        valid = ~labels.is_pad[t]
-        assert valid.tolist() == [j < 6 - o for j in range(h)], "steps past the plan's end are padded"
-        back = label_targets(labels.actions[t], ee[t], base[t])
-        np.testing.assert_allclose(back[valid], plan_targets[o:], atol=1e-9, rtol=0)
-        np.testing.assert_allclose(back[~valid], np.broadcast_to(plan_targets[-1], back[~valid].shape), atol=1e-9)
-        assert np.all(labels.actions[t][:, [6, 13]] == 1)
-        pose = [c for c in range(14) if c % 7 != 6]
+        np.testing.assert_allclose(back[valid], targets[t:end], atol=1e-9, rtol=0)
+        np.testing.assert_allclose(back[~valid], np.broadcast_to(targets[end - 1], back[~valid].shape), atol=1e-9)
+        assert np.array_equal(labels.actions[t, valid][:, [6, 13]], bits[t:end])
         assert np.all(labels.actions[t, ~valid][:, pose] == 0.0), "a held step's delta is exactly zero"
 
 
-@pytest.mark.parametrize(
-    "start, stop, size, match",
-    [(18, 22, 6, "covers frames 18 .. 21 of 20"), (2, 9, 6, "covers frames 2 .. 8"), (5, 5, 6, "covers")],
-)
-def test_a_plan_outside_the_episode_or_longer_than_its_targets_is_refused(start, stop, size, match):
+@pytest.mark.parametrize("cut", [0, 21, -3, 2.5, True])
+def test_a_cut_outside_the_episode_is_refused(cut):
     ee, base, targets, bits, _ = _episode(n=20)
-    plan = Plan(start, stop, _poses(size, np.random.default_rng(1)), np.zeros((size, 2), dtype=int))
-    with pytest.raises(DatasetError, match=match):
-        chunk_labels(ee, base, targets, bits, horizon=8, plans=[plan])
-
-
-def test_overlapping_plans_and_bad_plan_bits_are_refused():
-    ee, base, targets, bits, _ = _episode(n=20)
-    first = Plan(2, 6, _poses(6, np.random.default_rng(1)), np.zeros((6, 2), dtype=int))
-    with pytest.raises(DatasetError, match="plan 1 overlaps"):
-        chunk_labels(ee, base, targets, bits, horizon=8, plans=[first, Plan(5, 8, first.targets, first.gripper)])
-    with pytest.raises(DatasetError, match="must be 0 or 1"):
-        chunk_labels(ee, base, targets, bits, horizon=8, plans=[Plan(2, 6, first.targets, np.full((6, 2), 0.5))])
+    with pytest.raises(DatasetError, match=r"is not a frame in 1 \.\. 20"):
+        chunk_labels(ee, base, targets, bits, horizon=8, cuts=[cut])

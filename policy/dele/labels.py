@@ -29,21 +29,15 @@ incremental mode a step's delta is taken from the target before it)::
 
 Their deltas stay what was commanded.
 
-A frame that a re-plan covers (``Plan``: a chunk the learner drove in a DAgger
-collection, ``dele.collect.dagger``, whose label is the expert's whole chunk
-planned at its start s, P world targets ``P_0 .. P_{P-1}`` and bits ``h``) is
-labelled from that one plan instead, so that no label stitches on the targets of
-later plans, made from states the expert's path never reached::
+A label may also end early, at a cut: no label runs past the first cut ``c``
+after its frame (a DAgger collection cuts at the end of each chunk the learner
+drove, ``dele.collect.dagger``: past it the robot went where the learner took
+it, and the next plan starts from there)::
 
-    k_j   = min(t - s + j, P - 1)
-    A_t   = chunk_from_poses([E_t, P_{k_0}, ..., P_{k_{H-1}}], B_t, [h_{k_0}, ..., h_{k_{H-1}}])
-    pad_t[j] = (t - s + j > P - 1)
+    e_t = min({c in cuts : c > t} | {N})
+    k_j = min(t + j, e_t - 1),   pad_t[j] |= (t + j > e_t - 1)
 
-and no other frame's label runs past the end of a plan it reaches (past it, the
-robot went where the learner took it, not where the plan led): with e_t the
-last frame that the first plan starting after t covers, N - 1 if none does, the
-first formulas above hold with ``min(t + j, e_t)`` for k_j and ``t + j > e_t``
-for the padding.
+with the steps past the cut held, as past the episode's end.
 
 Frame t's first steps are the expert's own chunk where t is a chunk start
 (the expert's chunk is anchored at the same measured state); elsewhere the
@@ -63,7 +57,7 @@ from dele_wbc.controller import chassis_pose
 
 from .errors import DatasetError
 
-__all__ = ["EpisodeLabels", "Plan", "base_poses", "chunk_labels", "label_targets"]
+__all__ = ["EpisodeLabels", "base_poses", "chunk_labels", "label_targets"]
 
 
 @dataclass(frozen=True)
@@ -93,21 +87,6 @@ class EpisodeLabels:
         return int(self.actions.shape[1])
 
 
-@dataclass(frozen=True)
-class Plan:
-    """One re-plan's whole chunk as world targets: the label of the frames it covers.
-
-    Attributes:
-        start: the frame it was planned at; stop: one past the last frame it covers.
-        targets: (P, 2, 4, 4) world EE targets; gripper: (P, 2) bits (0 open, 1 close).
-    """
-
-    start: int
-    stop: int
-    targets: np.ndarray
-    gripper: np.ndarray
-
-
 def base_poses(q: np.ndarray) -> np.ndarray:
     """World chassis poses (N, 4, 4) from joint positions (N, >= 3) ordered x, y, yaw first."""
     q = np.asarray(q, dtype=float)
@@ -129,7 +108,7 @@ def chunk_labels(
     horizon: int = 60,
     spec: ActionSpec | None = None,
     masked: np.ndarray | None = None,
-    plans: Sequence[Plan] = (),
+    cuts: Sequence[int] = (),
 ) -> EpisodeLabels:
     """Frame t's label chunk for every frame of an episode (see the module docstring).
 
@@ -141,12 +120,12 @@ def chunk_labels(
         horizon: H, steps per chunk.
         spec: ``ActionSpec()`` if None; its ``delta_mode`` selects the deltas.
         masked: (N,) bool, steps that are no label (None: none).
-        plans: re-plans whose frames are labelled from the plan alone (the module docstring).
+        cuts: frames in 1 .. N that no earlier frame's label runs past (the module docstring).
 
     Raises:
         DatasetError: shapes that do not agree, non-finite values, bits not 0/1,
-            plans outside the episode or overlapping, or poses that
-            ``chunk_from_poses`` rejects (the message names the frame).
+            cuts outside 1 .. N, or poses that ``chunk_from_poses`` rejects
+            (the message names the frame).
     """
     spec = ActionSpec() if spec is None else spec
     ee_poses, base = np.asarray(ee_poses, dtype=float), np.asarray(base, dtype=float)
@@ -165,33 +144,19 @@ def chunk_labels(
     masked = np.zeros(n, dtype=bool) if masked is None else np.asarray(masked)
     if masked.shape != (n,) or masked.dtype != bool:
         raise DatasetError(f"chunk_labels: masked must be ({n},) bool, got {masked.shape} {masked.dtype}")
-    plan_of = _plan_of_frames(plans, n)
-    # a label ends where the episode does, or where the next plan after its frame does
-    ends = np.full(n, n, dtype=np.int64)
-    for plan in plans:
-        before = np.arange(n) < plan.start
-        ends[before] = np.minimum(ends[before], plan.stop)
+    ends = _label_ends(cuts, n)
     j = np.arange(horizon)
     actions = np.empty((n, horizon, 14))
     is_pad = np.empty((n, horizon), dtype=bool)
     violations = np.zeros(n, dtype=np.int64)
     for t in range(n):
-        if plan_of[t] >= 0:
-            plan = plans[plan_of[t]]
-            last = len(plan.targets) - 1
-            k = np.minimum(t - plan.start + j, last)
-            wanted, bits = plan.targets[k], plan.gripper[k]
-            is_pad[t] = t - plan.start + j > last
-            first = last - (t - plan.start) + 1
-        else:
-            end = ends[t]
-            k = np.minimum(t + j, end - 1)
-            wanted, bits = targets[k], gripper[k]
-            is_pad[t] = (t + j > end - 1) | masked[k] | np.concatenate([[False], masked[k[:-1]]])
-            first = end - t
-        poses = np.concatenate([ee_poses[t][None], wanted], axis=0)
+        end = ends[t]
+        k = np.minimum(t + j, end - 1)
+        is_pad[t] = (t + j > end - 1) | masked[k] | np.concatenate([[False], masked[k[:-1]]])
+        first = end - t  # the first held step
+        poses = np.concatenate([ee_poses[t][None], targets[k]], axis=0)
         try:
-            chunk = chunk_from_poses(poses, base[t], bits, spec)
+            chunk = chunk_from_poses(poses, base[t], gripper[k], spec)
         except ValueError as exc:  # ActionError: a pose that is not rigid
             raise DatasetError(f"chunk_labels: frame {t}: {exc}") from exc
         actions[t] = chunk.to_array()
@@ -210,23 +175,14 @@ def _hold_padding(row: np.ndarray, first: int, spec: ActionSpec) -> None:
     row[first:, _POSE_COLUMNS] = row[first - 1, _POSE_COLUMNS] if spec.delta_mode is DeltaMode.CHUNK_RELATIVE else 0.0
 
 
-def _plan_of_frames(plans: Sequence[Plan], n: int) -> np.ndarray:
-    """(N,) index of the plan that covers each frame, -1 where none does."""
-    plan_of = np.full(n, -1, dtype=np.int64)
-    for i, plan in enumerate(plans):
-        size = len(plan.targets)
-        if not 0 <= plan.start < plan.stop <= min(n, plan.start + size):
-            raise DatasetError(
-                f"chunk_labels: plan {i} ({size} targets) covers frames {plan.start} .. {plan.stop - 1} of {n}"
-            )
-        _check(f"plan {i} targets", np.asarray(plan.targets), (size, 2, 4, 4))
-        _check(f"plan {i} gripper", np.asarray(plan.gripper), (size, 2))
-        if not np.all((np.asarray(plan.gripper) == 0) | (np.asarray(plan.gripper) == 1)):
-            raise DatasetError(f"chunk_labels: plan {i}'s gripper commands must be 0 or 1")
-        if (plan_of[plan.start : plan.stop] >= 0).any():
-            raise DatasetError(f"chunk_labels: plan {i} overlaps an earlier plan")
-        plan_of[plan.start : plan.stop] = i
-    return plan_of
+def _label_ends(cuts: Sequence[int], n: int) -> np.ndarray:
+    """(N,) ``e_t``: one past the last step frame t's label may use (the module docstring)."""
+    ends = np.full(n, n, dtype=np.int64)
+    for c in cuts:
+        if isinstance(c, bool) or not isinstance(c, (int, np.integer)) or not 1 <= c <= n:
+            raise DatasetError(f"chunk_labels: cut {c!r} is not a frame in 1 .. {n}")
+        ends[:c] = np.minimum(ends[:c], c)
+    return ends
 
 
 def label_targets(

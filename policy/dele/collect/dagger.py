@@ -22,28 +22,27 @@ learner's turns take it where the learner goes. A learner chunk that fails
 validation is not run: the expert's runs in its place (``learner_faults``).
 
 As with a drift (``perturb``), the executed chunk is not the label:
-``last_clean`` holds the expert's chunk behind a learner's. The recorder turns
-the executed targets into the expert's (``clean_targets``), and, since the
-class says ``labels_from_plan``, labels each frame of the learner's chunk from
-the expert's chunk alone, up to the chunk's last executed step (a
-``dele.labels.Plan`` of its n executed steps): frame s + o of a chunk planned at
-s asks for the expert's steps o .. n-1 from where the robot is, and the rest of
-its label is padded::
+``last_clean`` holds the expert's chunk behind a learner's, and the recorder
+turns the executed targets and gripper bits into the expert's (``clean_targets``).
+Since the class says ``cut_labels``, the recorder also cuts the labels at
+the end of every chunk the learner drove (``dele.labels.chunk_labels``, cuts):
+frame s + o of such a chunk (n steps, planned at s) asks for the expert's steps
+o .. n-1 from where the robot is, an earlier frame's label ends there too, and
+the rest is padded. Past the cut the robot went where the learner took it, and
+the next chunk is planned from there.
 
-    A_{s+o} = chunk_from_poses([E_{s+o}, P_o, ..., P_{n-1}, (held)], B_{s+o}, ...),
-    pad_{s+o}[j] = (o + j > n - 1)
-
-Why no further (measured, README and ``docs/decisions.md``): the expert re-plans
-every n steps towards goals a little ahead, so one of its chunks reaches its
-goal and holds; labelled with the whole chunk (steps o .. H-1), the policy
-learned to stop (2 of 40 on validation). With the labels cut as above it opened
-15 of 40, still far below the 32 of the clean data alone: a tool to experiment
-with, not a recipe that helps yet. Stitched on to the next chunk's
-targets, as a clean demonstration's labels are, a label would ask for a jump
-back to wherever the learner left the robot at the next re-plan. Past the
-chunk's executed steps only clean demonstrations say what comes next. Failed
-trials are labelled by the expert as well, so a DAgger collection is trained on
-whole (``dele.lerobot_v3 features --all-episodes``, ``dele.train --all-episodes``).
+Why the cut (measured, README and ``docs/decisions.md``): labelled with the
+expert's whole chunk instead (steps o .. H-1), the policy learned to stop (2 of
+40 on validation), since the expert re-plans every n steps towards goals a
+little ahead and one of its chunks reaches its goal and holds. Stitched on to
+the next chunk's targets, a label asks for a jump back to wherever the learner
+left the robot. With the cut labels the policy opened 15 of 40, still far below
+the 32 of the clean data alone: a tool to experiment with, not a recipe that
+helps yet. (That collection still gave an expert frame's label the learner's
+gripper bits where it reached into a learner chunk; they are the expert's now.)
+Failed trials are labelled by the expert as well, so a DAgger collection is
+trained on whole (``dele.lerobot_v3 features --all-episodes``, ``dele.train
+--all-episodes``).
 """
 
 from __future__ import annotations
@@ -103,7 +102,7 @@ class DaggerExpert:
     """
 
     privileged = True
-    labels_from_plan = True  # the recorder labels a learner's chunk from the expert's, up to its executed end
+    cut_labels = True  # the recorder cuts the labels at the end of each chunk the learner drove
 
     def __init__(self, expert: str, **dagger: Any) -> None:
         from dele_wbc.eval import Factory

@@ -50,7 +50,7 @@ import numpy as np
 
 from dele_wbc.actions import ARMS, COMPONENTS, ActionSpec
 
-from ..labels import Plan, base_poses, chunk_labels
+from ..labels import base_poses, chunk_labels
 from ..lerobot_v3 import EpisodeBuffer, Feature
 from .config import CAMERAS, HORIZON, CollectError
 
@@ -96,7 +96,7 @@ EPISODE_COLUMNS = {
 
 
 def episode_arrays(
-    steps: list[dict], horizon: int = HORIZON, spec: ActionSpec | None = None, plans: Sequence[Plan] = ()
+    steps: list[dict], horizon: int = HORIZON, spec: ActionSpec | None = None, cuts: Sequence[int] = ()
 ) -> dict[str, np.ndarray]:
     """The frames and labels of one trial from the environment's step records (``info["steps"]``).
 
@@ -106,8 +106,8 @@ def episode_arrays(
         ``gripper_command`` (N, 2), ``sim_time`` (N,), and the labels
         ``action`` (N, H, 14) float64, ``action_is_pad`` (N, H), and
         ``label_violations`` (N,): components of each label beyond the per-step bounds.
-        A step record with ``"masked": True`` is masked out of every label (``chunk_labels``);
-        the frames a ``Plan`` covers are labelled from it alone (a DAgger chunk the learner drove).
+        A step record with ``"masked": True`` is masked out of every label, and no label
+        runs past the first of ``cuts`` after its frame (``chunk_labels``).
 
     Raises:
         CollectError: no steps, or steps without images.
@@ -134,7 +134,7 @@ def episode_arrays(
         horizon=horizon,
         spec=spec,
         masked=masked,
-        plans=plans,
+        cuts=cuts,
     )
     out["action"], out["action_is_pad"] = labels.actions, labels.is_pad
     out["label_violations"] = labels.violations

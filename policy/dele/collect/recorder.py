@@ -10,10 +10,10 @@ Under a :class:`~dele.collect.perturb.PerturbedExpert` the recorder labels with
 the expert's clean targets: for each perturbed chunk (the policy's
 ``last_clean`` is set) the executed targets are turned back into the clean
 ones (:func:`~dele.collect.perturb.clean_targets`) before they become labels.
-Under a :class:`~dele.collect.dagger.DaggerExpert` (its ``labels_from_plan``)
-the frames of a chunk the learner drove are labelled from the expert's chunk
-planned at its start, up to that chunk's last executed step (a
-``dele.labels.Plan``), and padded beyond it. Under a
+The same holds under a :class:`~dele.collect.dagger.DaggerExpert` for the chunks
+the learner drove, their gripper bits turned back into the expert's too, and,
+since it says ``cut_labels``, no label runs past the end of such a chunk
+(a cut, ``dele.labels.chunk_labels``). Under a
 :class:`~dele.collect.rehearse.RehearsingExpert` the steps of a chunk on the
 deliberately missed path (the policy's ``last_masked``) are marked ``masked``,
 and no label asks for them.
@@ -27,10 +27,8 @@ from typing import Any
 
 import numpy as np
 
-from dele_wbc.actions import ActionChunk, ActionSpec, ChunkAnchor
-from dele_wbc.controller import chassis_pose
+from dele_wbc.actions import ActionChunk, ActionSpec
 
-from ..labels import Plan
 from .config import HORIZON, CollectError
 from .frames import episode_arrays
 from .perturb import clean_targets
@@ -68,7 +66,7 @@ class EpisodeRecorder:
         self._starts: list[int] = []
         self._instruction = ""
         self._obs: dict = {}
-        self._plans: list[Plan] = []
+        self._cuts: list[int] = []
         self._perturbed = self._masked = 0
 
     def start(self, trial, obs: dict, info: dict) -> None:
@@ -77,7 +75,7 @@ class EpisodeRecorder:
         self._trial, self._steps, self._chunks, self._starts = trial, [], [], []
         self._instruction = str(obs.get("instruction", ""))
         self._obs, self._perturbed, self._masked = obs, 0, 0
-        self._plans = []
+        self._cuts = []
 
     def chunk(self, chunk: Any, obs: dict, reward: float, info: dict) -> None:
         steps = info.get("steps")
@@ -89,16 +87,14 @@ class EpisodeRecorder:
         if clean is not None and steps and info.get("fault") is None:
             executed = np.stack([s["target_poses"] for s in steps])
             wanted = clean_targets(executed, chunk, clean, self._obs)
-            steps = [{**s, "target_poses": w} for s, w in zip(steps, wanted, strict=True)]
+            bits = np.asarray(clean.gripper)[: len(steps)]  # the same as executed, unless the learner drove
+            steps = [
+                {**s, "target_poses": w, "gripper_command": b} for s, w, b in zip(steps, wanted, bits, strict=True)
+            ]
             self._perturbed += 1
-            if getattr(policy, "labels_from_plan", False):
-                anchor = ChunkAnchor(
-                    ee_poses=np.asarray(self._obs["ee_poses"]), base_pose=chassis_pose(np.asarray(self._obs["q"])[:3])
-                )
-                # the plan is a label for the steps it ran and no further (``DaggerExpert``)
-                start, n = len(self._steps), len(steps)
-                plan = Plan(start, start + n, clean.to_targets(anchor)[:n], np.asarray(clean.gripper)[:n])
-                self._plans.append(plan)
+            if getattr(policy, "cut_labels", False):
+                # the expert's chunk is a label for the steps it ran and no further (``DaggerExpert``)
+                self._cuts.append(len(self._steps) + len(steps))
             chunk = clean
         if getattr(policy, "last_masked", False):
             steps = [{**s, "masked": True} for s in steps]
@@ -130,7 +126,7 @@ class EpisodeRecorder:
             "masked_chunks": self._masked,
         }
         if self._steps:
-            arrays = episode_arrays(self._steps, self.horizon, self.spec, plans=self._plans)
+            arrays = episode_arrays(self._steps, self.horizon, self.spec, cuts=self._cuts)
             meta["label_violations"] = int(arrays["label_violations"].sum())
             arrays["expert_chunks"] = (
                 np.stack(self._chunks) if len({c.shape for c in self._chunks}) == 1 else np.zeros((0, self.horizon, 14))
@@ -138,7 +134,7 @@ class EpisodeRecorder:
             arrays["chunk_starts"] = np.asarray(self._starts, dtype=np.int64)
             np.savez(directory / EPISODE_FILE, **arrays)
         (directory / EPISODE_META).write_text(json.dumps(meta))
-        self._steps, self._chunks, self._plans = [], [], []
+        self._steps, self._chunks, self._cuts = [], [], []
         return {"directory": str(directory), "length": meta["length"]}
 
 

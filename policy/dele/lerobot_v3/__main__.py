@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..errors import DatasetError
+from ..errors import DatasetError, EncoderError, PolicyConfigError
 from . import __doc__ as PACKAGE_DOC
 from .features import feature_cache
 from .reader import LeRobotV3Dataset
@@ -38,6 +38,14 @@ def main(argv: list[str] | None = None) -> int:
     p_feat.add_argument("--stride", type=int, default=1, help="keep every S-th frame (a divisor of H; default 1)")
     p_feat.add_argument("--all-episodes", action="store_true", help="failed episodes too")
     p_feat.add_argument("--config", default="small", help="named model config (default: small)")
+    p_feat.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="override a field of the named config (repeatable; as dele.train's --set), e.g. "
+        "--set vision_encoder=efficientnet-lite0-ms --set vision_dim=2368",
+    )
     p_feat.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
     args = parser.parse_args(argv)
     try:
@@ -47,14 +55,15 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         import torch
 
-        from ..config import named_config
+        from ..config import named_config, parse_overrides
 
         torch.set_num_threads(args.threads)
-        cache = feature_cache(ds, named_config(args.config), stride=args.stride, success_only=not args.all_episodes)
+        cfg = named_config(args.config, **parse_overrides(args.set))
+        cache = feature_cache(ds, cfg, stride=args.stride, success_only=not args.all_episodes)
         cache.save(args.out)
         print(f"wrote {args.out}: {len(cache)} frames of {len(set(cache.episode_index.tolist()))} episodes")
         return 0
-    except DatasetError as exc:
+    except (DatasetError, PolicyConfigError, EncoderError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
 

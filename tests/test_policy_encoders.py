@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import torch
 from dele.config import DeleConfig
-from dele.encoders import TextEncoder, VisionEncoder, fold_batch_norms
+from dele.encoders import VISION_DIMS, TextEncoder, VisionEncoder, fold_batch_norms
 from dele.errors import EncoderError
 
 
@@ -60,6 +60,34 @@ def test_vision_encoder_frozen_tokens(vision_encoder):
     assert torch.allclose(pooled[0, 0], tokens[0, :9].mean(0), atol=1e-4)
     with pytest.raises(EncoderError, match="shape"):
         vision_encoder(views[0])
+
+
+def test_multiscale_tokens_stack_the_finer_maps_under_each_head_token(vision_encoder):
+    ms = VisionEncoder("efficientnet-lite0-ms")
+    assert ms.dim == VISION_DIMS["efficientnet-lite0-ms"] == 1280 + 112 * 4 + 40 * 16
+    rng = np.random.default_rng(1)
+    views = rng.integers(0, 256, size=(2, 3, 96, 96, 3), dtype=np.uint8)
+    tokens = ms(views)
+    assert tokens.shape == (2, 27, 2368)
+    # the head's channels are the plain encoder's tokens
+    assert torch.equal(tokens[..., :1280], vision_encoder(views))
+    # the finer channels of token (row i, column j) are block 10's 2 x 2 and block 4's 4 x 4 cells under it
+    net, x = ms.net, torch.as_tensor(views[:1, 0]).permute(0, 3, 1, 2).float()
+    with torch.inference_mode():
+        h = net._swish(net._bn0(net._conv_stem((x - 127.0) / 128.0)))
+        maps = {}
+        for k, block in enumerate(net._blocks):
+            h = block(h)
+            maps[k] = h[0]
+    i, j = 1, 2
+    s16 = maps[10][:, 2 * i : 2 * i + 2, 2 * j : 2 * j + 2].reshape(-1)
+    s8 = maps[4][:, 4 * i : 4 * i + 4, 4 * j : 4 * j + 4].reshape(-1)
+    token = tokens[0, 3 * i + j]
+    assert torch.allclose(token[1280:1728], s16, atol=1e-5) and torch.allclose(token[1728:], s8, atol=1e-5)
+    # another image size is resized first, so the channels stay
+    assert ms(rng.integers(0, 256, size=(1, 3, 128, 128, 3), dtype=np.uint8)).shape == (1, 27, 2368)
+    with pytest.raises(EncoderError, match="unknown vision encoder"):
+        VisionEncoder("efficientnet-lite9")
 
 
 def test_folded_batch_norms_give_the_network_s_features():

@@ -100,7 +100,7 @@ class FeatureCache:
         return int(self.vision.shape[0])
 
     def validate(self, cfg: DeleConfig | None = None) -> None:
-        """Check shapes, index ranges and (with ``cfg``) sizes against the model config.
+        """Check shapes, index ranges and (with ``cfg``) sizes and encoder names against the model config.
 
         Raises:
             DatasetError: naming the first problem.
@@ -141,6 +141,11 @@ class FeatureCache:
                 raise DatasetError(f"feature cache: {name} has non-finite values")
         if cfg is None:
             return
+        for key in ("text_encoder", "vision_encoder"):
+            if key in self.meta and self.meta[key] != getattr(cfg, key):
+                raise DatasetError(
+                    f"feature cache: encoded with {key} {self.meta[key]!r}, the model config has {getattr(cfg, key)!r}"
+                )
         expected = {
             "vision": (cfg.vision_tokens, cfg.vision_dim),
             "state": (cfg.state_dim,),

@@ -226,16 +226,16 @@ class VisionEncoder(nn.Module):
         """Scaled images (N, 3, H, W) -> (N, dim, h', w'): the head's map, then each finer map stacked."""
         if not self.taps:
             return _pool(self.net.extract_features(x), self.grid)
-        net, wanted = self.net, dict(self.taps)
+        net, cells = self.net, dict(self.taps)
         x = net._swish(net._bn0(net._conv_stem(x)))
-        finer = []
+        finer = {}
         for i, block in enumerate(net._blocks):
             x = block(x)
-            if i in wanted:
-                r = wanted[i]
-                finer.append(F.pixel_unshuffle(_pool(x, (self.grid[0] * r, self.grid[1] * r)), r))
+            if i in cells:
+                r = cells[i]
+                finer[i] = F.pixel_unshuffle(_pool(x, (self.grid[0] * r, self.grid[1] * r)), r)
         head = _pool(net._swish(net._bn1(net._conv_head(x))), self.grid)
-        return torch.cat([head, *finer], dim=1)
+        return torch.cat([head, *(finer[i] for i, _ in self.taps)], dim=1)  # in the taps' order
 
 
 def _pool(features: Tensor, size: tuple[int, int]) -> Tensor:

@@ -1,6 +1,7 @@
 """Open the door: run the door task with a policy and report the paper's metrics.
 
-    python examples/run_door.py                       # the scripted expert, 20 trials
+    python examples/run_door.py                       # the learned DELE-w0.5, 20 trials
+    python examples/run_door.py --policy expert       # the scripted expert
     python examples/run_door.py --trials 3 --video door.mp4 --json door.json
     python examples/run_door.py --workers 2           # trials on 2 local worker processes
     python examples/run_door.py --ray HEAD:6379       # trials as Ray tasks on a cluster (--ray: local)

@@ -1,9 +1,9 @@
 """Run a task (or every registered task) with a policy and report the paper's metrics.
 
-    python examples/run_task.py --task door                 # the door's scripted expert, 20 trials
+    python examples/run_task.py --task door                 # the door: the learned DELE-w0.5, 20 trials
     python examples/run_task.py --task pepsi --workers 2    # trials on 2 local worker processes
     python examples/run_task.py --task all                  # every registered task, then the macro table
-    python examples/run_task.py --task door --policy dele   # the learned DELE-w0.5 policy
+    python examples/run_task.py --task door --policy expert # the door's scripted expert
 
 The options are ``run_door.py``'s (it stays, for the door alone). Each trial runs
 the chunk interface end to end (60-step chunks, whole-body QP, TOPP-RA, MuJoCo,
@@ -38,6 +38,10 @@ from dele_wbc.tasks import expert_path, make_env, task_names  # noqa: E402
 
 POLICIES = ("expert", "dele")
 DELE_POLICY = "dele.runner:DeleChunkPolicy"
+DEFAULT_POLICY = {"door": "dele"}
+"""A task's default policy where it is not the scripted expert: the door's committed
+DELE checkpoint meets the issue's target (19 of 20 on the held-out seeds 1000-1019,
+progress 98.8 %; README)."""
 VIDEO_FPS = 15.0  # frames per simulated second in the videos
 
 PAPER_DELE = {  # DELE-w0.5 on the real robot (the paper's main table and completion times)
@@ -50,7 +54,11 @@ PAPER_MACRO = (81.3, 62.5)
 """The paper's Macro Prog. and Overall Succ. over its four tasks (door, Pepsi, add ice, microwave)."""
 
 
-def policy_factory(name: str, task: str, checkpoint: Path | None = None, euler_steps: int | None = None) -> Factory:
+def policy_factory(
+    name: str | None, task: str, checkpoint: Path | None = None, euler_steps: int | None = None
+) -> Factory:
+    """The policy ``name`` for ``task`` (None: the task's default, ``DEFAULT_POLICY`` or its expert)."""
+    name = DEFAULT_POLICY.get(task, "expert") if name is None else name
     if name == "dele":
         if euler_steps is not None and euler_steps < 1:
             raise SystemExit(f"--euler-steps must be a positive int, got {euler_steps}")
@@ -157,9 +165,10 @@ def main(argv: list[str] | None = None, task: str | None = None, description: st
         )
     parser.add_argument(
         "--policy",
-        default="expert",
+        default=None,
         choices=POLICIES,
-        help="policy to run (default: the task's scripted expert); dele: the learned DELE-w0.5",
+        help="policy to run (default: dele, the learned DELE-w0.5, for the door; the task's scripted "
+        "expert for the others)",
     )
     parser.add_argument(
         "--checkpoint",

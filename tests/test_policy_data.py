@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-
 import json
 
 import numpy as np
@@ -71,8 +70,8 @@ def test_checks_name_the_problem(cfg, tmp_path):
     with pytest.raises(DatasetError, match="model config needs"):
         cache.validate(tiny_config(horizon=9))
     # features of another encoder, even of the same size, are not the model's inputs
-    with pytest.raises(DatasetError, match="encoded with vision_encoder 'efficientnet-lite0'"):
-        cache.validate(dataclasses.replace(cfg, vision_encoder="efficientnet-lite0-ms"))
+    with pytest.raises(DatasetError, match=f"encoded with vision_encoder '{cfg.vision_encoder}'"):
+        cache.validate(dataclasses.replace(cfg, vision_encoder="another-encoder"))
     cache.future_index[3] = 15  # into the other episode
     with pytest.raises(DatasetError, match="another episode"):
         cache.validate()

@@ -21,8 +21,9 @@ def text_encoder():
 
 @pytest.fixture(scope="module")
 def vision_encoder():
+    """The network's last map alone; the default (``DeleConfig().vision_encoder``) adds the finer maps."""
     cfg = DeleConfig()
-    return VisionEncoder(cfg.vision_encoder, image_size=cfg.image_size, grid=cfg.vision_grid)
+    return VisionEncoder("efficientnet-lite0", image_size=cfg.image_size, grid=cfg.vision_grid)
 
 
 def test_text_encoder_sentence_and_tokens(text_encoder):
@@ -56,14 +57,15 @@ def test_vision_encoder_frozen_tokens(vision_encoder):
     # other sizes are resized to image_size first
     big = vision_encoder(rng.integers(0, 256, size=(1, 3, 128, 128, 3), dtype=np.uint8))
     assert big.shape == (1, 27, 1280)
-    pooled = VisionEncoder(image_size=96, grid=(1, 1))(views)
+    pooled = VisionEncoder("efficientnet-lite0", image_size=96, grid=(1, 1))(views)
     assert torch.allclose(pooled[0, 0], tokens[0, :9].mean(0), atol=1e-4)
     with pytest.raises(EncoderError, match="shape"):
         vision_encoder(views[0])
 
 
 def test_multiscale_tokens_stack_the_finer_maps_under_each_head_token(vision_encoder):
-    ms = VisionEncoder("efficientnet-lite0-ms")
+    ms = VisionEncoder()
+    assert DeleConfig().vision_encoder == ms.name == "efficientnet-lite0-ms" and DeleConfig().vision_dim == ms.dim
     assert ms.dim == VISION_DIMS["efficientnet-lite0-ms"] == 1280 + 112 * 4 + 40 * 16
     rng = np.random.default_rng(1)
     views = rng.integers(0, 256, size=(2, 3, 96, 96, 3), dtype=np.uint8)

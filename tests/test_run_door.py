@@ -15,7 +15,8 @@ import run_door  # noqa: E402
 def test_two_workers_write_the_record(tmp_path, capsys):
     out = tmp_path / "door.json"
     code = run_door.main(
-        ["--trials", "2", "--workers", "2", "--max-chunks", "2", "--image-size", "16", "--json", str(out)]
+        ["--policy", "expert", "--trials", "2", "--workers", "2", "--max-chunks", "2", "--image-size", "16"]
+        + ["--json", str(out)]
     )
     assert code == 1  # no trial can succeed in 2 chunks
     record = json.loads(out.read_text())

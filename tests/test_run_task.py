@@ -12,7 +12,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
 import run_task  # noqa: E402
 
 from dele_wbc.eval import EvalResult, TrialRecord  # noqa: E402
-from dele_wbc.tasks import task_names  # noqa: E402
+from dele_wbc.tasks import expert_path, task_names  # noqa: E402
 
 
 def _result(task, k, stages, successes):
@@ -45,7 +45,8 @@ def test_macro_table_weights_tasks_equally_and_counts_all_trials():
 def test_all_runs_every_registered_task_and_writes_one_record(tmp_path, capsys):
     out = tmp_path / "all.json"
     code = run_task.main(
-        ["--task", "all", "--trials", "1", "--max-chunks", "1", "--image-size", "16", "--json", str(out)]
+        ["--task", "all", "--policy", "expert", "--trials", "1", "--max-chunks", "1", "--image-size", "16"]
+        + ["--json", str(out)]
     )
     assert code == 1  # nothing succeeds in one chunk
     printed = capsys.readouterr().out
@@ -70,3 +71,12 @@ def test_euler_steps_reach_the_dele_policy_and_only_it():
         run_task.policy_factory("expert", "door", None, 30)
     with pytest.raises(SystemExit, match="positive"):
         run_task.policy_factory("dele", "door", None, 0)
+
+
+def test_the_door_defaults_to_the_learned_policy_and_the_other_tasks_to_their_experts():
+    door = run_task.policy_factory(None, "door")
+    assert door.target == run_task.DELE_POLICY and door.kwargs["checkpoint"] is None  # the committed one
+    for task in task_names():
+        if task != "door":
+            assert run_task.policy_factory(None, task).target == expert_path(task)
+    assert run_task.policy_factory("expert", "door").target == expert_path("door")

@@ -49,7 +49,10 @@ from .errors import EncoderError
 
 TEXT_DIMS = {TEXT_ENCODER: 384}
 """Feature size of each known text encoder."""
-VISION_TAPS: dict[str, tuple[tuple[int, int], ...]] = {VISION_ENCODER: (), VISION_ENCODER + "-ms": ((10, 2), (4, 4))}
+VISION_TAPS: dict[str, tuple[tuple[int, int], ...]] = {
+    "efficientnet-lite0": (),
+    "efficientnet-lite0-ms": ((10, 2), (4, 4)),
+}
 """Per known vision encoder, the (block index, cells per token side) of each finer map it adds."""
 _TAP_CHANNELS = {10: 112, 4: 40}
 VISION_DIMS = {name: 1280 + sum(_TAP_CHANNELS[b] * r * r for b, r in taps) for name, taps in VISION_TAPS.items()}

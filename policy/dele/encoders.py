@@ -54,7 +54,7 @@ VISION_TAPS: dict[str, tuple[tuple[int, int], ...]] = {
     "efficientnet-lite0-ms": ((10, 2), (4, 4)),
 }
 """Per known vision encoder, the (block index, cells per token side) of each finer map it adds."""
-_TAP_CHANNELS = {10: 112, 4: 40}
+_TAP_CHANNELS = {10: 112, 4: 40}  # EfficientNet-Lite0's output channels of those blocks
 VISION_DIMS = {name: 1280 + sum(_TAP_CHANNELS[b] * r * r for b, r in taps) for name, taps in VISION_TAPS.items()}
 """Channels of each known vision encoder (1280, and 2368 for the multi-scale one)."""
 

@@ -44,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
         default=[],
         metavar="FIELD=VALUE",
         help="override a field of the named config (repeatable; as dele.train's --set), e.g. "
-        "--set vision_encoder=efficientnet-lite0-ms --set vision_dim=2368",
+        "--set vision_encoder=efficientnet-lite0 --set vision_dim=1280 (the last map alone)",
     )
     p_feat.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
     args = parser.parse_args(argv)

@@ -265,6 +265,17 @@ def named_config(name: str, **overrides: Any) -> DeleConfig:
     return replace(CONFIGS[name], **overrides)
 
 
+def add_overrides_argument(parser: Any, example: str) -> None:
+    """Give an ``argparse`` parser the repeatable ``--set FIELD=VALUE`` that ``parse_overrides`` reads."""
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help=f"override a field of the named config (repeatable), e.g. {example}",
+    )
+
+
 def parse_overrides(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
     """``["hidden=192", "vision_grid=[2, 2]"]`` -> ``{"hidden": 192, "vision_grid": (2, 2)}``.
 

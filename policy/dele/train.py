@@ -41,7 +41,7 @@ import numpy as np
 import torch
 
 from .checkpoint import TRAIN_STATE_FILE, load_checkpoint, load_train_state, save_checkpoint
-from .config import CONFIGS, DeleConfig, TrainConfig, named_config, parse_overrides
+from .config import CONFIGS, DeleConfig, TrainConfig, add_overrides_argument, named_config, parse_overrides
 from .data import ChunkDataset, FeatureCache, compute_stats, concatenate_caches
 from .errors import CheckpointError, DelePolicyError
 from .flow import flow_matching_loss
@@ -267,13 +267,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--out", required=True, type=Path, help="checkpoint folder to write")
     parser.add_argument("--config", default="small", choices=sorted(CONFIGS), help="named model config")
-    parser.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="FIELD=VALUE",
-        help="override a field of the named config (repeatable), e.g. --set hidden=192 --set euler_steps=12",
-    )
+    add_overrides_argument(parser, "--set hidden=192 --set euler_steps=12")
     parser.add_argument("--steps", type=int, default=TrainConfig.steps)
     parser.add_argument("--batch-size", type=int, default=TrainConfig.batch_size)
     parser.add_argument("--lr", type=float, default=TrainConfig.lr)

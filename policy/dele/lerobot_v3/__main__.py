@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..config import add_overrides_argument, named_config, parse_overrides
 from ..errors import DatasetError, EncoderError, PolicyConfigError
 from . import __doc__ as PACKAGE_DOC
 from .features import feature_cache
@@ -38,14 +39,7 @@ def main(argv: list[str] | None = None) -> int:
     p_feat.add_argument("--stride", type=int, default=1, help="keep every S-th frame (a divisor of H; default 1)")
     p_feat.add_argument("--all-episodes", action="store_true", help="failed episodes too")
     p_feat.add_argument("--config", default="small", help="named model config (default: small)")
-    p_feat.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="FIELD=VALUE",
-        help="override a field of the named config (repeatable; as dele.train's --set), e.g. "
-        "--set vision_encoder=efficientnet-lite0 --set vision_dim=1280 (the last map alone)",
-    )
+    add_overrides_argument(p_feat, "--set vision_encoder=efficientnet-lite0 --set vision_dim=1280 (the last map alone)")
     p_feat.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
     args = parser.parse_args(argv)
     try:
@@ -54,8 +48,6 @@ def main(argv: list[str] | None = None) -> int:
             print(_summary(ds))
             return 0
         import torch
-
-        from ..config import named_config, parse_overrides
 
         torch.set_num_threads(args.threads)
         cfg = named_config(args.config, **parse_overrides(args.set))

@@ -10,7 +10,7 @@ then ``t = FNN(t~)``, a two-layer MLP d -> mlp_ratio * d -> d (SiLU between).
 
 The flow time tau lies in [0, 1], where these frequencies barely resolve it
 (the fastest turns once per 2 pi), so ``TimestepEmbedding`` multiplies tau by
-``scale`` (default 1000, DESIGN section 9) before ``sinusoidal_embedding``;
+``scale`` (default 1000; docs/policy.md) before ``sinusoidal_embedding``;
 the formula itself is the paper's.
 """
 

@@ -4,12 +4,11 @@ The pipeline, one module each: ``actions`` (ActionChunk) -> ``controller``
 (WholeBodyController, a QP per waypoint) -> ``retiming`` (TOPP-RA) ->
 ``execution`` (RobotInterface, MuJoCo) -> ``tasks`` (make_env, the door) ->
 ``eval`` (the paper's protocol). ``experts`` holds scripted policies.
+
+Importing the package changes no environment variable: the command lines choose
+the GL backend and thread counts, and rendering picks EGL where no display and
+no ``MUJOCO_GL`` say otherwise (``tasks.rendering``).
 """
-
-import os
-
-# headless rendering on the CPU (Mesa llvmpipe), before anything imports mujoco
-os.environ.setdefault("MUJOCO_GL", "egl")
 
 from .actions import ActionChunk, ActionSpec, ChunkAnchor, DeltaMode, chunk_from_poses
 from .controller import ControllerConfig, WholeBodyController

@@ -29,8 +29,9 @@ from typing import Any
 
 import numpy as np
 
+from ._fields import InstanceOf, Integer, Real, check_value
 from .actions import ActionChunk, ActionSpec
-from .errors import ActionError, ConfigError, DeleWbcError
+from .errors import ActionError, DeleWbcError
 from .execution import RobotInterface, execute
 from .retiming import retime
 from .robot import RobotModel
@@ -117,7 +118,8 @@ class ChunkPipeline:
         action_rate: action steps per second [Hz].
 
     Raises:
-        ConfigError: a bad ``horizon``, ``n_exec``, ``action_rate`` or ``action_spec``.
+        ConfigError: a bad ``horizon``, ``n_exec``, ``action_rate`` or ``action_spec``, named
+            ``ChunkPipeline.<argument> = value`` with what it allows.
     """
 
     def __init__(
@@ -131,19 +133,17 @@ class ChunkPipeline:
         n_exec: int,
         action_rate: float,
     ) -> None:
-        if not (isinstance(n_exec, int) and isinstance(horizon, int) and 1 <= n_exec <= horizon):
-            raise ConfigError(f"need 1 <= n_exec <= horizon (ints), got n_exec={n_exec!r}, horizon={horizon!r}")
-        if not isinstance(action_spec, ActionSpec):
-            raise ConfigError(f"action_spec must be an ActionSpec, got {type(action_spec).__name__}")
-        if isinstance(action_rate, bool) or not (np.isfinite(action_rate) and action_rate > 0):
-            raise ConfigError(f"action_rate must be a finite number > 0 Hz, got {action_rate!r}")
+        action_spec = check_value("ChunkPipeline.action_spec", action_spec, InstanceOf(ActionSpec))
+        horizon = check_value("ChunkPipeline.horizon", horizon, Integer(1))
+        n_exec = check_value("ChunkPipeline.n_exec", n_exec, Integer(1, horizon))
+        action_rate = check_value("ChunkPipeline.action_rate", action_rate, Real(0.0, open_low=True, unit="Hz"))
         self.robot = robot
         self.controller = controller
         self.sim = sim
         self.action_spec = action_spec
         self.horizon = horizon
         self.n_exec = n_exec
-        self.action_rate = float(action_rate)
+        self.action_rate = action_rate
         self.reset()
 
     def reset(self) -> None:

@@ -32,7 +32,7 @@ def steps(n: int = N_STEPS, images: bool = True) -> list[dict]:
 def collect_recorded(root, episodes: int = 1, **options):
     """``dele.collect.collect`` of the door into ``root`` (32 px views, no progress bar), with
     what the recorder handed over for each episode: ``(result, [(meta, arrays), ...])``."""
-    from dele.collect import collect
+    from dele.collect.collection import collect
 
     recorded = []
     options = {"image_size": 32, "progress": False, **options}

@@ -58,7 +58,7 @@ def test_obstacles_from_a_scene_model_and_bad_obstacles():
     assert found[0].pos == pytest.approx((1.0, 0.0, 1.0)) and found[0].size == pytest.approx((0.05, 1.0, 1.0))
     with pytest.raises(ConfigError, match="half sizes"):
         Obstacle(name="x", pos=(0, 0, 0), size=(0.1, 0.0, 0.1))
-    with pytest.raises(ConfigError, match="obstacles must hold Obstacle"):
+    with pytest.raises(ConfigError, match=r"ControllerConfig.obstacles\[0\] = .wall. is not an Obstacle"):
         ControllerConfig(obstacles=("wall",))
     with pytest.raises(ConfigError, match="obstacle_groups"):
         ControllerConfig(obstacle_groups=("legs",))

@@ -6,7 +6,7 @@ import subprocess
 import sys
 
 import pytest
-from dele.collect import main
+from dele.collect.cli import main
 
 
 def test_refused_seeds_exit_with_status_2_and_the_reason(tmp_path, capsys):

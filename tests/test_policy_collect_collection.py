@@ -12,7 +12,9 @@ import json
 import numpy as np
 import pytest
 from collect_helpers import collect_recorded
-from dele.collect import EVAL_SEEDS, CollectError, collect, door_features
+from dele.collect.collection import collect
+from dele.collect.config import EVAL_SEEDS, CollectError
+from dele.collect.frames import door_features
 from dele.labels import base_poses, label_targets
 from dele.lerobot_v3 import LeRobotV3Dataset
 

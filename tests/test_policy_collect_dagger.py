@@ -5,7 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from collect_helpers import collect_recorded
-from dele.collect import CollectError, Dagger, DaggerExpert, Perturbation, collect
+from dele.collect.collection import collect
+from dele.collect.config import CollectError
+from dele.collect.dagger import Dagger, DaggerExpert
+from dele.collect.perturb import Perturbation
 from dele.lerobot_v3 import LeRobotV3Dataset
 from dele.runner import DEFAULT_CHECKPOINT
 

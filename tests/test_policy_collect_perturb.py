@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from collect_helpers import collect_recorded
-from dele.collect import CollectError, Perturbation, PerturbedExpert, clean_targets
-from dele.collect.perturb import perturb_chunk
+from dele.collect.config import CollectError
+from dele.collect.perturb import Perturbation, PerturbedExpert, clean_targets, perturb_chunk
 from dele.lerobot_v3 import LeRobotV3Dataset
 
 from dele_wbc.actions import ActionChunk, ActionSpec, ChunkAnchor

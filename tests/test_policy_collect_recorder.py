@@ -7,9 +7,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 from collect_helpers import HORIZON, N_STEPS, steps
-from dele.collect import EpisodeRecorder
 from dele.collect.config import CollectError
-from dele.collect.recorder import EPISODE_FILE, EPISODE_META, read_episode
+from dele.collect.recorder import EPISODE_FILE, EPISODE_META, EpisodeRecorder, read_episode
 
 RECORD = dict(
     seed=10003,

@@ -5,8 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from collect_helpers import collect_recorded
-from dele.collect import CollectError, MissRehearsal, Perturbation, RehearsingExpert, collect
-from dele.collect.rehearse import DIRECTIONS
+from dele.collect.collection import collect
+from dele.collect.config import CollectError
+from dele.collect.perturb import Perturbation
+from dele.collect.rehearse import DIRECTIONS, MissRehearsal, RehearsingExpert
 from dele.lerobot_v3 import LeRobotV3Dataset
 
 DOOR_EXPERT = "dele_wbc.experts:DoorExpert"

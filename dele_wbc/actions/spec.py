@@ -3,7 +3,8 @@
 ``DeltaMode`` says how a step's delta relates to the poses before it (the
 recursions are in its docstring); ``ActionSpec`` holds the per-step bounds,
 the reaction to a violation (reject or clip), the gripper rule, the delta mode
-and the largest horizon. ``ActionSpec`` raises ``ConfigError`` for a bad field.
+and the largest horizon. ``ActionSpec`` raises ``ConfigError`` for a bad field,
+naming ``ActionSpec.field = value`` and what it allows (:mod:`dele_wbc._fields`).
 """
 
 from __future__ import annotations
@@ -13,9 +14,7 @@ from dataclasses import dataclass
 from enum import Enum
 from typing import Literal
 
-import numpy as np
-
-from ..errors import ConfigError
+from .._fields import Choice, Flag, Integer, Real, check_fields, checked
 
 
 class DeltaMode(str, Enum):
@@ -74,41 +73,13 @@ class ActionSpec:
         ConfigError: a field is outside its documented range.
     """
 
-    max_translation: float = 0.05
-    max_rotation: float = 0.5
-    on_violation: Literal["reject", "clip"] = "reject"
-    strict_gripper: bool = True
-    gripper_threshold: float = 0.5
-    delta_mode: DeltaMode = DeltaMode.INCREMENTAL
-    max_horizon: int = 1000
+    max_translation: float = checked(Real(0.0, math.inf, open_low=True, allow_inf=True, unit="m"), 0.05)
+    max_rotation: float = checked(Real(0.0, math.pi, open_low=True, unit="rad"), 0.5)
+    on_violation: Literal["reject", "clip"] = checked(Choice(("reject", "clip")), "reject")
+    strict_gripper: bool = checked(Flag(), True)
+    gripper_threshold: float = checked(Real(), 0.5)
+    delta_mode: DeltaMode = checked(Choice(DeltaMode), DeltaMode.INCREMENTAL)
+    max_horizon: int = checked(Integer(1), 1000)
 
     def __post_init__(self) -> None:
-        for name in ("max_translation", "max_rotation", "gripper_threshold"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-                raise ConfigError(f"ActionSpec.{name} must be a real number, got {value!r}")
-            object.__setattr__(self, name, float(value))
-        if not self.max_translation > 0:  # also catches NaN
-            raise ConfigError(f"ActionSpec.max_translation must be > 0 m, got {self.max_translation}")
-        if not 0 < self.max_rotation <= math.pi:
-            raise ConfigError(f"ActionSpec.max_rotation must be in (0, pi] rad, got {self.max_rotation}")
-        if not math.isfinite(self.gripper_threshold):
-            raise ConfigError(f"ActionSpec.gripper_threshold must be finite, got {self.gripper_threshold}")
-        if self.on_violation not in ("reject", "clip"):
-            raise ConfigError(f"ActionSpec.on_violation must be 'reject' or 'clip', got {self.on_violation!r}")
-        if not isinstance(self.strict_gripper, (bool, np.bool_)):
-            raise ConfigError(f"ActionSpec.strict_gripper must be a bool, got {self.strict_gripper!r}")
-        object.__setattr__(self, "strict_gripper", bool(self.strict_gripper))
-        try:
-            mode = DeltaMode(self.delta_mode)
-        except ValueError:
-            options = ", ".join(repr(m.value) for m in DeltaMode)
-            raise ConfigError(f"ActionSpec.delta_mode must be one of {options}, got {self.delta_mode!r}") from None
-        object.__setattr__(self, "delta_mode", mode)
-        if (
-            isinstance(self.max_horizon, bool)
-            or not isinstance(self.max_horizon, (int, np.integer))
-            or self.max_horizon < 1
-        ):
-            raise ConfigError(f"ActionSpec.max_horizon must be an int >= 1, got {self.max_horizon!r}")
-        object.__setattr__(self, "max_horizon", int(self.max_horizon))
+        check_fields(self)

@@ -1,15 +1,24 @@
-"""Configuration of the whole-body controller."""
+"""Configuration of the whole-body controller.
+
+Every field is checked on construction (:mod:`dele_wbc._fields`): a bad one raises
+``ConfigError`` naming ``ControllerConfig.field = value`` and what it allows. Body
+groups are the robot model's ``CONTROLLED_GROUPS``.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ..errors import ConfigError
+from .._fields import Choice, Flag, InstanceOf, Integer, MappingOf, Real, TupleOf, check_fields, checked, fail
+from ..robot.model import CONTROLLED_GROUPS
+from .obstacles import Obstacle
 
 BACKENDS = ("mink", "placo")
 SOLVERS = ("daqp", "osqp", "proxqp")
+POSITIVE = Real(0.0, open_low=True)
+NON_NEGATIVE = Real(0.0)
 
 
 @dataclass(frozen=True)
@@ -41,7 +50,8 @@ class ControllerConfig:
         collision_detection: distance below which a pair is constrained [m].
         obstacles: static boxes in the world (``Obstacle``, e.g. a wall) that the
             geoms of ``obstacle_groups`` keep ``collision_margin`` away from.
-        obstacle_groups: robot groups checked against the obstacles.
+        obstacle_groups: robot groups checked against the obstacles (among
+            ``CONTROLLED_GROUPS``, as are ``posture_cost``'s keys).
         max_iterations: QP solves per waypoint at most.
         position_tolerance, orientation_tolerance: a waypoint counts as reached when
             both arms are within these [m, rad]; iteration stops there.
@@ -51,83 +61,58 @@ class ControllerConfig:
             ``velocity_limit / action_rate``.
     """
 
-    position_cost: float = 1.0
-    orientation_cost: float = 0.3
-    posture_cost: dict[str, float] = field(
+    position_cost: float = checked(POSITIVE, 1.0)
+    orientation_cost: float = checked(POSITIVE, 0.3)
+    posture_cost: dict[str, float] = checked(
+        MappingOf(CONTROLLED_GROUPS, NON_NEGATIVE),
         default_factory=lambda: {
             "chassis": 0.0,
             "torso": 0.05,
             "head": 0.05,
             "arm_left": 0.005,
             "arm_right": 0.005,
-        }
+        },
     )
-    chassis_damping: float = 0.3
-    damping: float = 1e-4
-    gaze: bool = False
-    gaze_cost: float = 0.3
-    gaze_lead: float = 0.3
-    gaze_spread: float = 0.1
-    collision_avoidance: bool = True
-    collision_margin: float = 0.02
-    collision_detection: float = 0.08
-    obstacles: tuple = ()
-    obstacle_groups: tuple[str, ...] = ("chassis", "torso", "head", "arm_left", "arm_right")
-    max_iterations: int = 3
-    position_tolerance: float = 1e-3
-    orientation_tolerance: float = float(np.radians(0.5))
-    solver: str = "daqp"
-    action_rate: float = 30.0
+    chassis_damping: float = checked(NON_NEGATIVE, 0.3)
+    damping: float = checked(NON_NEGATIVE, 1e-4)
+    gaze: bool = checked(Flag(), False)
+    gaze_cost: float = checked(POSITIVE, 0.3)
+    gaze_lead: float = checked(Real(), 0.3)
+    gaze_spread: float = checked(POSITIVE, 0.1)
+    collision_avoidance: bool = checked(Flag(), True)
+    collision_margin: float = checked(NON_NEGATIVE, 0.02)
+    collision_detection: float = checked(POSITIVE, 0.08)
+    obstacles: tuple = checked(TupleOf(InstanceOf(Obstacle)), ())
+    obstacle_groups: tuple[str, ...] = checked(TupleOf(Choice(CONTROLLED_GROUPS)), CONTROLLED_GROUPS)
+    max_iterations: int = checked(Integer(1), 3)
+    position_tolerance: float = checked(POSITIVE, 1e-3)
+    orientation_tolerance: float = checked(POSITIVE, float(np.radians(0.5)))
+    solver: str = checked(Choice(SOLVERS), "daqp")
+    action_rate: float = checked(POSITIVE, 30.0)
 
     def __post_init__(self) -> None:
-        positive = (
-            "position_cost",
-            "orientation_cost",
-            "action_rate",
-            "position_tolerance",
-            "gaze_cost",
-            "orientation_tolerance",
-            "collision_detection",
-            "gaze_spread",
-        )
-        for name in positive:
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
-                raise ConfigError(f"ControllerConfig.{name} must be a positive number, got {value!r}")
-        for name in ("chassis_damping", "damping", "collision_margin"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
-                raise ConfigError(f"ControllerConfig.{name} must be a non-negative number, got {value!r}")
-        if not isinstance(self.max_iterations, int) or self.max_iterations < 1:
-            raise ConfigError(f"ControllerConfig.max_iterations must be an int >= 1, got {self.max_iterations!r}")
-        if self.solver not in SOLVERS:
-            raise ConfigError(f"ControllerConfig.solver must be one of {SOLVERS}, got {self.solver!r}")
+        check_fields(self)
         import qpsolvers
 
         if self.solver not in qpsolvers.available_solvers:
             # fail here, not inside the control loop on the first solve
-            raise ConfigError(
-                f"ControllerConfig.solver {self.solver!r} is not installed; available: {qpsolvers.available_solvers}"
+            raise fail(
+                "ControllerConfig.solver", self.solver, f"is not installed; available: {qpsolvers.available_solvers}"
             )
         if self.collision_detection <= self.collision_margin:
-            raise ConfigError("ControllerConfig.collision_detection must exceed collision_margin")
-        from .obstacles import Obstacle
-
-        if not all(isinstance(o, Obstacle) for o in self.obstacles):
-            raise ConfigError("ControllerConfig.obstacles must hold Obstacle records")
-        known_groups = {"chassis", "torso", "head", "arm_left", "arm_right"}
-        bad_groups = set(self.obstacle_groups) - known_groups
-        if bad_groups:
-            raise ConfigError(f"ControllerConfig.obstacle_groups has unknown groups {sorted(bad_groups)}")
+            raise fail(
+                "ControllerConfig.collision_detection",
+                self.collision_detection,
+                f"must exceed collision_margin = {self.collision_margin!r}",
+            )
         for o in self.obstacles:
-            if o.groups is not None and set(o.groups) - known_groups:
-                raise ConfigError(
-                    f"ControllerConfig.obstacles: obstacle {o.name!r} has unknown groups "
-                    f"{sorted(set(o.groups) - known_groups)}"
+            if o.groups is not None and set(o.groups) - set(CONTROLLED_GROUPS):
+                raise fail(
+                    "ControllerConfig.obstacles",
+                    self.obstacles,
+                    f"holds obstacle {o.name!r} with unknown groups {sorted(set(o.groups) - set(CONTROLLED_GROUPS))}; "
+                    f"known: {CONTROLLED_GROUPS}",
                 )
-        unknown = set(self.posture_cost) - {"chassis", "torso", "head", "arm_left", "arm_right"}
-        if unknown:
-            raise ConfigError(f"ControllerConfig.posture_cost has unknown groups {sorted(unknown)}")
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:

@@ -1,13 +1,19 @@
-"""``RetimingConfig``: the settings of :func:`~dele_wbc.retiming.retime`, validated on construction."""
+"""``RetimingConfig``: the settings of :func:`~dele_wbc.retiming.retime`, validated on construction.
+
+A bad field raises ``ConfigError`` naming ``RetimingConfig.field = value`` and its
+range (:mod:`dele_wbc._fields`).
+"""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
-from ..errors import ConfigError
+from .._fields import Integer, Real, check_fields, checked
 
 __all__ = ["RetimingConfig"]
+
+FRACTION = Real(0.0, 1.0, open_low=True)
+RATE = Real(0.0, open_low=True, unit="Hz")
 
 
 @dataclass(frozen=True)
@@ -17,9 +23,9 @@ class RetimingConfig:
     Attributes:
         gridpoints_per_step: TOPP-RA grid intervals per action step, aligned with
             the waypoints (steps next to a stop get 4; 125 points for H = 60 at 2).
-            TOPP-RA's runtime is about linear in it; on a uniform grid of 23 DoF x 61
-            waypoints (2 vCPU): 1 -> ~2 ms with ~5 % acceleration overshoot between
-            grid points, 2 -> ~3 ms with ~1 %, 3 -> ~4.4 ms with < 1 %.
+            TOPP-RA's runtime is about linear in it, and a finer grid leaves less
+            acceleration overshoot between grid points for the dense check to
+            correct; ``benchmarks/bench_retiming.py --grid 1 2 3`` measures both.
         velocity_scale: fraction of the joint velocity limits to use, in (0, 1].
         acceleration_scale: fraction of the joint acceleration limits, in (0, 1].
         grid_margin: TOPP-RA sees the acceleration limits shrunk by this fraction,
@@ -38,32 +44,15 @@ class RetimingConfig:
         servo_rate: default rate of :meth:`Trajectory.servo_samples` [Hz].
     """
 
-    gridpoints_per_step: int = 2
-    velocity_scale: float = 1.0
-    acceleration_scale: float = 1.0
-    grid_margin: float = 0.02
-    dedup_tolerance: float = 1e-6
-    dwell_min_steps: int = 6
-    check_rate: float = 500.0
-    overshoot_tolerance: float = 0.01
-    servo_rate: float = 500.0
+    gridpoints_per_step: int = checked(Integer(1), 2)
+    velocity_scale: float = checked(FRACTION, 1.0)
+    acceleration_scale: float = checked(FRACTION, 1.0)
+    grid_margin: float = checked(Real(0.0, 0.5, open_high=True), 0.02)
+    dedup_tolerance: float = checked(Real(0.0, 1.0, open_high=True), 1e-6)
+    dwell_min_steps: int = checked(Integer(1), 6)
+    check_rate: float = checked(RATE, 500.0)
+    overshoot_tolerance: float = checked(Real(0.0, 0.5, open_high=True), 0.01)
+    servo_rate: float = checked(RATE, 500.0)
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.gridpoints_per_step, int) and self.gridpoints_per_step >= 1):
-            raise ConfigError(f"gridpoints_per_step must be an int >= 1, got {self.gridpoints_per_step!r}")
-        for name in ("velocity_scale", "acceleration_scale"):
-            value = getattr(self, name)
-            if not 0.0 < value <= 1.0:
-                raise ConfigError(f"{name} must be in (0, 1], got {value!r}")
-        if not 0.0 <= self.grid_margin < 0.5:
-            raise ConfigError(f"grid_margin must be in [0, 0.5), got {self.grid_margin!r}")
-        if not 0.0 <= self.dedup_tolerance < 1.0:
-            raise ConfigError(f"dedup_tolerance must be in [0, 1), got {self.dedup_tolerance!r}")
-        if not (isinstance(self.dwell_min_steps, int) and self.dwell_min_steps >= 1):
-            raise ConfigError(f"dwell_min_steps must be an int >= 1, got {self.dwell_min_steps!r}")
-        if not 0.0 <= self.overshoot_tolerance < 0.5:
-            raise ConfigError(f"overshoot_tolerance must be in [0, 0.5), got {self.overshoot_tolerance!r}")
-        for name in ("check_rate", "servo_rate"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ConfigError(f"{name} must be positive and finite, got {value!r}")
+        check_fields(self)

@@ -31,12 +31,12 @@ Progress of a trial is ``stage / K`` (the paper's normalised ordered-stage progr
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Generic, TypeVar
 
-from ..errors import ConfigError, DeleWbcError
+from .._fields import InstanceOf, OrNone, Real, Text, TupleOf, check_fields, check_value, checked, fail
+from ..errors import DeleWbcError
 
 __all__ = ["TIME_EPS", "MonitorError", "MonitorStatus", "Stage", "StageMonitor"]
 
@@ -60,22 +60,16 @@ class Stage(Generic[S]):
         hold_s: how long the predicate must hold continuously [s], >= 0.
 
     Raises:
-        ConfigError: an empty name, a predicate that is not callable, a bad hold time.
+        ConfigError: an empty name, a predicate that is not callable, a bad hold time,
+            named ``Stage.<field> = value``.
     """
 
-    name: str
-    reached: Callable[[S], bool]
-    hold_s: float = 0.0
+    name: str = checked(Text())
+    reached: Callable[[S], bool] = checked(InstanceOf(Callable))
+    hold_s: float = checked(Real(0.0, unit="s"), 0.0)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not self.name:
-            raise ConfigError(f"Stage.name must be a non-empty string, got {self.name!r}")
-        if not callable(self.reached):
-            raise ConfigError(f"Stage {self.name!r}: reached must be callable, got {self.reached!r}")
-        hold = self.hold_s
-        if isinstance(hold, bool) or not isinstance(hold, (int, float)) or not math.isfinite(hold) or hold < 0:
-            raise ConfigError(f"Stage {self.name!r}: hold_s = {hold!r} must be a finite number >= 0 s")
-        object.__setattr__(self, "hold_s", float(hold))
+        check_fields(self)
 
 
 @dataclass(frozen=True)
@@ -131,7 +125,8 @@ class StageMonitor(Generic[S]):
             tracker that feeds the predicates).
 
     Raises:
-        ConfigError: no stages, a duplicate name, a bad budget.
+        ConfigError: no stages, a duplicate name, a bad budget or hook, named
+            ``StageMonitor.<argument> = value``.
     """
 
     def __init__(
@@ -142,18 +137,15 @@ class StageMonitor(Generic[S]):
         force: Callable[[S], float] | None = None,
         on_reset: Callable[[], None] | None = None,
     ) -> None:
-        stages = tuple(stages)
-        if not stages or not all(isinstance(s, Stage) for s in stages):
-            raise ConfigError(f"StageMonitor needs one or more Stage objects, got {stages!r}")
+        stages = check_value("StageMonitor.stages", stages, TupleOf(InstanceOf(Stage), min_length=1))
         names = [s.name for s in stages]
         if len(set(names)) != len(names):
-            raise ConfigError(f"StageMonitor: duplicate stage names in {names}")
-        if isinstance(budget_s, bool) or not isinstance(budget_s, (int, float)) or not budget_s > 0:
-            raise ConfigError(f"StageMonitor.budget_s = {budget_s!r} must be a number > 0 s")
-        if not math.isfinite(budget_s):
-            raise ConfigError(f"StageMonitor.budget_s = {budget_s!r} must be finite")
+            raise fail("StageMonitor.stages", names, "holds duplicate stage names")
+        budget_s = check_value("StageMonitor.budget_s", budget_s, Real(0.0, open_low=True, unit="s"))
+        for name, hook in (("unsafe", unsafe), ("force", force), ("on_reset", on_reset)):
+            check_value(f"StageMonitor.{name}", hook, OrNone(InstanceOf(Callable)))
         self.stages = stages
-        self.budget_s = float(budget_s)
+        self.budget_s = budget_s
         self._unsafe = unsafe
         self._force = force
         self._on_reset = on_reset

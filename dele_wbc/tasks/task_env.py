@@ -31,23 +31,21 @@ observation, the commanded EE targets and gripper bits into ``info["steps"]``
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
-
-os.environ.setdefault("MUJOCO_GL", "egl")
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 
+from .._fields import Choice, Flag, InstanceOf, Integer, OrNone, Real, TupleOf, check_value
 from ..actions import ActionSpec
 from ..chunk_pipeline import ChunkPipeline
 from ..controller import ControllerConfig, WholeBodyController
 from ..controller.config import BACKENDS
 from ..controller.obstacles import obstacles_from_model
-from ..errors import ConfigError, DeleWbcError
+from ..errors import DeleWbcError
 from ..execution import MujocoRobot
 from ..robot import RobotModel, load_robot
 from .physics import add_floor, add_look_at_camera, configure_physics
@@ -108,6 +106,28 @@ class Task:
         return f"{self.name}_overview"
 
 
+def _check_arguments(**args: Any) -> None:
+    """Raise ConfigError naming ``TaskEnv.<argument> = value`` and what it allows, for the
+    first of ``TaskEnv``'s arguments that is bad (``n_exec`` at most ``horizon``)."""
+    rules = {
+        "task": InstanceOf(Task),
+        "seed": OrNone(Integer(0)),
+        "robot": OrNone(InstanceOf(RobotModel)),
+        "backend": Choice(BACKENDS),
+        "controller_config": OrNone(InstanceOf(ControllerConfig)),
+        "action_spec": OrNone(InstanceOf(ActionSpec)),
+        "horizon": Integer(1),
+        "n_exec": Integer(1, args["horizon"]),  # checked after horizon
+        "image_size": OrNone(TupleOf(Integer(8), length=2)),
+        "monitor_overrides": OrNone(InstanceOf(Mapping)),
+        "monitor_period": Real(0.0, open_low=True, unit="s"),
+        "video_fps": OrNone(Real(0.0, 100.0, open_low=True, unit="Hz")),
+        "record_steps": Flag(),
+    }
+    for name, rule in rules.items():
+        check_value(f"TaskEnv.{name}", args[name], rule)
+
+
 class TaskEnv(gym.Env):
     """A task (:class:`Task`) with the chunk interface; see the module docstring.
 
@@ -135,18 +155,21 @@ class TaskEnv(gym.Env):
         record_steps: bool = False,
         **task_overrides: Any,
     ):
-        if not (isinstance(n_exec, int) and isinstance(horizon, int) and 1 <= n_exec <= horizon):
-            raise ConfigError(f"need 1 <= n_exec <= horizon (ints), got n_exec={n_exec!r}, horizon={horizon!r}")
-        if video_fps is not None and not (np.isfinite(video_fps) and 0 < video_fps <= 100):
-            raise ConfigError(f"video_fps must be in (0, 100] or None, got {video_fps!r}")
-        if image_size is not None and (len(image_size) != 2 or min(image_size) < 8):
-            raise ConfigError(f"image_size must be (height, width) >= 8 px or None, got {image_size!r}")
-        if backend not in BACKENDS:
-            raise ConfigError(f"unknown controller backend {backend!r}; choose one of {BACKENDS}")
-        if controller_config is not None and not isinstance(controller_config, ControllerConfig):
-            raise ConfigError(f"controller_config must be a ControllerConfig, got {type(controller_config).__name__}")
-        if action_spec is not None and not isinstance(action_spec, ActionSpec):
-            raise ConfigError(f"action_spec must be an ActionSpec, got {type(action_spec).__name__}")
+        _check_arguments(
+            task=task,
+            seed=seed,
+            robot=robot,
+            backend=backend,
+            controller_config=controller_config,
+            action_spec=action_spec,
+            horizon=horizon,
+            n_exec=n_exec,
+            image_size=image_size,
+            monitor_overrides=monitor_overrides,
+            monitor_period=monitor_period,
+            video_fps=video_fps,
+            record_steps=record_steps,
+        )
         self.task = task
         self.robot = load_robot() if robot is None else robot
         self.backend = backend

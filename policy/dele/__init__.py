@@ -25,10 +25,25 @@ Modules (one concept each):
 
 ``dele_wbc`` never imports this package (nor torch); the chunks this package
 emits are what ``dele_wbc.actions.ActionChunk.from_array`` validates.
+
+Importing the package imports none of its modules: the names below load their
+module on first use, so that a command line (``python -m dele.collect``) sets
+its process's environment before numpy is loaded.
 """
 
-from .config import CONFIGS, DeleConfig, TrainConfig, named_config
-from .errors import CheckpointError, DatasetError, DelePolicyError, EncoderError, PolicyConfigError
+import importlib
+
+_HOMES = {
+    "CONFIGS": "config",
+    "DeleConfig": "config",
+    "TrainConfig": "config",
+    "named_config": "config",
+    "CheckpointError": "errors",
+    "DatasetError": "errors",
+    "DelePolicyError": "errors",
+    "EncoderError": "errors",
+    "PolicyConfigError": "errors",
+}
 
 __all__ = [
     "CONFIGS",
@@ -41,3 +56,13 @@ __all__ = [
     "TrainConfig",
     "named_config",
 ]
+
+
+def __getattr__(name: str):
+    if name in _HOMES:
+        return getattr(importlib.import_module(f".{_HOMES[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

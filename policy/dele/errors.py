@@ -4,13 +4,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from dele_wbc.errors import ConfigError
+
 
 class DelePolicyError(Exception):
     """Base class of every error this package raises on purpose."""
 
 
-class PolicyConfigError(DelePolicyError, ValueError):
-    """A ``DeleConfig`` or ``TrainConfig`` field is outside its documented range."""
+class PolicyConfigError(DelePolicyError, ConfigError):
+    """A ``DeleConfig`` or ``TrainConfig`` field is outside its documented range (a
+    ``ConfigError``, as a bad field of every config of the project is)."""
 
 
 class EncoderError(DelePolicyError, RuntimeError):

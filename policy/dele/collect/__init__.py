@@ -22,41 +22,8 @@ Modules, one concept each:
   trial's episode where it ran, and ``read_episode``.
 - ``collection``: ``collect``, which runs the trials and merges their episodes
   into the dataset in seed order; ``CollectResult``.
-- ``cli``: ``main``, the command line (``__main__`` runs it).
+- ``cli``: ``main``, the command line (``__main__`` runs it, after setting the
+  process's environment: one BLAS thread, EGL rendering).
+
+Import each name from its module; importing the package imports nothing.
 """
-
-from __future__ import annotations
-
-import os
-
-# before numpy: small QPs and splines gain nothing from BLAS threads beside the physics loop
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
-os.environ.setdefault("MUJOCO_GL", "egl")
-
-# The names of dele.collect from when it was one module, all still importable from here
-# (the observer is built by name: Factory("dele.collect:EpisodeRecorder")).
-from .cli import main  # noqa: E402
-from .collection import CollectResult, collect  # noqa: E402
-from .config import CAMERAS, DEFAULT_START_SEED, EVAL_SEEDS, FPS, HORIZON, TASKS, CollectError  # noqa: E402, F401
-from .dagger import Dagger, DaggerExpert  # noqa: E402
-from .frames import EPISODE_COLUMNS, door_features, episode_arrays, episode_buffer  # noqa: E402, F401
-from .perturb import Perturbation, PerturbedExpert, clean_targets  # noqa: E402, F401
-from .recorder import EPISODE_FILE, EPISODE_META, EpisodeRecorder, read_episode  # noqa: E402, F401
-from .rehearse import MissRehearsal, RehearsingExpert  # noqa: E402, F401
-
-__all__ = [
-    "CollectError",
-    "CollectResult",
-    "Dagger",
-    "DaggerExpert",
-    "EpisodeRecorder",
-    "MissRehearsal",
-    "Perturbation",
-    "PerturbedExpert",
-    "RehearsingExpert",
-    "collect",
-    "door_features",
-    "episode_arrays",
-    "main",
-]

@@ -149,18 +149,18 @@ def collect(
     policy = Factory(conf["expert"])
     if perturbation is not None:
         perturbation = replace(perturbation, steps=n_exec)
-        policy = Factory("dele.collect:PerturbedExpert", {"expert": conf["expert"], **asdict(perturbation)})
+        policy = Factory("dele.collect.perturb:PerturbedExpert", {"expert": conf["expert"], **asdict(perturbation)})
     if rehearsal is not None:
-        policy = Factory("dele.collect:RehearsingExpert", {"expert": conf["expert"], **asdict(rehearsal)})
+        policy = Factory("dele.collect.rehearse:RehearsingExpert", {"expert": conf["expert"], **asdict(rehearsal)})
     if dagger is not None:
-        policy = Factory("dele.collect:DaggerExpert", {"expert": conf["expert"], **asdict(dagger)})
+        policy = Factory("dele.collect.dagger:DaggerExpert", {"expert": conf["expert"], **asdict(dagger)})
     spec = RolloutSpec(
         policy=policy,
         env=EnvSpec(task, overrides=overrides, n_exec=n_exec, backend=backend, image_size=(image_size, image_size)),
         n_trials=episodes,
         start_seed=start_seed,
         max_chunks=max_chunks,
-        observer=Factory("dele.collect:EpisodeRecorder", {"horizon": horizon, "delta_mode": delta_mode}),
+        observer=Factory("dele.collect.recorder:EpisodeRecorder", {"horizon": horizon, "delta_mode": delta_mode}),
         record_dir=None,
     )
     info = {

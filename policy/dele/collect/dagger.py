@@ -90,7 +90,7 @@ class Dagger:
 class DaggerExpert:
     """A privileged ``ChunkPolicy``: the learner or the expert drives, the expert labels (module docstring).
 
-    Built in each worker by name: ``Factory("dele.collect:DaggerExpert",
+    Built in each worker by name: ``Factory("dele.collect.dagger:DaggerExpert",
     {"expert": "dele_wbc.experts:DoorExpert", "checkpoint": ..., "expert_probability": 0.5})``.
     The choice of driver is seeded per trial (``reset(seed)``), and so is the learner's sampler.
 

@@ -102,7 +102,7 @@ def perturb_chunk(chunk: ActionChunk, drift: np.ndarray, steps: int) -> ActionCh
 class PerturbedExpert:
     """A privileged ``ChunkPolicy``: the wrapped expert, its chunks perturbed (module docstring).
 
-    Built in each worker by name: ``Factory("dele.collect:PerturbedExpert",
+    Built in each worker by name: ``Factory("dele.collect.perturb:PerturbedExpert",
     {"expert": "dele_wbc.experts:DoorExpert", "probability": 0.3, ...})``. The
     noise is seeded per trial (``reset(seed)``), so a collection is reproducible.
 

@@ -43,7 +43,7 @@ EPISODE_META = "episode.json"
 class EpisodeRecorder:
     """A ``dele_wbc.eval.TrialObserver`` that records each trial as one episode.
 
-    Built in each worker (``Factory("dele.collect:EpisodeRecorder", {...})``).
+    Built in each worker (``Factory("dele.collect.recorder:EpisodeRecorder", {...})``).
     It collects ``info["steps"]`` after every chunk and, when the trial ends,
     writes the episode's arrays (``episode_arrays``, labels included) and the
     trial's outcome to ``EPISODE_FILE`` / ``EPISODE_META`` in the trial's

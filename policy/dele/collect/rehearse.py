@@ -80,7 +80,7 @@ class MissRehearsal:
 class RehearsingExpert:
     """A privileged ``ChunkPolicy``: the door expert, its first grasp missed on purpose in some trials.
 
-    Built in each worker by name: ``Factory("dele.collect:RehearsingExpert",
+    Built in each worker by name: ``Factory("dele.collect.rehearse:RehearsingExpert",
     {"expert": "dele_wbc.experts:DoorExpert", "probability": 0.5, ...})``. The
     draws are seeded per trial (``reset(seed)``), so a collection is reproducible.
 

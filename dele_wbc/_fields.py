@@ -103,7 +103,10 @@ class Real:
     def coerce(self, where: str, value: Any) -> float:
         if not _is_number(value):
             raise fail(where, value, "is not a number")
-        x = float(value)
+        try:
+            x = float(value)
+        except OverflowError:  # an int beyond float's range
+            x = math.inf if value > 0 else -math.inf
         if not self.contains(x):
             raise fail(where, value, f"is outside its range {self}")
         return x
@@ -170,7 +173,8 @@ class Choice:
                 pass
         else:
             for option in self.options:
-                if isinstance(value, type(option)) and value == option:
+                same_kind = isinstance(value, type(option)) and isinstance(value, bool) == isinstance(option, bool)
+                if same_kind and value == option:
                     return option
         raise fail(where, value, f"is not one of {self}")
 
@@ -318,7 +322,7 @@ class ParamRange:
                 raise TypeError("bool is not a number")
             else:
                 x = float(value)
-        except (TypeError, ValueError) as exc:
+        except (TypeError, ValueError, OverflowError) as exc:
             kind = f"{len(self.low)} numbers" if tuple_range else "a number"
             raise fail(where, value, f"is not {kind}") from exc
         if not self.contains(x):

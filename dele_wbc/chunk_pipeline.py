@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from ._fields import InstanceOf, Integer, Real, check_value
+from ._fields import InstanceOf, Integer, Real, check_value, fail
 from .actions import ActionChunk, ActionSpec
 from .errors import ActionError, DeleWbcError
 from .execution import RobotInterface, execute
@@ -113,7 +113,8 @@ class ChunkPipeline:
             environment may swap it (new obstacles) and keep the pipeline.
         sim: a ``RobotInterface`` (``MujocoRobot`` in simulation); an attribute too.
         action_spec: how raw chunks are validated.
-        horizon: H, the steps of a chunk (a held chunk has H steps).
+        horizon: H, the steps of a chunk (a held chunk has H steps), at most
+            ``action_spec.max_horizon``.
         n_exec: action steps executed per chunk, ``1 <= n_exec <= horizon``.
         action_rate: action steps per second [Hz].
 
@@ -135,7 +136,11 @@ class ChunkPipeline:
     ) -> None:
         action_spec = check_value("ChunkPipeline.action_spec", action_spec, InstanceOf(ActionSpec))
         horizon = check_value("ChunkPipeline.horizon", horizon, Integer(1))
-        n_exec = check_value("ChunkPipeline.n_exec", n_exec, Integer(1, horizon))
+        n_exec = check_value("ChunkPipeline.n_exec", n_exec, Integer(1))
+        if horizon > action_spec.max_horizon:
+            raise fail("ChunkPipeline.horizon", horizon, f"exceeds action_spec.max_horizon = {action_spec.max_horizon}")
+        if n_exec > horizon:
+            raise fail("ChunkPipeline.n_exec", n_exec, f"exceeds horizon = {horizon}")
         action_rate = check_value("ChunkPipeline.action_rate", action_rate, Real(0.0, open_low=True, unit="Hz"))
         self.robot = robot
         self.controller = controller

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from config_helpers import ANY_VALUES, NOTHING_VALID, TYPICAL_BAD, anything, assert_named
+from hypothesis import given
+from hypothesis import strategies as st
 
 import dele_wbc.chunk_pipeline as pipeline_module
 from dele_wbc.actions import ActionSpec
@@ -170,3 +173,36 @@ def test_bad_construction(robot, controller):
         ChunkPipeline(robot, controller, sim, action_spec=ActionSpec(), horizon=60, n_exec=61, action_rate=RATE)
     with pytest.raises(ConfigError, match="action_rate"):
         ChunkPipeline(robot, controller, sim, action_spec=ActionSpec(), horizon=60, n_exec=15, action_rate=0.0)
+
+
+PIPELINE_ARGS = {"action_spec": ActionSpec(), "horizon": 60, "n_exec": 15, "action_rate": RATE}
+
+
+def build_pipeline(robot, controller, name):
+    sim = MujocoRobot(robot)
+    return lambda value: ChunkPipeline(robot, controller, sim, **{**PIPELINE_ARGS, name: value})
+
+
+@pytest.mark.parametrize("name", PIPELINE_ARGS)
+def test_every_argument_is_checked_and_named(robot, controller, name):
+    build = build_pipeline(robot, controller, name)
+    assert assert_named(build, "ChunkPipeline", name, NOTHING_VALID)
+    for value in TYPICAL_BAD:
+        assert_named(build, "ChunkPipeline", name, value)
+
+
+@ANY_VALUES
+@given(name=st.sampled_from(tuple(PIPELINE_ARGS)), value=anything())
+def test_any_value_of_any_argument_is_accepted_or_a_config_error_naming_it(robot, controller, name, value):
+    assert_named(build_pipeline(robot, controller, name), "ChunkPipeline", name, value)
+
+
+def test_arguments_keep_their_values(robot, controller):
+    sim = MujocoRobot(robot)
+    pipeline = ChunkPipeline(
+        robot, controller, sim, action_spec=ActionSpec(), horizon=np.int64(60), n_exec=15, action_rate=30
+    )
+    assert type(pipeline.horizon) is int and pipeline.horizon == 60 and pipeline.n_exec == 15
+    assert type(pipeline.action_rate) is float and pipeline.action_rate == 30.0
+    with pytest.raises(ConfigError, match=r"^ChunkPipeline\.n_exec = 61 exceeds horizon = 60$"):
+        ChunkPipeline(robot, controller, sim, action_spec=ActionSpec(), horizon=60, n_exec=61, action_rate=RATE)

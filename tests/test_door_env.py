@@ -26,7 +26,7 @@ def test_unknown_task_and_bad_overrides_raise(env):
         make_env("door", not_a_parameter=1.0)
     with pytest.raises(ConfigError, match="n_exec"):
         make_env("door", n_exec=0)
-    with pytest.raises(ConfigError, match="unknown controller backend 'pink'"):
+    with pytest.raises(ConfigError, match=r"TaskEnv.backend = 'pink' is not one of"):
         make_env("door", backend="pink")
 
 

@@ -2,11 +2,18 @@
 
 from __future__ import annotations
 
+from dataclasses import fields
+
 import pytest
 import torch
+from config_helpers import ANY_VALUES, NOTHING_VALID, TYPICAL_BAD, anything, assert_named
 from dele.config import CONFIGS, DeleConfig, TrainConfig, check_real, named_config, parse_overrides
 from dele.errors import PolicyConfigError
 from dele.model import DeleModel
+from hypothesis import given
+from hypothesis import strategies as st
+
+from dele_wbc.errors import ConfigError
 
 
 def test_default_is_small_and_its_token_counts():
@@ -90,3 +97,46 @@ def test_overrides_parse_as_json_and_reach_the_config():
             parse_overrides(bad)
     with pytest.raises(PolicyConfigError, match="hidden"):
         named_config("small", **parse_overrides(["hidden=wide"]))
+
+
+CONFIG_FIELDS = [(DeleConfig, f.name) for f in fields(DeleConfig)] + [
+    (TrainConfig, f.name) for f in fields(TrainConfig)
+]
+
+
+def build(cls, name):
+    return lambda value: cls(**{name: value})
+
+
+@pytest.mark.parametrize("cls, name", CONFIG_FIELDS)
+def test_every_field_is_checked_and_named(cls, name):
+    assert assert_named(build(cls, name), cls.__name__, name, NOTHING_VALID)
+    for value in TYPICAL_BAD:
+        assert_named(build(cls, name), cls.__name__, name, value)
+
+
+@ANY_VALUES
+@given(field=st.sampled_from(CONFIG_FIELDS), value=anything())
+def test_any_value_of_any_field_is_accepted_or_a_config_error_naming_it(field, value):
+    cls, name = field
+    assert_named(build(cls, name), cls.__name__, name, value)
+
+
+def test_the_policy_raises_its_own_config_error_a_config_error_of_the_project():
+    with pytest.raises(PolicyConfigError, match=r"^DeleConfig\.heads = 0 is outside its range \[1, inf\)$") as caught:
+        DeleConfig(heads=0)
+    assert isinstance(caught.value, ConfigError)
+    with pytest.raises(
+        PolicyConfigError, match=r"^TrainConfig\.betas\[1\] = 1\.0 is outside its range \[0\.0, 1\.0\)$"
+    ):
+        TrainConfig(betas=(0.9, 1.0))
+    with pytest.raises(PolicyConfigError, match=r"^DeleConfig\.hidden = 130 is not divisible by heads = 4$"):
+        DeleConfig(hidden=130)
+
+
+def test_numbers_keep_their_values():
+    cfg = DeleConfig(lambda_o=1, vision_grid=[2, 2], gripper_dims=[6, 13])
+    assert type(cfg.lambda_o) is float and cfg.lambda_o == 1.0 and cfg.vision_grid == (2, 2)
+    assert cfg.gripper_dims == (6, 13) and DeleConfig(qk_temperature=None).qk_temperature is None
+    tcfg = TrainConfig(lr=1, betas=[0, 0.5])
+    assert type(tcfg.lr) is float and tcfg.lr == 1.0 and tcfg.betas == (0.0, 0.5)

@@ -31,6 +31,6 @@ def test_features_take_config_overrides(tmp_path, capsys):
     assert cache.vision.shape[1:] == (27, 1280) and cache.meta["vision_encoder"] == "efficientnet-lite0"
     capsys.readouterr()
     assert main(["features", str(tmp_path / "ds"), "--out", str(out), "--set", "vision_grid=3"]) == 2
-    assert "vision_grid must be a pair" in capsys.readouterr().err
+    assert "DeleConfig.vision_grid = " in capsys.readouterr().err
     assert main(["features", str(tmp_path / "ds"), "--out", str(out), "--set", "widht=3"]) == 2
     assert "no fields ['widht']" in capsys.readouterr().err

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import pytest
+from config_helpers import ANY_VALUES, NOTHING_VALID, TYPICAL_BAD, anything, assert_named
+from hypothesis import given
+from hypothesis import strategies as st
 
 from dele_wbc.errors import ConfigError
 from dele_wbc.tasks.stages import MonitorError, MonitorStatus, Stage, StageMonitor
@@ -125,7 +128,7 @@ def test_reset_start_time_and_peak_force():
         (lambda: Stage("", bool), "Stage.name"),
         (lambda: Stage("x", 3), "callable"),
         (lambda: Stage("x", bool, hold_s=-1.0), "hold_s"),
-        (lambda: StageMonitor([], 1.0), "one or more"),
+        (lambda: StageMonitor([], 1.0), "StageMonitor.stages = .* 1 or more"),
         (lambda: StageMonitor([Stage("x", bool), Stage("x", bool)], 1.0), "duplicate"),
         (lambda: StageMonitor([Stage("x", bool)], 0.0), "budget_s"),
     ],
@@ -133,3 +136,40 @@ def test_reset_start_time_and_peak_force():
 def test_bad_input_raises_config_error(make, field):
     with pytest.raises(ConfigError, match=field):
         make()
+
+
+MONITOR_ARGS = {"stages": (Stage("a", bool),), "budget_s": 1.0, "unsafe": None, "force": None, "on_reset": None}
+STAGE_FIELDS = {"name": "a", "reached": bool, "hold_s": 0.0}
+
+
+def build_monitor(name):
+    return lambda value: StageMonitor(**{**MONITOR_ARGS, name: value})
+
+
+def build_stage(name):
+    return lambda value: Stage(**{**STAGE_FIELDS, name: value})
+
+
+@pytest.mark.parametrize(
+    "owner, name", [("StageMonitor", n) for n in MONITOR_ARGS] + [("Stage", n) for n in STAGE_FIELDS]
+)
+def test_every_argument_is_checked_and_named(owner, name):
+    build = build_monitor(name) if owner == "StageMonitor" else build_stage(name)
+    assert assert_named(build, owner, name, NOTHING_VALID)
+    for value in TYPICAL_BAD:
+        assert_named(build, owner, name, value)
+
+
+@ANY_VALUES
+@given(owner=st.sampled_from(("StageMonitor", "Stage")), index=st.integers(0, 4), value=anything())
+def test_any_value_of_any_argument_is_accepted_or_a_config_error_naming_it(owner, index, value):
+    names = tuple(MONITOR_ARGS if owner == "StageMonitor" else STAGE_FIELDS)
+    name = names[index % len(names)]
+    build = build_monitor(name) if owner == "StageMonitor" else build_stage(name)
+    assert_named(build, owner, name, value)
+
+
+def test_valid_arguments_keep_their_values():
+    m = StageMonitor([Stage("a", bool, hold_s=1)], budget_s=2)
+    assert m.stages == (Stage("a", bool, 1.0),) and type(m.stages[0].hold_s) is float
+    assert type(m.budget_s) is float and m.budget_s == 2.0

@@ -6,6 +6,9 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from config_helpers import ANY_VALUES, NOTHING_VALID, TYPICAL_BAD, anything, assert_named
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from dele_wbc.actions import ActionSpec, DeltaMode
 from dele_wbc.controller import ControllerConfig
@@ -71,3 +74,52 @@ def test_action_bounds_in_each_delta_mode():
     assert list(high[:, 7]) == pytest.approx([0.05, 0.10, 0.15])  # offsets from the chunk start
     assert list(high[:, 3]) == pytest.approx([2.0, np.pi, np.pi])
     assert np.all(low[:, 6] == 0.0) and np.all(high[:, 13] == 1.0)
+
+
+def env_arguments(robot):
+    return {
+        "task": closing_task(),
+        "seed": None,
+        "robot": robot,
+        "backend": "mink",
+        "controller_config": None,
+        "action_spec": None,
+        "horizon": 60,
+        "n_exec": 30,
+        "image_size": None,
+        "monitor_overrides": None,
+        "monitor_period": 0.01,
+        "video_fps": None,
+        "record_steps": False,
+    }
+
+
+ENV_ARGUMENTS = tuple(env_arguments(None))
+
+
+def build_env(robot, name):
+    def build(value):
+        TaskEnv(**{**env_arguments(robot), name: value}).close()
+
+    return build
+
+
+@pytest.mark.parametrize("name", ENV_ARGUMENTS)
+def test_every_argument_is_checked_and_named(robot, name):
+    build = build_env(robot, name)
+    assert assert_named(build, "TaskEnv", name, NOTHING_VALID)
+    for value in TYPICAL_BAD:
+        assert_named(build, "TaskEnv", name, value)
+
+
+@settings(ANY_VALUES, max_examples=60)
+@given(name=st.sampled_from(ENV_ARGUMENTS), value=anything())
+def test_any_value_of_any_argument_is_accepted_or_a_config_error_naming_it(robot, name, value):
+    assert_named(build_env(robot, name), "TaskEnv", name, value)
+
+
+def test_n_exec_beyond_the_horizon_names_both():
+    from dele_wbc.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"^TaskEnv\.n_exec = 30 exceeds horizon = 20$"):
+        TaskEnv(closing_task(), horizon=20)

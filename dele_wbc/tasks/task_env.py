@@ -39,7 +39,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
-from .._fields import Choice, Flag, InstanceOf, Integer, OrNone, Real, TupleOf, check_value
+from .._fields import Choice, Flag, InstanceOf, Integer, OrNone, Real, TupleOf, check_value, fail
 from ..actions import ActionSpec
 from ..chunk_pipeline import ChunkPipeline
 from ..controller import ControllerConfig, WholeBodyController
@@ -108,7 +108,7 @@ class Task:
 
 def _check_arguments(**args: Any) -> None:
     """Raise ConfigError naming ``TaskEnv.<argument> = value`` and what it allows, for the
-    first of ``TaskEnv``'s arguments that is bad (``n_exec`` at most ``horizon``)."""
+    first of ``TaskEnv``'s arguments that is bad (``n_exec <= horizon <= action_spec.max_horizon``)."""
     rules = {
         "task": InstanceOf(Task),
         "seed": OrNone(Integer(0)),
@@ -117,7 +117,7 @@ def _check_arguments(**args: Any) -> None:
         "controller_config": OrNone(InstanceOf(ControllerConfig)),
         "action_spec": OrNone(InstanceOf(ActionSpec)),
         "horizon": Integer(1),
-        "n_exec": Integer(1, args["horizon"]),  # checked after horizon
+        "n_exec": Integer(1),
         "image_size": OrNone(TupleOf(Integer(8), length=2)),
         "monitor_overrides": OrNone(InstanceOf(Mapping)),
         "monitor_period": Real(0.0, open_low=True, unit="s"),
@@ -126,6 +126,11 @@ def _check_arguments(**args: Any) -> None:
     }
     for name, rule in rules.items():
         check_value(f"TaskEnv.{name}", args[name], rule)
+    max_horizon = (args["action_spec"] or ActionSpec()).max_horizon
+    if args["horizon"] > max_horizon:
+        raise fail("TaskEnv.horizon", args["horizon"], f"exceeds action_spec.max_horizon = {max_horizon}")
+    if args["n_exec"] > args["horizon"]:
+        raise fail("TaskEnv.n_exec", args["n_exec"], f"exceeds horizon = {args['horizon']}")
 
 
 class TaskEnv(gym.Env):

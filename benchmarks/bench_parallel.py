@@ -20,6 +20,7 @@ import os
 # one thread for BLAS, as the workers have: the serial baseline runs the same code the same way
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
+os.environ.setdefault("MUJOCO_GL", "egl")  # the cameras render headless, display or not
 
 import argparse  # noqa: E402
 import hashlib  # noqa: E402

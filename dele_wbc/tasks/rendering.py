@@ -67,7 +67,7 @@ class SceneRenderer:
         """The view of ``camera`` (uint8 H x W x 3)."""
         renderer = self._renderer(size)
         renderer.update_scene(data, camera=camera)
-        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0  # 10x faster on llvmpipe
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0  # most of a frame on llvmpipe
         renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
         return renderer.render().copy()
 

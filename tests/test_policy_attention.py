@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import torch
 from dele.attention import ACTION, CONDITION, FUTURE, attend, block_mask, qk_norm
+from policy_helpers import float_tol
 
 
 def test_block_mask_is_the_papers_table():
@@ -27,8 +28,11 @@ def test_padded_keys_are_masked_for_every_query():
 
 def test_qk_norm_is_unit_length_per_head_and_attend_respects_mask():
     x = torch.randn(2, 3, 4, 8)
-    assert torch.allclose(qk_norm(x).norm(dim=-1), torch.ones(2, 3, 4))
+    norms = qk_norm(x).norm(dim=-1)
+    # two norms of 8 entries (8 squares summed, a root), one division: 2 * (8 + 1) + 1 roundings
+    assert torch.allclose(norms, torch.ones(2, 3, 4), atol=float_tol(norms, terms=2 * (8 + 1) + 1), rtol=0)
     q, k, v = qk_norm(torch.randn(1, 2, 3, 4)), qk_norm(torch.randn(1, 2, 3, 4)), torch.randn(1, 2, 3, 4)
     mask = torch.tensor([[True, False, False]] * 3)[None, None]
     out = attend(q, k, v, mask, torch.full((2,), 2.0))
-    assert torch.allclose(out, v[:, :, :1].expand_as(out))
+    # one key of weight 1 (a softmax over 3 logits, its sum of 3), a weighted sum of 3 values
+    assert torch.allclose(out, v[:, :, :1].expand_as(out), atol=float_tol(v, terms=2 * 3 + 3), rtol=0)

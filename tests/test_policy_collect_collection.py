@@ -15,6 +15,7 @@ from collect_helpers import collect_recorded
 from dele.collect import EVAL_SEEDS, CollectError, collect, door_features
 from dele.labels import base_poses, label_targets
 from dele.lerobot_v3 import LeRobotV3Dataset
+from policy_helpers import float_tol
 
 from dele_wbc.actions import ActionSpec
 
@@ -67,7 +68,10 @@ def test_label_round_trip_reproduces_the_next_commanded_targets(collected):
         back = label_targets(a["action"][t], a["ee_poses"][t], base[t])
         np.testing.assert_allclose(back[valid], want, atol=1e-9, rtol=0)  # before float32 storage
         back32 = label_targets(stored["action"][t], stored["observation.ee_pose"][t], base[t])
-        np.testing.assert_allclose(back32[valid], want, atol=1e-5, rtol=0)  # what the dataset holds
+        # what the dataset holds: each of up to H composed pose deltas rounded once to float32
+        deltas = stored["action"][t].reshape(-1, 2, 7)[..., :6]
+        tol = float_tol(deltas, terms=len(valid), dtype=np.float32)
+        np.testing.assert_allclose(back32[valid], want, atol=tol, rtol=0)
 
 
 def test_label_at_a_chunk_start_is_the_experts_chunk(collected):

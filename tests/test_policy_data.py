@@ -11,7 +11,7 @@ import torch
 from dele.data import CACHE_FILE, ChunkDataset, FeatureCache, compute_stats, concatenate_caches
 from dele.errors import DatasetError
 from dele.synthetic import synthetic_cache
-from policy_helpers import tiny_config
+from policy_helpers import float_tol, tiny_config
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +53,10 @@ def test_dataset_items_are_normalised_and_success_only(cfg):
     g = list(cfg.gripper_dims)
     assert torch.equal(item["actions"][:, g], torch.as_tensor(cache.actions[10][:, g]))
     states = torch.stack([ds[i]["state"] for i in range(len(ds))])
-    assert torch.allclose(states.mean(0), torch.zeros(cfg.state_dim), atol=1e-5)
+    # float32: mean and std rounded, a subtraction and a division per item, then a mean of 10,
+    # each at the magnitude of the raw state in units of its std
+    tol = float_tol(cache.state[rows] / stats.state.scale, terms=4 + len(ds), dtype=np.float32)
+    assert torch.allclose(states.mean(0), torch.zeros(cfg.state_dim), atol=tol, rtol=0)
     assert len(ChunkDataset(cache, stats, cfg, success_only=False)) == 20
     with pytest.raises(DatasetError, match="no successful episode"):
         ChunkDataset(synthetic_cache(cfg, episodes=1, frames=10, failed=(0,)), stats, cfg)

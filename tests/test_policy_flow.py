@@ -11,7 +11,15 @@ from dele.model import DeleModel
 from dele.normalize import decode_actions
 from dele.synthetic import synthetic_cache
 from dele.train import collate
-from policy_helpers import condition_inputs, flat_kv, model_setup, randomized_model, tiny_config
+from policy_helpers import (
+    condition_inputs,
+    flat_kv,
+    float_tol,
+    model_setup,
+    model_terms,
+    randomized_model,
+    tiny_config,
+)
 
 from dele_wbc.actions import ActionChunk, ActionSpec
 
@@ -27,7 +35,9 @@ def test_inference_with_and_without_future_tokens_is_the_same(setup):
     noise = torch.randn(3, cfg.horizon, cfg.action_dim, generator=torch.Generator().manual_seed(2))
     without = sample_actions(model, *cond, noise=noise, cache=False)
     with_future = sample_actions(model, *cond, noise=noise, cache=False, future_tokens=future)
-    assert torch.allclose(without, with_future, atol=1e-6, rtol=0)
+    # more keys (masked) change the attention kernel's blocking, not the exact result
+    tol = cfg.euler_steps * float_tol(without, with_future, terms=model_terms(cfg))
+    assert torch.allclose(without, with_future, atol=tol, rtol=0)
 
 
 @torch.no_grad()
@@ -37,12 +47,14 @@ def test_cached_and_uncached_inference_agree(setup):
     cached = sample_actions(model, *cond, noise=noise, cache=True)
     uncached = sample_actions(model, *cond, noise=noise, cache=False)
     assert cached.abs().max() > 0.5  # the velocity field is far from zero: a real comparison
-    assert torch.allclose(cached, uncached, atol=1e-5, rtol=0)
+    # each Euler step adds one velocity's rounding error
+    tol = cfg.euler_steps * float_tol(cached, uncached, terms=model_terms(cfg))
+    assert torch.allclose(cached, uncached, atol=tol, rtol=0)
     # the cache is the condition stream: computed once, equal to the joint pass's keys and values
     cache = model.encode_condition(*cond)
     joint = model(*cond, noise, torch.zeros(3), None)
     for x, y in zip([t for kv in cache.kv for t in kv], flat_kv(joint), strict=True):
-        assert torch.allclose(x, y, rtol=1e-5, atol=1e-5)
+        assert torch.allclose(x, y, atol=float_tol(x, y, terms=model_terms(cfg)), rtol=0)
 
 
 @torch.no_grad()
@@ -52,7 +64,8 @@ def test_euler_steps_integrate_from_noise(setup):
     one = sample_actions(model, *cond, noise=noise, steps=1)
     cache = model.encode_condition(*cond)
     # the step schedule's time conditioning is computed for one row, not three: float32 rounding only
-    assert torch.allclose(one, noise + model.action_velocity(cache, noise, torch.zeros(3)), rtol=1e-5, atol=1e-5)
+    direct = noise + model.action_velocity(cache, noise, torch.zeros(3))
+    assert torch.allclose(one, direct, atol=float_tol(one, direct, terms=model_terms(cfg)), rtol=0)
     assert sample_actions(model, *cond, noise=noise).shape == (3, cfg.horizon, cfg.action_dim)
 
 
@@ -103,7 +116,8 @@ def test_lambda_zero_weights_l_o_exactly_zero():
     # with lambda > 0 the same draw adds lambda * L_o and trains the future head
     model.zero_grad(set_to_none=True)
     loss2, logs2 = flow_matching_loss(model, batch, lambda_o=0.5, generator=torch.Generator().manual_seed(0))
-    assert loss2.item() == pytest.approx(logs["loss_a"] + 0.5 * logs["loss_o"], rel=1e-6)
+    want = logs["loss_a"] + 0.5 * logs["loss_o"]  # float32 L_a + lambda L_o: a product and a sum, rounded
+    assert loss2.item() == pytest.approx(want, rel=0, abs=float_tol(np.float32(want), terms=2))
     loss2.backward()
     assert model.future_head.weight.grad.abs().max() > 0
 
@@ -132,8 +146,14 @@ def test_padded_steps_are_left_out_of_l_a_and_the_future_target_has_no_gradient(
             t * z + (1 - t) * eps_z,
         )
     residual = ((out.action_velocity - (a - eps_a)) ** 2)[batch["action_mask"]]
-    assert logs["loss_a"] == pytest.approx(residual.mean().item(), rel=1e-5)
-    assert logs["loss_o"] == pytest.approx(((out.future_velocity - (z - eps_z)) ** 2).mean().item(), rel=1e-5)
+    future_residual = (out.future_velocity - (z - eps_z)) ** 2
+    # the same model pass (bit for bit), then a mean of n non-negative squares summed in another order
+    assert logs["loss_a"] == pytest.approx(
+        residual.mean().item(), rel=0, abs=float_tol(residual.mean(), terms=a.numel() + 2)
+    )
+    assert logs["loss_o"] == pytest.approx(
+        future_residual.mean().item(), rel=0, abs=float_tol(future_residual.mean(), terms=z.numel() + 2)
+    )
     future = batch["future"].clone().requires_grad_(True)
     loss, _ = flow_matching_loss(model, dict(batch, future=future))
     loss.backward()
@@ -166,17 +186,19 @@ def test_step_schedule_is_the_time_conditioning_of_each_step(setup):
     assert not cache.all_valid  # padded text: the action queries' mask is built once per chunk
     assert cache.action_mask.shape == (3, 1, cfg.horizon, cache.valid.shape[1] + cfg.horizon)
     scheduled = model.encode_condition(*cond, schedule=schedule)  # t_c's modulation precomputed
+    terms = model_terms(cfg)
     for x, y in zip([t for kv in cache.kv for t in kv], [t for kv in scheduled.kv for t in kv], strict=True):
-        assert torch.allclose(x, y, rtol=1e-5, atol=1e-5)
+        assert torch.allclose(x, y, atol=float_tol(x, y, terms=terms), rtol=0)
     x = torch.randn(3, cfg.horizon, cfg.action_dim, generator=torch.Generator().manual_seed(5))
     for k in range(4):
         direct = model.action_velocity(cache, x, torch.full((3,), k / 4))
-        assert torch.allclose(model.scheduled_velocity(cache, x, schedule, k), direct, rtol=1e-5, atol=1e-5)
+        scheduled_k = model.scheduled_velocity(cache, x, schedule, k)  # one row's conditioning, not three
+        assert torch.allclose(scheduled_k, direct, atol=float_tol(scheduled_k, direct, terms=terms), rtol=0)
     # a schedule passed in is used as is, and its step count wins
     noise = torch.randn(3, cfg.horizon, cfg.action_dim, generator=torch.Generator().manual_seed(6))
     a = sample_actions(model, *cond, noise=noise, steps=4)
     b = sample_actions(model, *cond, noise=noise, steps=9, schedule=schedule)
-    assert torch.equal(a, b)
+    assert torch.equal(a, b)  # the same schedule and kernels: bit for bit
 
 
 @torch.no_grad()
@@ -189,4 +211,5 @@ def test_unpadded_condition_attends_without_a_mask():
     noise = torch.randn(2, cfg.horizon, cfg.action_dim, generator=torch.Generator().manual_seed(7))
     cached = sample_actions(model, text, torch.ones_like(mask), vision, state, noise=noise)
     uncached = sample_actions(model, text, torch.ones_like(mask), vision, state, noise=noise, cache=False)
-    assert torch.allclose(cached, uncached, rtol=1e-5, atol=1e-5)
+    tol = cfg.euler_steps * float_tol(cached, uncached, terms=model_terms(cfg))
+    assert torch.allclose(cached, uncached, atol=tol, rtol=0)

@@ -11,9 +11,18 @@ from dele.data import compute_stats
 from dele.errors import EncoderError
 from dele.inference import VIEWS, DelePolicy, observation_state
 from dele.synthetic import synthetic_cache
-from policy_helpers import randomized_model
+from policy_helpers import float_tol, model_terms, randomized_model
 
 from dele_wbc.actions import ActionChunk, ActionSpec
+
+
+def chunk_tol(policy: DelePolicy, *chunks: np.ndarray) -> float:
+    """The float32 sampler's tolerance on decoded chunks: each Euler step one pass's rounding
+    (``model_terms``) in normalised units, times the widest std (the decoding itself is float64)."""
+    actions = policy.stats.actions
+    normalised = [(c - actions.mean) / actions.scale for c in chunks]
+    per_step = float_tol(*normalised, terms=model_terms(policy.config), dtype=np.float32)
+    return policy.config.euler_steps * per_step * float(np.max(actions.scale))
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +46,7 @@ def test_predict_from_raw_observation(policy):
     ActionChunk.from_array(chunk, ActionSpec(strict_gripper=True))
     assert "open the door" in policy.instruction_cache
     uncached = policy.predict(images, state, "open the door", generator=g(), cache=False)
-    assert np.allclose(chunk, uncached, atol=1e-5)
+    assert np.allclose(chunk, uncached, atol=chunk_tol(policy, chunk, uncached), rtol=0)
     with pytest.raises(EncoderError, match="views"):
         policy.predict({"head": images["head"]}, state, "open the door")
 
@@ -60,11 +69,11 @@ def test_noise_scale_sets_the_sampler_s_starting_noise(policy):
 
         direct = sample_actions(policy.model, text, mask, vision, q, generator=g(0))
         want = decode_actions(direct[0], policy.stats.actions, cfg.gripper_dims, cfg.gripper_threshold, clamp=True)
-        assert np.allclose(own, want, atol=1e-5)
+        assert np.allclose(own, want, atol=chunk_tol(policy, own, want), rtol=0)
         # scale 0 starts every chunk from zero: the generator no longer matters
         policy.noise_scale = 0.0
         a = policy.predict(images, state, "open the door", generator=g(0))
         b = policy.predict(images, state, "open the door", generator=g(7))
-        assert np.array_equal(a, b) and not np.allclose(a, own)
+        assert np.array_equal(a, b) and not np.allclose(a, own, atol=chunk_tol(policy, a, own), rtol=0)
     finally:
         policy.noise_scale = 1.0

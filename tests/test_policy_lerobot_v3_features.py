@@ -8,7 +8,7 @@ from dele.data import ChunkDataset, compute_stats
 from dele.errors import DatasetError
 from dele.lerobot_v3 import feature_cache, training_rows
 from lerobot_helpers import CAMS, H, three_episodes
-from policy_helpers import tiny_config
+from policy_helpers import float_tol, tiny_config
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +50,11 @@ def test_feature_cache_feeds_the_training_dataset(written):
     assert np.array_equal(cache.action_mask, ~frames["action_is_pad"][rows])
     assert np.array_equal(cache.state, frames["observation.state"][rows])
     head = ds.video(CAMS[0], 0)
-    np.testing.assert_allclose(cache.vision[1, 0, :3], head[2].mean(axis=(0, 1)) / 255.0, atol=1e-3)
+    colour = head[2].mean(axis=(0, 1)) / 255.0
+    # a float32 mean over h * w pixels and a division, then one rounding to the cache's float16
+    pixels = head.shape[1] * head.shape[2]
+    tol = float_tol(colour, terms=pixels + 1, dtype=np.float32) + float_tol(colour, dtype=cache.vision.dtype)
+    np.testing.assert_allclose(cache.vision[1, 0, :3], colour, atol=tol, rtol=0)
     assert cache.future_index[0] == 3, "frame 0's future is frame 6 (row 3)"
     assert cache.meta["delta_mode"] == "incremental" and cache.meta["stride"] == 2
     data = ChunkDataset(cache, compute_stats(cache, cfg), cfg)

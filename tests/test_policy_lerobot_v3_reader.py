@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from dele.lerobot_v3 import VIDEO_PATH, DatasetLayoutError, LeRobotV3Dataset
 from lerobot_helpers import CAMS, episode, three_episodes, write
+from policy_helpers import float_tol
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +32,9 @@ def test_round_trip_same_actions_frames_and_indices(written):
         assert np.array_equal(got["index"], np.arange(start, start + n))
         assert np.all(got["episode_index"] == e)
         assert np.all(got["task_index"] == (1 if e == 2 else 0))
-        assert got["timestamp"].dtype == np.float32 and np.allclose(got["timestamp"], np.arange(n) / 30)
+        seconds = np.arange(n) / 30  # float32 k / 30: one rounded division
+        assert got["timestamp"].dtype == np.float32
+        np.testing.assert_allclose(got["timestamp"], seconds, atol=float_tol(seconds, dtype=np.float32), rtol=0)
         info = ds.episodes[e]
         assert (info.dataset_from_index, info.dataset_to_index, info.length) == (start, start + n, n)
         start += n

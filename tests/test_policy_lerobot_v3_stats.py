@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from dele.lerobot_v3 import STAT_KEYS
 from dele.lerobot_v3.stats import QUANTILES, RunningStats, spaced
+from policy_helpers import float_tol
 
 
 def test_running_stats_equal_numpy_over_all_rows():
@@ -19,7 +20,9 @@ def test_running_stats_equal_numpy_over_all_rows():
     np.testing.assert_allclose(out["mean"], allrows.mean(0), rtol=1e-12)
     np.testing.assert_allclose(out["std"], allrows.std(0), rtol=1e-10)
     assert np.array_equal(out["min"], allrows.min(0)) and np.array_equal(out["max"], allrows.max(0))
-    np.testing.assert_allclose(out["q90"], np.quantile(allrows.astype(np.float32), 0.9, axis=0), rtol=1e-6)
+    # the quantiles are of the float32 samples, interpolated in float64 (a product and a sum)
+    q90 = np.quantile(allrows.astype(np.float32).astype(np.float64), 0.9, axis=0)
+    np.testing.assert_allclose(out["q90"], q90, atol=float_tol(q90, terms=2), rtol=0)
     assert out["count"] == [20]
 
 

@@ -23,6 +23,7 @@ from dele.lerobot_v3 import (
     LeRobotV3Dataset,
 )
 from lerobot_helpers import CAMS, FEATURES, H, three_episodes
+from policy_helpers import float_tol
 
 
 @pytest.fixture(scope="module")
@@ -104,11 +105,18 @@ def test_stats_json(written):
     for key in [*INDEX_FEATURES, *FEATURES]:
         assert set(stats[key]) == set(STAT_KEYS), key
     action = np.concatenate(
-        [np.asarray(ep.frames["action"], np.float32)[~ep.frames["action_is_pad"]] for ep in episodes]
+        [np.asarray(ep.frames["action"], np.float64)[~ep.frames["action_is_pad"]] for ep in episodes]
     )
-    np.testing.assert_allclose(stats["action"]["mean"], action.mean(0), rtol=1e-6, atol=1e-6)
-    np.testing.assert_allclose(stats["action"]["std"], action.std(0), rtol=1e-5, atol=1e-6)
-    np.testing.assert_allclose(stats["action"]["q50"], np.quantile(action, 0.5, axis=0), atol=1e-6)
+    # the moments are float64 sums over the values written (before float32 storage), n terms each
+    n = len(action)
+    mean = np.asarray(stats["action"]["mean"])
+    np.testing.assert_allclose(mean, action.mean(0), atol=float_tol(action, terms=n + 1), rtol=0)
+    # the variance E[x^2] - mean^2 carries the rounding of E[x^2] (n + 1 terms) and of mean^2 (3)
+    var = np.square(np.asarray(stats["action"]["std"]))
+    np.testing.assert_allclose(var, action.var(0), atol=float_tol(np.square(action), terms=n + 5), rtol=0)
+    # the quantiles are of the float32 samples, interpolated in float64 (a product and a sum)
+    q50 = np.quantile(action.astype(np.float32).astype(np.float64), 0.5, axis=0)
+    np.testing.assert_allclose(stats["action"]["q50"], q50, atol=float_tol(q50, terms=2), rtol=0)
     assert stats["action"]["count"] == [len(action)], "padded steps are left out of the action statistics"
     assert np.array(stats["observation.ee_pose"]["mean"]).shape == (2, 4, 4)
     image = np.array(stats[CAMS[0]]["mean"])

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 import torch
-from policy_helpers import flat_kv, model_setup
+from policy_helpers import flat_kv, float_tol, model_setup, model_terms
 
 
 @pytest.fixture(scope="module")
@@ -22,6 +22,7 @@ def test_perturbing_action_or_future_tokens_leaves_the_condition_unchanged(setup
     base = model(*cond, actions, tau, future)
     for a, z in ((actions + 3.0 * torch.randn_like(actions), future), (actions, future * 4.0 - 1.0)):
         out = model(*cond, a, tau, z)
+        # same shapes and kernels, the changed tokens only ever weighted by an exact 0: bit for bit
         assert _max_diff(flat_kv(base), flat_kv(out)) == 0.0
     # and the condition does reach the actions (the test above is not vacuous)
     other = model(cond[0], cond[1], cond[2] + 1.0, cond[3], actions, tau, future)
@@ -34,11 +35,13 @@ def test_perturbing_future_tokens_leaves_the_actions_unchanged(setup):
     cfg, model, cond, actions, future, tau = setup
     base = model(*cond, actions, tau, future)
     out = model(*cond, actions, tau, future + 5.0 * torch.randn_like(future))
-    assert torch.equal(out.action_velocity, base.action_velocity)
+    assert torch.equal(out.action_velocity, base.action_velocity)  # masked keys, same kernels: bit for bit
     assert (out.future_velocity - base.future_velocity).abs().max() > 1e-3
     dropped = model(*cond, actions, tau, None)
     assert dropped.future_velocity is None
-    assert torch.allclose(dropped.action_velocity, base.action_velocity, atol=1e-6, rtol=0)
+    # fewer keys change the attention kernel's blocking, not the exact result
+    tol = float_tol(dropped.action_velocity, base.action_velocity, terms=model_terms(cfg))
+    assert torch.allclose(dropped.action_velocity, base.action_velocity, atol=tol, rtol=0)
 
 
 @torch.no_grad()
@@ -48,4 +51,5 @@ def test_padded_text_positions_have_no_effect(setup):
     base = model(text, mask, vision, state, actions, tau, future)
     junk = torch.where(mask[..., None], text, text + 100.0)
     out = model(junk, mask, vision, state, actions, tau, future)
-    assert torch.allclose(out.action_velocity, base.action_velocity, atol=1e-6, rtol=0)
+    tol = float_tol(out.action_velocity, base.action_velocity, terms=model_terms(cfg))
+    assert torch.allclose(out.action_velocity, base.action_velocity, atol=tol, rtol=0)

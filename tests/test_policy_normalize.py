@@ -7,6 +7,7 @@ import pytest
 import torch
 from dele.errors import DatasetError
 from dele.normalize import Normalizer, PolicyStats, decode_actions
+from policy_helpers import float_tol
 
 
 def test_round_trip_numpy_and_torch():
@@ -19,7 +20,9 @@ def test_round_trip_numpy_and_torch():
     xt = torch.as_tensor(x, dtype=torch.float32)
     yt = norm.normalize(xt)
     assert isinstance(yt, torch.Tensor) and yt.dtype == torch.float32
-    assert torch.allclose(norm.unnormalize(yt), xt, atol=1e-5)
+    # mean and std rounded to float32, then a subtraction, a division, a product and a sum
+    tol = float_tol(xt, norm.mean, terms=6, dtype=np.float32)
+    assert torch.allclose(norm.unnormalize(yt), xt, atol=tol, rtol=0)
 
 
 def test_constant_dimension_does_not_divide_by_zero():

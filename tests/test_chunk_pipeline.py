@@ -150,6 +150,32 @@ def test_a_failed_plan_holds_at_rest(robot, controller, monkeypatch):
     assert np.all(out.end_velocity == 0.0) and np.all(pipe.carry_velocity == 0.0)
 
 
+def test_a_hold_after_a_failed_plan_keeps_the_closed_gripper(robot, controller, monkeypatch):
+    """The hold reports the bits commanded before it at every physics step, not the failed
+    chunk's (open) bits nor zeros, and the robot is never commanded to open."""
+    from dele_wbc.errors import RetimingError
+
+    pipe, rec = make(robot, controller)
+    closing = moving_chunk()
+    closing[:, 13] = 1.0  # the right gripper closed from the first step
+    assert pipe.run(closing).fault is None
+    np.testing.assert_array_equal(pipe.gripper_bits, [0, 1])
+
+    def broken(*args, **kwargs):
+        raise RetimingError("no timing")
+
+    monkeypatch.setattr(pipeline_module, "retime", broken)
+    n_cmd = len(rec.gripper_cmd)
+    seen = []
+    out = pipe.run(moving_chunk(), on_step=lambda t, bits: seen.append(bits.copy()) or False)  # asks to open
+    assert out.fault == "planning failed, holding: no timing"
+    assert len(seen) == out.physics_steps == round(15 / RATE / rec.servo_dt)
+    assert all(bits.dtype == np.int8 and bits.tolist() == [0, 1] for bits in seen), "the held bit at every step"
+    np.testing.assert_array_equal(out.gripper_bits, [0, 1])
+    np.testing.assert_array_equal(pipe.gripper_bits, [0, 1])
+    assert all(bits[1] == 1 for _, bits in rec.gripper_cmd[n_cmd:]), "never commanded open during the hold"
+
+
 def test_on_step_stops_and_on_waypoint_sees_every_action_step(robot, controller):
     pipe, rec = make(robot, controller)
     out = pipe.run(moving_chunk(), on_step=lambda t, bits: t >= 0.1)

@@ -91,3 +91,20 @@ def test_state_machine_rules():
     assert not e.update(16.0, 0.0, door_closed=True)  # the cook time ran out
     e.reset()
     assert not e.heating and e.starts == 0
+
+
+def test_a_press_is_the_switch_closing_not_the_button_held():
+    """Only the switch's closing starts heating: a button held in through the door's closing, or
+    through the end of the cook time, starts nothing until it is released and pressed again."""
+    e = MicrowaveElectronics(press_threshold=0.004, cook_time_s=10.0)
+    assert not e.update(0.1, 0.005, door_closed=False)  # pressed with the door open: ignored
+    assert not e.update(0.2, 0.005, door_closed=True)  # the door latches, the button still held
+    assert not e.update(0.3, 0.006, door_closed=True) and e.starts == 0
+    assert not e.update(0.4, 0.0, door_closed=True)  # released
+    assert e.update(0.5, 0.005, door_closed=True) and e.starts == 1  # pressed again: start
+    assert e.update(5.0, 0.005, door_closed=True)  # held through the heating
+    assert not e.update(10.5, 0.005, door_closed=True)  # the cook time runs out, still held
+    assert not e.update(10.6, 0.005, door_closed=True) and not e.update(20.0, 0.006, door_closed=True)
+    assert e.starts == 1
+    assert not e.update(20.1, 0.0, door_closed=True)
+    assert e.update(20.2, 0.005, door_closed=True) and e.starts == 2  # a new press after the release

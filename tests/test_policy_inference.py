@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import torch
-from dele.checkpoint import save_checkpoint
+from dele.checkpoint import load_checkpoint, save_checkpoint
 from dele.config import DeleConfig
 from dele.data import compute_stats
 from dele.errors import EncoderError
@@ -77,3 +79,30 @@ def test_noise_scale_sets_the_sampler_s_starting_noise(policy):
         assert np.array_equal(a, b) and not np.allclose(a, own, atol=chunk_tol(policy, a, own), rtol=0)
     finally:
         policy.noise_scale = 1.0
+
+
+def test_predict_clamps_to_the_data_range_as_the_config_says(policy, tmp_path):
+    """``clamp_to_data_range`` of the checkpoint's config decides whether ``predict`` clips the
+    continuous dimensions to the data's [min, max]: the same weights, once with it off."""
+    cfg = dataclasses.replace(policy.config, clamp_to_data_range=False)
+    path = save_checkpoint(tmp_path / "ck", randomized_model(cfg, std=0.2), policy.stats)  # the fixture's weights
+    ckpt = load_checkpoint(path)
+    assert policy.config.clamp_to_data_range and not ckpt.config.clamp_to_data_range
+    free = DelePolicy(ckpt.build_model("cpu"), ckpt.stats, policy.vision, policy.text)
+    rng = np.random.default_rng(2)
+    images = {v: rng.integers(0, 256, size=(96, 96, 3), dtype=np.uint8) for v in VIEWS}
+    state = observation_state({"q": rng.normal(size=23), "gripper": np.zeros(2)})
+    try:
+        policy.noise_scale = free.noise_scale = 30.0  # start far outside the data: the sample ends outside too
+        clamped = policy.predict(images, state, "open the door", generator=torch.Generator().manual_seed(0))
+        raw = free.predict(images, state, "open the door", generator=torch.Generator().manual_seed(0))
+    finally:
+        policy.noise_scale = 1.0
+    actions, cont = policy.stats.actions, list(policy.config.continuous_dims)
+    lo, hi = actions.min[cont], actions.max[cont]
+    outside = (raw[:, cont] < lo) | (raw[:, cont] > hi)
+    assert outside.any(), "clamp_to_data_range=False leaves the continuous dimensions unclipped"
+    assert np.all((clamped[:, cont] >= lo) & (clamped[:, cont] <= hi)), "clamp_to_data_range=True clips them"
+    np.testing.assert_allclose(clamped[:, cont], np.clip(raw[:, cont], lo, hi), atol=chunk_tol(policy, raw), rtol=0)
+    bits = list(policy.config.gripper_dims)
+    np.testing.assert_array_equal(clamped[:, bits], raw[:, bits])  # the gripper bits either way

@@ -132,3 +132,15 @@ def test_chunk_relative_clip_rate_limits_toward_offsets():
     assert chunk.clipped[0] == "step 0, left arm, dx change 0.12 clipped to 0.05 m"
     assert len(chunk.clipped) == 4  # steps 0 and 1, both arms
     assert chunk.violations() == ()
+
+
+def test_chunk_relative_clip_reports_the_step_change_after_the_first_step():
+    """At step k > 0 the bound applies to the change since the previous (clipped) offset, and the
+    report names that change and its clipped value, not the offset (they coincide at step 0 only)."""
+    spec = ActionSpec(delta_mode=DeltaMode.CHUNK_RELATIVE, on_violation="clip")
+    a = raw(2)
+    a[:, col("left", "dx")] = [0.04, 0.12]  # changes 0.04 (within 0.05), then 0.08
+    chunk = ActionChunk.from_array(a, spec)
+    np.testing.assert_allclose(chunk.deltas[:, 0, 0], [0.04, 0.09], atol=1e-15)
+    assert chunk.clipped == ("step 1, left arm, dx change 0.08 clipped to 0.05 m",)
+    assert chunk.violations() == ()

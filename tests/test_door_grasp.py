@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from dele_wbc.tasks.door.grasp import PadLoad, held_between_pads
+from dele_wbc.tasks.grasp import PadLoad, held_between_pads
 
 UP, DOWN = np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, -1.0])
 MAX_ANGLE = math.radians(20.0)
@@ -40,6 +40,16 @@ def test_opposition_angle_threshold(tilt, held):
 def test_each_pad_needs_the_force(left, right):
     loads = PadLoad.of([(UP, left)] if left else []), PadLoad.of([(DOWN, right)])
     assert not held_between_pads(*loads, 5.0, MAX_ANGLE)
+
+
+@pytest.mark.parametrize("side", ["left", "right", "both"])
+def test_a_pad_at_exactly_min_force_counts(side):
+    """``F_p >= min_force``: a pad pushing with exactly ``min_force`` holds, the next float below does not."""
+    below = math.nextafter(5.0, 0.0)
+    left, right = (5.0, 20.0) if side == "left" else (20.0, 5.0) if side == "right" else (5.0, 5.0)
+    assert held_between_pads(PadLoad.of([(UP, left)]), PadLoad.of([(DOWN, right)]), 5.0, MAX_ANGLE)
+    left, right = (below if left == 5.0 else left), (below if right == 5.0 else right)
+    assert not held_between_pads(PadLoad.of([(UP, left)]), PadLoad.of([(DOWN, right)]), 5.0, MAX_ANGLE)
 
 
 def test_fingertip_pinch_geometry_is_rejected():

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+from float_helpers import float_tol
 from hypothesis import HealthCheck, settings
 from scipy.spatial.transform import Rotation
 
@@ -27,6 +28,16 @@ from dele_wbc.actions import (
 
 MODES = list(DeltaMode)
 HYPO = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+POSE_TERMS = 24
+"""Rounded float64 operations on the longest chain of a pose test (for ``float_tol``): up to three
+rotations from angles (a sine or cosine and the products of up to three of them: 5 per entry)
+and their compositions (3 products summed per entry: 3 per composition)."""
+
+
+def assert_pose_close(actual, desired) -> None:
+    """``actual == desired`` up to ``POSE_TERMS`` float64 roundings at their magnitude."""
+    np.testing.assert_allclose(actual, desired, atol=float_tol(actual, desired, terms=POSE_TERMS), rtol=0)
 
 
 def rx(a: float) -> np.ndarray:

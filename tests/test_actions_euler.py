@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from actions_helpers import rx, ry, rz
+from actions_helpers import assert_pose_close, rx, ry, rz
 from scipy.spatial.transform import Rotation
 
 from dele_wbc.actions import (
@@ -17,30 +17,26 @@ from dele_wbc.errors import ActionError
 
 
 def test_roll_maps_y_to_z():
-    np.testing.assert_allclose(euler_to_matrix([math.pi / 2, 0, 0]) @ [0, 1, 0], [0, 0, 1], atol=1e-15)
+    assert_pose_close(euler_to_matrix([math.pi / 2, 0, 0]) @ [0, 1, 0], [0, 0, 1])
 
 
 def test_pitch_maps_z_to_x():
-    np.testing.assert_allclose(euler_to_matrix([0, math.pi / 2, 0]) @ [0, 0, 1], [1, 0, 0], atol=1e-15)
+    assert_pose_close(euler_to_matrix([0, math.pi / 2, 0]) @ [0, 0, 1], [1, 0, 0])
 
 
 def test_yaw_maps_x_to_y():
-    np.testing.assert_allclose(euler_to_matrix([0, 0, math.pi / 2]) @ [1, 0, 0], [0, 1, 0], atol=1e-15)
+    assert_pose_close(euler_to_matrix([0, 0, math.pi / 2]) @ [1, 0, 0], [0, 1, 0])
 
 
 def test_composition_order_is_rz_ry_rx():
     r, p, y = 0.3, -0.7, 1.1
     expected = rz(y) @ ry(p) @ rx(r)
-    np.testing.assert_allclose(euler_to_matrix([r, p, y]), expected, atol=1e-15)
+    assert_pose_close(euler_to_matrix([r, p, y]), expected)
     assert not np.allclose(euler_to_matrix([r, p, y]), rx(r) @ ry(p) @ rz(y), atol=1e-3)
     # Non-commuting example by hand: roll first (y -> z), then yaw (z stays z).
-    np.testing.assert_allclose(euler_to_matrix([math.pi / 2, 0, math.pi / 2]) @ [0, 1, 0], [0, 0, 1], atol=1e-15)
+    assert_pose_close(euler_to_matrix([math.pi / 2, 0, math.pi / 2]) @ [0, 1, 0], [0, 0, 1])
     # scipy's lowercase 'xyz' is the same extrinsic convention.
-    np.testing.assert_allclose(
-        euler_to_matrix([r, p, y]),
-        Rotation.from_euler("xyz", [r, p, y]).as_matrix(),
-        atol=1e-15,
-    )
+    assert_pose_close(euler_to_matrix([r, p, y]), Rotation.from_euler("xyz", [r, p, y]).as_matrix())
 
 
 def test_matrix_to_euler_inverts_and_vectorises():
@@ -56,9 +52,9 @@ def test_matrix_to_euler_inverts_and_vectorises():
     R = euler_to_matrix(rpy)
     assert R.shape == (5, 7, 3, 3)
     np.testing.assert_allclose(matrix_to_euler(R), rpy, atol=1e-12)
-    np.testing.assert_allclose(matrix_to_euler(rx(0.4)), [0.4, 0, 0], atol=1e-15)
-    np.testing.assert_allclose(matrix_to_euler(ry(-0.4)), [0, -0.4, 0], atol=1e-15)
-    np.testing.assert_allclose(matrix_to_euler(rz(2.0)), [0, 0, 2.0], atol=1e-15)
+    assert_pose_close(matrix_to_euler(rx(0.4)), [0.4, 0, 0])
+    assert_pose_close(matrix_to_euler(ry(-0.4)), [0, -0.4, 0])
+    assert_pose_close(matrix_to_euler(rz(2.0)), [0, 0, 2.0])
 
 
 @pytest.mark.parametrize("pitch", [math.pi / 2, -math.pi / 2])

@@ -11,7 +11,7 @@ import math
 import hypothesis.extra.numpy as hnp
 import numpy as np
 import pytest
-from actions_helpers import HYPO, MODES, pose, random_anchor, rz
+from actions_helpers import HYPO, MODES, assert_pose_close, pose, random_anchor, rz
 from hypothesis import given
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
@@ -51,8 +51,8 @@ def test_chunk_from_poses_skips_bounds_and_reports_violations():
     start = np.stack([np.eye(4), np.eye(4)])
     far = np.stack([pose(p=(0.2, 0, 0)), pose(rz(0.9))])
     chunk = chunk_from_poses(np.stack([start, far]), np.eye(4), [[1, 0]])
-    np.testing.assert_allclose(chunk.deltas[0, 0], [0.2, 0, 0, 0, 0, 0], atol=1e-15)
-    np.testing.assert_allclose(chunk.deltas[0, 1], [0, 0, 0, 0, 0, 0.9], atol=1e-15)
+    assert_pose_close(chunk.deltas[0, 0], [0.2, 0, 0, 0, 0, 0])
+    assert_pose_close(chunk.deltas[0, 1], [0, 0, 0, 0, 0, 0.9])
     assert chunk.violations() == (
         "step 0, left arm, dx = 0.2 exceeds the bound 0.05 m",
         "step 0, right arm, dyaw = 0.9 exceeds the bound 0.5 rad",

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 import pytest
-from actions_helpers import MODES, col, pose, random_anchor, random_deltas, raw, rx, ry, rz
+from actions_helpers import MODES, assert_pose_close, col, pose, random_anchor, random_deltas, raw, rx, ry, rz
 from scipy.spatial.transform import Rotation
 
 from dele_wbc.actions import (
@@ -30,11 +30,11 @@ def test_incremental_two_steps_compose():
     a[1, :6] = [0.0, 0.03, 0.0, 0.0, 0.0, 0.4]
     targets = ActionChunk.from_array(a).to_targets(anchor)
     R0 = rx(0.2)
-    np.testing.assert_allclose(targets[0, 0, :3, :3], rx(0.1) @ R0, atol=1e-15)
-    np.testing.assert_allclose(targets[1, 0, :3, :3], rz(0.4) @ rx(0.1) @ R0, atol=1e-15)
-    np.testing.assert_allclose(targets[1, 0, :3, 3], [0.31, 0.23, 0.98], atol=1e-15)
+    assert_pose_close(targets[0, 0, :3, :3], rx(0.1) @ R0)
+    assert_pose_close(targets[1, 0, :3, :3], rz(0.4) @ rx(0.1) @ R0)
+    assert_pose_close(targets[1, 0, :3, 3], [0.31, 0.23, 0.98])
     # The right arm did not move.
-    np.testing.assert_allclose(targets[:, 1], np.stack([np.eye(4)] * 2), atol=1e-15)
+    assert_pose_close(targets[:, 1], np.stack([np.eye(4)] * 2))
 
 
 @pytest.mark.parametrize("mode", [DeltaMode.INCREMENTAL, DeltaMode.CHUNK_RELATIVE])
@@ -47,16 +47,16 @@ def test_translation_in_base_frame_with_yawed_base(mode):
     a[0, col("right", "droll")] = 0.2
     targets = ActionChunk.from_array(a, ActionSpec(delta_mode=mode)).to_targets(anchor)
     # Base x is world +y.
-    np.testing.assert_allclose(targets[0, 0, :3, 3], ee_world[:3, 3] + [0, 0.01, 0], atol=1e-15)
-    np.testing.assert_allclose(targets[0, 0, :3, :3], ee_world[:3, :3], atol=1e-15)
+    assert_pose_close(targets[0, 0, :3, 3], ee_world[:3, 3] + [0, 0.01, 0])
+    assert_pose_close(targets[0, 0, :3, :3], ee_world[:3, :3])
     # A base-frame roll is a rotation about world +y, applied on the left.
-    np.testing.assert_allclose(targets[0, 1, :3, :3], ry(0.2) @ ee_world[:3, :3], atol=1e-15)
-    np.testing.assert_allclose(targets[0, 1, :3, 3], ee_world[:3, 3], atol=1e-15)
+    assert_pose_close(targets[0, 1, :3, :3], ry(0.2) @ ee_world[:3, :3])
+    assert_pose_close(targets[0, 1, :3, 3], ee_world[:3, 3])
 
 
 def test_ee_frame_uses_the_ee_axes():
     ee = pose(ry(-math.pi / 2), (0.5, 0.0, 1.0))  # EE x axis points along world +z
-    np.testing.assert_allclose(ee[:3, 0], [0, 0, 1], atol=1e-15)
+    assert_pose_close(ee[:3, 0], [0, 0, 1])
     anchor = ChunkAnchor(ee_poses=np.stack([ee, ee]), base_pose=pose(rz(0.7), (0.2, 0.1, 0)))
     a = raw(2)
     a[0, col("left", "dx")] = 0.01
@@ -65,18 +65,18 @@ def test_ee_frame_uses_the_ee_axes():
     a[1, col("right", "dz")] = 0.02
     ee_spec = ActionSpec(delta_mode=DeltaMode.EE_FRAME)
     targets = ActionChunk.from_array(a, ee_spec).to_targets(anchor)
-    np.testing.assert_allclose(targets[1, 0, :3, 3], [0.5, 0.0, 1.02], atol=1e-15)
+    assert_pose_close(targets[1, 0, :3, 3], [0.5, 0.0, 1.02])
     R1 = ee[:3, :3] @ rx(0.3)  # rotation about the EE's own x axis, on the right
-    np.testing.assert_allclose(targets[0, 1, :3, :3], R1, atol=1e-15)
+    assert_pose_close(targets[0, 1, :3, :3], R1)
     # Step 1 translates along the *rotated* EE z axis.
-    np.testing.assert_allclose(targets[1, 1, :3, 3], ee[:3, 3] + 0.02 * R1[:, 2], atol=1e-15)
+    assert_pose_close(targets[1, 1, :3, 3], ee[:3, 3] + 0.02 * R1[:, 2])
     # The base pose plays no part in EE-frame mode.
     other = ChunkAnchor(ee_poses=anchor.ee_poses, base_pose=pose(rz(-2.0), (3, -1, 0.2)))
     np.testing.assert_allclose(ActionChunk.from_array(a, ee_spec).to_targets(other), targets, atol=1e-12)
     # Contrast: incremental mode with an unyawed base moves along world x.
     flat = ChunkAnchor(ee_poses=anchor.ee_poses, base_pose=np.eye(4))
     inc = ActionChunk.from_array(a).to_targets(flat)
-    np.testing.assert_allclose(inc[1, 0, :3, 3], [0.52, 0.0, 1.0], atol=1e-15)
+    assert_pose_close(inc[1, 0, :3, 3], [0.52, 0.0, 1.0])
 
 
 def test_chunk_relative_steps_are_independent():

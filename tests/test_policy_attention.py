@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import torch
 from dele.attention import ACTION, CONDITION, FUTURE, attend, block_mask, qk_norm
-from policy_helpers import float_tol
+from float_helpers import float_tol
 
 
 def test_block_mask_is_the_papers_table():

@@ -15,7 +15,7 @@ from collect_helpers import collect_recorded
 from dele.collect import EVAL_SEEDS, CollectError, collect, door_features
 from dele.labels import base_poses, label_targets
 from dele.lerobot_v3 import LeRobotV3Dataset
-from policy_helpers import float_tol
+from float_helpers import float_tol
 
 from dele_wbc.actions import ActionSpec
 

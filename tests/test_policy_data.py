@@ -11,7 +11,8 @@ import torch
 from dele.data import CACHE_FILE, ChunkDataset, FeatureCache, compute_stats, concatenate_caches
 from dele.errors import DatasetError
 from dele.synthetic import synthetic_cache
-from policy_helpers import float_tol, tiny_config
+from float_helpers import float_tol
+from policy_helpers import tiny_config
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,7 @@ import torch
 from dele.config import DeleConfig
 from dele.encoders import VISION_DIMS, TextEncoder, VisionEncoder, fold_batch_norms
 from dele.errors import EncoderError
-from policy_helpers import float_tol
+from float_helpers import float_tol
 
 
 def conv_terms(net: torch.nn.Module) -> int:

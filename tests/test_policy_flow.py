@@ -11,10 +11,10 @@ from dele.model import DeleModel
 from dele.normalize import decode_actions
 from dele.synthetic import synthetic_cache
 from dele.train import collate
+from float_helpers import float_tol
 from policy_helpers import (
     condition_inputs,
     flat_kv,
-    float_tol,
     model_setup,
     model_terms,
     randomized_model,

@@ -13,7 +13,8 @@ from dele.data import compute_stats
 from dele.errors import EncoderError
 from dele.inference import VIEWS, DelePolicy, observation_state
 from dele.synthetic import synthetic_cache
-from policy_helpers import float_tol, model_terms, randomized_model
+from float_helpers import float_tol
+from policy_helpers import model_terms, randomized_model
 
 from dele_wbc.actions import ActionChunk, ActionSpec
 

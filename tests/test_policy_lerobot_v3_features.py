@@ -7,8 +7,9 @@ import pytest
 from dele.data import ChunkDataset, compute_stats
 from dele.errors import DatasetError
 from dele.lerobot_v3 import feature_cache, training_rows
+from float_helpers import float_tol
 from lerobot_helpers import CAMS, H, three_episodes
-from policy_helpers import float_tol, tiny_config
+from policy_helpers import tiny_config
 
 
 @pytest.fixture(scope="module")

@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 from dele.lerobot_v3 import VIDEO_PATH, DatasetLayoutError, LeRobotV3Dataset
+from float_helpers import float_tol
 from lerobot_helpers import CAMS, episode, three_episodes, write
-from policy_helpers import float_tol
 
 
 @pytest.fixture(scope="module")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from dele.lerobot_v3 import STAT_KEYS
 from dele.lerobot_v3.stats import QUANTILES, RunningStats, spaced
-from policy_helpers import float_tol
+from float_helpers import float_tol
 
 
 def test_running_stats_equal_numpy_over_all_rows():

@@ -22,8 +22,8 @@ from dele.lerobot_v3 import (
     Feature,
     LeRobotV3Dataset,
 )
+from float_helpers import float_tol
 from lerobot_helpers import CAMS, FEATURES, H, three_episodes
-from policy_helpers import float_tol
 
 
 @pytest.fixture(scope="module")

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 import torch
-from policy_helpers import flat_kv, float_tol, model_setup, model_terms
+from float_helpers import float_tol
+from policy_helpers import flat_kv, model_setup, model_terms
 
 
 @pytest.fixture(scope="module")

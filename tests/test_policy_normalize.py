@@ -7,7 +7,7 @@ import pytest
 import torch
 from dele.errors import DatasetError
 from dele.normalize import Normalizer, PolicyStats, decode_actions
-from policy_helpers import float_tol
+from float_helpers import float_tol
 
 
 def test_round_trip_numpy_and_torch():

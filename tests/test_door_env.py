@@ -41,6 +41,7 @@ def test_observation_has_images_state_and_instruction(env):
     assert info["stage"] == 0 and not info["success"] and info["door"].latched
 
 
+@pytest.mark.slow
 def test_seeded_reset_is_deterministic(env):
     obs_a, info_a = env.reset(seed=5)
     obs_b, info_b = env.reset(seed=5)
@@ -74,6 +75,7 @@ def test_bad_chunk_holds_and_says_so(env):
     assert info["fault"] is not None
 
 
+@pytest.mark.slow
 def test_expert_reaches_stable_grasp_within_a_short_budget(env):
     obs, info = env.reset(seed=1)
     expert = DoorExpert()

@@ -30,6 +30,7 @@ def test_path_respects_speed_and_ends_on_the_goal():
     assert np.allclose(path_towards(goal, goal, 10, 30.0, 0.25, 0.8), goal)
 
 
+@pytest.mark.slow
 def test_expert_chunks_pass_the_strict_action_interface():
     env = make_env("door", image_size=None, n_exec=15)
     obs, info = env.reset(seed=4)
@@ -60,6 +61,7 @@ def test_config_is_frozen(field):
         setattr(DoorExpert().config, field, 1.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("offset", [(-0.05, 0.0, 0.0), (0.0, 0.0, 0.05)])
 def test_a_missed_first_grasp_is_tried_again_and_the_door_opens(offset):
     """Shallow: the fingers close on air; high: the open fingers land on the lever and the approach stalls."""

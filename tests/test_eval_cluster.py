@@ -82,6 +82,7 @@ def test_no_cluster_for_auto(monkeypatch):
         evaluate(Policy(), FakeFactory(), n_trials=1, progress=False, ray="auto")
 
 
+@pytest.mark.slow
 def test_serial_two_workers_and_ray_give_equal_door_records(ray_local):
     env = EnvSpec("door", n_exec=15, image_size=(32, 32))
     records = {}
@@ -95,6 +96,7 @@ def test_serial_two_workers_and_ray_give_equal_door_records(ray_local):
     assert records["serial"] == records["workers"] == records["ray"]
 
 
+@pytest.mark.slow
 def test_faults_on_ray_end_only_their_trials(ray_local):
     policy = Factory(Policy, {"fail_at": {1: 2}, "exit_at": {2: 3}})
     result = evaluate(policy, Factory(fake_env), n_trials=4, progress=False, ray=True)

@@ -36,6 +36,7 @@ def alive(pid: int) -> bool:
         return False
 
 
+@pytest.mark.slow
 def test_two_workers_give_the_serial_records_videos_and_episodes(tmp_path):
     runs = {}
     for label, workers in (("serial", 1), ("pool", 2)):
@@ -77,6 +78,7 @@ def test_two_workers_give_the_serial_records_videos_and_episodes(tmp_path):
     assert serial.latency_ms["controller"].size == pool.latency_ms["controller"].size
 
 
+@pytest.mark.slow
 def test_a_raising_policy_and_a_dying_worker_end_only_their_trials():
     policy = Factory(Policy, {"fail_at": {1: 2}, "exit_at": {2: 3, 3: "SIGKILL"}})
     result = evaluate(policy, FakeFactory(), n_trials=6, progress=False, workers=2)
@@ -95,6 +97,7 @@ def test_a_raising_policy_and_a_dying_worker_end_only_their_trials():
     assert multiprocessing.active_children() == []
 
 
+@pytest.mark.slow
 def test_a_fault_of_the_stack_in_a_worker_is_raised_here():
     with pytest.raises(RuntimeError, match="physics diverged") as info:
         evaluate(Policy(), broken_env, n_trials=3, progress=False, workers=2)
@@ -115,6 +118,7 @@ class ExitOnUnpickle:
         return (os._exit, (5,))
 
 
+@pytest.mark.slow
 def test_a_worker_that_cannot_start_is_a_rollout_error():
     spec = RolloutSpec(Policy(), FakeFactory(), n_trials=2)
     with pytest.raises(RolloutError, match="exited before it started .*exit code 5.*__main__"):
@@ -153,6 +157,7 @@ def start_evaluation(tmp_path):
     return proc, [int(p.name) for p in pid_dir.iterdir()]
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_every_worker(tmp_path):
     proc, pids = start_evaluation(tmp_path)
     os.killpg(proc.pid, signal.SIGINT)  # the terminal sends it to the whole group
@@ -165,6 +170,7 @@ def test_ctrl_c_stops_every_worker(tmp_path):
     assert not any(alive(p) for p in pids), "orphaned workers"
 
 
+@pytest.mark.slow
 def test_workers_exit_when_their_parent_is_killed(tmp_path):
     proc, pids = start_evaluation(tmp_path)
     proc.kill()

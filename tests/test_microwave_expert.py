@@ -24,6 +24,7 @@ def test_tool_pose_axes_and_the_nearer_sign():
     assert angle == pytest.approx(0.0, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_closed_loop_pulls_the_door_open_with_strict_chunks():
     env = make_env("microwave", image_size=None, n_exec=15)
     obs, info = env.reset(seed=1)

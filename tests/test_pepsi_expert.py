@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from dele_wbc.actions import ActionChunk, ActionSpec
 from dele_wbc.experts import PepsiExpert
@@ -22,6 +23,7 @@ def test_grasp_pose_approaches_along_its_heading_with_horizontal_fingers():
     np.testing.assert_allclose(T[:3, 3], [1, 2, 3])
 
 
+@pytest.mark.slow
 def test_a_few_chunks_grasp_the_bar_and_break_the_seal(robot):
     env = make_env("pepsi", seed=1, robot=robot, image_size=None, n_exec=30)
     obs, info = env.reset(seed=1)

@@ -25,6 +25,7 @@ def test_help_names_the_module_command(capsys):
     assert "--allow-eval-seeds" not in out  # never offered
 
 
+@pytest.mark.slow
 def test_python_dash_m_runs_the_command_line():
     done = subprocess.run([sys.executable, "-m", "dele.collect", "--help"], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr

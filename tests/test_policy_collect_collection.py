@@ -19,6 +19,8 @@ from float_helpers import float_tol
 
 from dele_wbc.actions import ActionSpec
 
+pytestmark = pytest.mark.slow  # every test collects door episodes
+
 N_EXEC = 15
 CHUNKS = 2
 

@@ -112,6 +112,7 @@ def test_the_driver_choice_is_seeded_per_trial():
     assert policy.expert.calls == 40, "the expert plans every chunk, whoever drives"
 
 
+@pytest.mark.slow
 def test_a_dagger_collection_labels_the_learner_chunks_with_the_expert(tmp_path):
     root = tmp_path / "door"
     dagger = Dagger(str(DEFAULT_CHECKPOINT), expert_probability=0.0)

@@ -131,6 +131,7 @@ def test_perturbed_expert_keeps_the_clean_chunk_and_is_seeded():
     assert not np.allclose(a[0], _chunk().to_array()), "the returned chunk is the perturbed one"
 
 
+@pytest.mark.slow
 def test_a_perturbed_collection_labels_with_the_clean_expert_chunks(tmp_path):
     root = tmp_path / "door"
     _, [(meta, arrays)] = collect_recorded(root, max_chunks=3, perturbation=Perturbation(probability=1.0))

@@ -62,6 +62,7 @@ def test_an_expert_that_cannot_rehearse_is_refused():
         RehearsingExpert("test_policy_collect_rehearse:NoRehearsal")
 
 
+@pytest.mark.slow
 def test_a_rehearsal_collection_masks_the_missed_approach(tmp_path):
     root = tmp_path / "door"
     rehearsal = MissRehearsal(probability=1.0)

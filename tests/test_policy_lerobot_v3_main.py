@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pytest
 from dele.lerobot_v3.__main__ import main
 from lerobot_helpers import three_episodes
 
@@ -19,6 +20,7 @@ def test_a_missing_dataset_is_reported(tmp_path, capsys):
     assert "meta/info.json: missing" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_features_take_config_overrides(tmp_path, capsys):
     from dele.data import FeatureCache
     from lerobot_helpers import H

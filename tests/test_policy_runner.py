@@ -50,6 +50,7 @@ def test_a_missing_checkpoint_names_the_folder(tmp_path):
         DeleChunkPolicy(tmp_path / "nowhere")
 
 
+@pytest.mark.slow
 def test_the_committed_checkpoint_runs_a_closed_loop_door_trial():
     """The committed door checkpoint loads and drives one door trial through the whole stack
     (capped at 20 chunks, 10 s of simulation, for CI; success is measured by the evaluation,

@@ -71,6 +71,7 @@ def test_resume_equals_an_uninterrupted_run(small, tmp_path):
         train(cache, tmp_path / "none", cfg, tcfg, resume=True, progress=False)
 
 
+@pytest.mark.slow
 def test_command_line_on_synthetic_data(tmp_path, capsys):
     rc = main(
         [

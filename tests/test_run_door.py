@@ -12,6 +12,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
 import run_door  # noqa: E402
 
 
+@pytest.mark.slow
 def test_two_workers_write_the_record(tmp_path, capsys):
     out = tmp_path / "door.json"
     code = run_door.main(

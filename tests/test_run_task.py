@@ -42,6 +42,7 @@ def test_macro_table_weights_tasks_equally_and_counts_all_trials():
     assert "66.7" in rows["Overall"] and "4/6" in rows["Overall"]  # 4 successes of 6 trials
 
 
+@pytest.mark.slow
 def test_all_runs_every_registered_task_and_writes_one_record(tmp_path, capsys):
     out = tmp_path / "all.json"
     code = run_task.main(

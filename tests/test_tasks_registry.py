@@ -128,6 +128,7 @@ def test_the_experts_first_chunk_validates_in_strict_mode(env):
     assert math.isfinite(float(np.abs(raw).sum()))
 
 
+@pytest.mark.slow
 def test_gymnasium_check_env_passes(env):
     with warnings.catch_warnings():
         # unbounded Box warnings: q, qd and poses are measurements without a hard bound

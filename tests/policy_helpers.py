@@ -67,3 +67,22 @@ def model_setup():
 def flat_kv(out) -> list[torch.Tensor]:
     """A ``ModelOutput``'s condition keys and values, block by block, in one list."""
     return [t for kv in out.condition_kv for t in kv]
+
+
+def model_terms(cfg: DeleConfig, future: bool = True) -> int:
+    """The rounded operations on the longest chain through ``DeleModel`` (for ``float_tol``).
+
+    Each reduction of length ``n`` (a dot product, a norm's mean, a softmax's sum) counts ``n``.
+    A layer of width ``d``, head size ``h_d``, ``S`` tokens and an MLP ``d -> r d -> d``: RMSNorm
+    (``d``), the QKV projection (``d``), QKNorm (``h_d``), the logits (``h_d``), the softmax's sum
+    and the weighted sum of values (``S`` each), the output projection (``d``), the second RMSNorm
+    (``d``) and the MLP (``d + r d``). Then ``cond_depth + depth`` such layers, plus the input
+    projections (their widest input), the timestep embedding and the layer's modulation
+    (``d + r d``, then ``d``) and the head (RMSNorm ``d``, projection ``d``).
+    """
+    d, r, hd = cfg.hidden, cfg.mlp_ratio, cfg.head_dim
+    tokens = cfg.condition_tokens + cfg.horizon + (cfg.vision_tokens if future else 0)
+    layer = 5 * d + r * d + 2 * hd + 2 * tokens
+    inputs = max(cfg.text_dim, cfg.vision_dim, cfg.state_dim, cfg.action_dim)
+    time = (d + r * d) + d
+    return inputs + time + (cfg.cond_depth + cfg.depth) * layer + 2 * d

@@ -2,18 +2,30 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import torch
-from dele.checkpoint import save_checkpoint
+from dele.checkpoint import load_checkpoint, save_checkpoint
 from dele.config import DeleConfig
 from dele.data import compute_stats
 from dele.errors import EncoderError
 from dele.inference import VIEWS, DelePolicy, observation_state
 from dele.synthetic import synthetic_cache
-from policy_helpers import randomized_model
+from float_helpers import float_tol
+from policy_helpers import model_terms, randomized_model
 
 from dele_wbc.actions import ActionChunk, ActionSpec
+
+
+def chunk_tol(policy: DelePolicy, *chunks: np.ndarray) -> float:
+    """The float32 sampler's tolerance on decoded chunks: each Euler step one pass's rounding
+    (``model_terms``) in normalised units, times the widest std (the decoding itself is float64)."""
+    actions = policy.stats.actions
+    normalised = [(c - actions.mean) / actions.scale for c in chunks]
+    per_step = float_tol(*normalised, terms=model_terms(policy.config), dtype=np.float32)
+    return policy.config.euler_steps * per_step * float(np.max(actions.scale))
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +49,7 @@ def test_predict_from_raw_observation(policy):
     ActionChunk.from_array(chunk, ActionSpec(strict_gripper=True))
     assert "open the door" in policy.instruction_cache
     uncached = policy.predict(images, state, "open the door", generator=g(), cache=False)
-    assert np.allclose(chunk, uncached, atol=1e-5)
+    assert np.allclose(chunk, uncached, atol=chunk_tol(policy, chunk, uncached), rtol=0)
     with pytest.raises(EncoderError, match="views"):
         policy.predict({"head": images["head"]}, state, "open the door")
 
@@ -60,11 +72,38 @@ def test_noise_scale_sets_the_sampler_s_starting_noise(policy):
 
         direct = sample_actions(policy.model, text, mask, vision, q, generator=g(0))
         want = decode_actions(direct[0], policy.stats.actions, cfg.gripper_dims, cfg.gripper_threshold, clamp=True)
-        assert np.allclose(own, want, atol=1e-5)
+        assert np.allclose(own, want, atol=chunk_tol(policy, own, want), rtol=0)
         # scale 0 starts every chunk from zero: the generator no longer matters
         policy.noise_scale = 0.0
         a = policy.predict(images, state, "open the door", generator=g(0))
         b = policy.predict(images, state, "open the door", generator=g(7))
-        assert np.array_equal(a, b) and not np.allclose(a, own)
+        assert np.array_equal(a, b) and not np.allclose(a, own, atol=chunk_tol(policy, a, own), rtol=0)
     finally:
         policy.noise_scale = 1.0
+
+
+def test_predict_clamps_to_the_data_range_as_the_config_says(policy, tmp_path):
+    """``clamp_to_data_range`` of the checkpoint's config decides whether ``predict`` clips the
+    continuous dimensions to the data's [min, max]: the same weights, once with it off."""
+    cfg = dataclasses.replace(policy.config, clamp_to_data_range=False)
+    path = save_checkpoint(tmp_path / "ck", randomized_model(cfg, std=0.2), policy.stats)  # the fixture's weights
+    ckpt = load_checkpoint(path)
+    assert policy.config.clamp_to_data_range and not ckpt.config.clamp_to_data_range
+    free = DelePolicy(ckpt.build_model("cpu"), ckpt.stats, policy.vision, policy.text)
+    rng = np.random.default_rng(2)
+    images = {v: rng.integers(0, 256, size=(96, 96, 3), dtype=np.uint8) for v in VIEWS}
+    state = observation_state({"q": rng.normal(size=23), "gripper": np.zeros(2)})
+    try:
+        policy.noise_scale = free.noise_scale = 30.0  # start far outside the data: the sample ends outside too
+        clamped = policy.predict(images, state, "open the door", generator=torch.Generator().manual_seed(0))
+        raw = free.predict(images, state, "open the door", generator=torch.Generator().manual_seed(0))
+    finally:
+        policy.noise_scale = 1.0
+    actions, cont = policy.stats.actions, list(policy.config.continuous_dims)
+    lo, hi = actions.min[cont], actions.max[cont]
+    outside = (raw[:, cont] < lo) | (raw[:, cont] > hi)
+    assert outside.any(), "clamp_to_data_range=False leaves the continuous dimensions unclipped"
+    assert np.all((clamped[:, cont] >= lo) & (clamped[:, cont] <= hi)), "clamp_to_data_range=True clips them"
+    np.testing.assert_allclose(clamped[:, cont], np.clip(raw[:, cont], lo, hi), atol=chunk_tol(policy, raw), rtol=0)
+    bits = list(policy.config.gripper_dims)
+    np.testing.assert_array_equal(clamped[:, bits], raw[:, bits])  # the gripper bits either way

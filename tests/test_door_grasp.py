@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from dele_wbc.tasks.door.grasp import PadLoad, held_between_pads
+from dele_wbc.tasks.grasp import PadLoad, held_between_pads
 
 UP, DOWN = np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, -1.0])
 MAX_ANGLE = math.radians(20.0)

@@ -8,17 +8,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from dele_wbc.tasks.door import DoorConfig, door_ids, door_scene_spec, door_state
-from dele_wbc.tasks.door.monitor import (
-    NUM_STAGES,
-    STAGE_NAMES,
-    DoorMonitor,
-    MonitorConfig,
-    MonitorError,
-    door_open_degrees,
-    latch_released,
-)
-from dele_wbc.tasks.door.state import Contact, DoorState
+from dele_wbc.tasks.contacts import Contact
+from dele_wbc.tasks.door import DoorConfig, DoorState, door_ids, door_scene_spec, door_state
+from dele_wbc.tasks.door.monitor import NUM_STAGES, STAGE_NAMES, DoorMonitor, door_open_degrees, latch_released
+from dele_wbc.tasks.door.monitor_config import MonitorConfig
+from dele_wbc.tasks.stages import MonitorError
 
 DT = 0.002
 UP, DOWN = np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, -1.0])

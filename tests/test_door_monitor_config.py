@@ -1,4 +1,4 @@
-"""The door monitor's thresholds: validation, the door's own release angle, the new grasp
+"""The door monitor's thresholds: validation, the door's own release angle, the grasp
 and latch thresholds' defaults."""
 
 from __future__ import annotations
@@ -10,9 +10,10 @@ import pytest
 from dele_wbc.errors import ConfigError
 from dele_wbc.tasks.door import DoorConfig
 from dele_wbc.tasks.door.monitor_config import MonitorConfig
+from dele_wbc.tasks.params import override_config
 
 
-def test_config_validation_and_for_door():
+def test_config_validation_and_of_door():
     with pytest.raises(ConfigError):
         MonitorConfig(open_hold_s=-1.0)
     with pytest.raises(ConfigError):
@@ -25,7 +26,9 @@ def test_config_validation_and_for_door():
         MonitorConfig(grasp_hold_s=True)
     with pytest.raises(ConfigError):
         MonitorConfig(strike_force=500.0)
-    cfg = MonitorConfig.for_door(DoorConfig(latch_travel=0.025), budget_s=60)
+    with pytest.raises(ConfigError, match=r"MonitorConfig\.grasp_force = 40\.0 is outside its range \[0\.0, 30\.0\] N"):
+        MonitorConfig(grasp_force=40.0)
+    cfg = override_config(MonitorConfig.of_door(DoorConfig(latch_travel=0.025)), budget_s=60)
     assert cfg.lever_release_angle == pytest.approx(DoorConfig(latch_travel=0.025).lever_release_angle)
     assert cfg.budget_s == 60.0 and isinstance(cfg.budget_s, float)
 

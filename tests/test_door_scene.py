@@ -10,15 +10,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from dele_wbc.tasks.door import (
-    DoorConfig,
-    add_door,
-    configure_physics,
-    contacts_with,
-    door_ids,
-    door_scene_spec,
-    door_state,
-)
+from dele_wbc.tasks.contacts import contacts_with
+from dele_wbc.tasks.door import DoorConfig, add_door, door_ids, door_scene_spec, door_state
+from dele_wbc.tasks.physics import configure_physics
 
 PUSH = 30.0  # [N], towards +x, at the handle
 LATCH_SEEDS = [None, 0, 7, 19]  # None: the nominal door

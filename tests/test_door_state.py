@@ -6,16 +6,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from dele_wbc.tasks.door import (
-    LATCH_ENGAGEMENT,
-    DoorConfig,
-    DoorModelError,
-    contacts_with,
-    door_ids,
-    door_scene_spec,
-    door_state,
-    geoms_with_prefix,
-)
+from dele_wbc.tasks.contacts import contacts_with, geoms_with_prefix
+from dele_wbc.tasks.door import LATCH_ENGAGEMENT, DoorConfig, DoorModelError, door_ids, door_scene_spec, door_state
 
 CONFIG = DoorConfig()
 

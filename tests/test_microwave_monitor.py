@@ -9,6 +9,7 @@ import pytest
 from dele_wbc.errors import ConfigError
 from dele_wbc.tasks.microwave.monitor import STAGE_NAMES, MicrowaveMonitorConfig, microwave_monitor
 from dele_wbc.tasks.microwave.state import MicrowaveState
+from dele_wbc.tasks.params import override_config
 
 REST = MicrowaveState(
     door_angle=0.0, door_velocity=0.0, plunger_travel=0.0, catch_engaged=True, button_travel=0.0,
@@ -103,12 +104,12 @@ def test_unsafe_rules_end_the_trial():
 
 
 def test_budget_and_overrides():
-    m = microwave_monitor({"budget_s": 1.0})
+    m = microwave_monitor(override_config(MicrowaveMonitorConfig(), budget_s=1.0))
     status, _ = _feed(m, [REST] * 101)
     assert status.truncated and not status.terminated
-    with pytest.raises(ConfigError, match="unknown MicrowaveMonitorConfig fields"):
-        microwave_monitor({"open_degrees": 50.0})
-    with pytest.raises(ConfigError, match="open_angle"):
+    with pytest.raises(ConfigError, match="unknown MicrowaveMonitorConfig field 'open_degrees'"):
+        override_config(MicrowaveMonitorConfig(), open_degrees=50.0)
+    with pytest.raises(ConfigError, match=r"MicrowaveMonitorConfig\.open_angle = 3\.0 is outside its range"):
         MicrowaveMonitorConfig(open_angle=3.0)
-    with pytest.raises(ConfigError, match="budget_s"):
+    with pytest.raises(ConfigError, match=r"MicrowaveMonitorConfig\.budget_s = 0\.0 is outside its range"):
         MicrowaveMonitorConfig(budget_s=0.0)

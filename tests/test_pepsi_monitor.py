@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from dele_wbc.errors import ConfigError
+from dele_wbc.tasks.params import override_config
 from dele_wbc.tasks.pepsi import STAGE_NAMES, PepsiMonitorConfig, PepsiState, pepsi_monitor
 
 DT = 0.01
@@ -160,4 +161,4 @@ def test_budget_truncates_and_overrides_are_checked():
     with pytest.raises(ConfigError, match=r"PepsiMonitorConfig.open_angle = 3.0 is outside its range"):
         PepsiMonitorConfig(open_angle=3.0)
     with pytest.raises(ConfigError, match="unknown PepsiMonitorConfig field 'nope'"):
-        PepsiMonitorConfig.with_overrides({"nope": 1})
+        override_config(PepsiMonitorConfig(), nope=1)

@@ -8,18 +8,22 @@ registers.
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 import warnings
 
+import gymnasium
 import mujoco
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env, data_equivalence
+from gymnasium.wrappers import OrderEnforcing, PassiveEnvChecker
 
 from dele_wbc.actions import ActionChunk, ActionSpec
 from dele_wbc.errors import ConfigError, UnknownTaskError
 from dele_wbc.tasks import TASKS, expert_path, make_env, register_task, task_names
 from dele_wbc.tasks.params import ranges_of
-from dele_wbc.tasks.registry import resolve
+from dele_wbc.tasks.registry import gym_id, resolve
 
 NAMES = task_names()
 SMALL = {"image_size": (16, 16), "n_exec": 5}
@@ -128,9 +132,75 @@ def test_the_experts_first_chunk_validates_in_strict_mode(env):
     assert math.isfinite(float(np.abs(raw).sum()))
 
 
-def test_gymnasium_check_env_passes(env):
+def test_gymnasium_ids_follow_the_task_names():
+    assert gym_id("door") == "dele_wbc/Door-v0" and gym_id("add_ice") == "dele_wbc/AddIce-v0"
+    for name in NAMES:
+        assert gymnasium.spec(gym_id(name)).entry_point is not None
+    for bad in ("Door", "add ice", "", "_door", "door-2"):
+        with pytest.raises(ConfigError, match="task name"):
+            register_task(bad, "dele_wbc.tasks.door.env:DoorEnv")
+    with pytest.raises(ConfigError, match="factory"):
+        register_task("dotted", "dele_wbc.tasks.door:env.DoorEnv")  # gymnasium reads one attribute
+
+
+def test_a_gymnasium_id_taken_elsewhere_is_refused():
+    gymnasium.register(id=gym_id("taken"), entry_point="dele_wbc.tasks.door.env:DoorEnv")
+    try:
+        with pytest.raises(ConfigError, match="gymnasium already has"):
+            register_task("taken", "dele_wbc.tasks.door.env:DoorEnv")
+        assert "taken" not in TASKS
+    finally:
+        del gymnasium.registry[gym_id("taken")]
+
+
+def test_importing_the_tasks_registers_them_with_gymnasium_and_imports_no_task():
+    code = (
+        "import sys, gymnasium, dele_wbc.tasks as t\n"
+        "print(all(t.registry.gym_id(n) in gymnasium.registry for n in t.task_names()))\n"
+        "print(sorted(m for m in sys.modules if m.startswith(tuple(f'dele_wbc.tasks.{n}' for n in t.task_names()))))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split("\n")[:2] == ["True", "[]"]
+
+
+def _first_scalar_range(config_type):
+    return next((name, r) for name, r in ranges_of(config_type).items() if not isinstance(r.low, tuple))
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_gymnasium_make_builds_the_task_with_its_overrides_and_steps_chunks(name, robot):
+    field, r = _first_scalar_range(make_env(name, robot=robot, **SMALL).task.config_type)
+    overrides = {**SMALL, field: r.low}
+    env = gymnasium.make(gym_id(name), robot=robot, **overrides)
+    # gymnasium's wrappers: order enforcing around the passive checker around the task
+    assert isinstance(env, OrderEnforcing) and isinstance(env.env, PassiveEnvChecker)
+    assert env.unwrapped.spec.id == gym_id(name) and env.unwrapped.task.name == name
+    with pytest.raises(gymnasium.error.ResetNeeded):
+        env.step(np.zeros((60, 14)))
+    obs, info = env.reset(seed=2)
+    assert getattr(env.unwrapped.config, field) == r.low and env.unwrapped.n_exec == SMALL["n_exec"]
+    chunk = np.zeros((60, 14))
+    chunk[:, 13] = 1.0  # close the right gripper: the chunk reaches the robot through the wrappers
+    first = env.step(chunk)  # the passive checker's first step: every check of a step's return
+    second = env.step(chunk)
+    assert first[4]["fault"] is None and second[4]["sim_time"] > first[4]["sim_time"] > 0.0
+    assert list(env.unwrapped.pipeline.gripper_bits) == [0, 1]
+    assert env.observation_space.contains(second[0]) and second[4]["task"] == name
+    # the same task as make_env's, step for step
+    direct = make_env(name, robot=robot, **overrides)
+    assert data_equivalence(direct.reset(seed=2), (obs, info), exact=True)
+    assert data_equivalence(direct.step(chunk)[0], first[0], exact=True)
+    direct.close()
+    env.close()
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_gymnasium_check_env_passes_on_the_made_env(name, robot):
+    env = gymnasium.make(gym_id(name), robot=robot, **SMALL)
     with warnings.catch_warnings():
+        warnings.simplefilter("error")  # any other warning of the checker fails the test
         # unbounded Box warnings: q, qd and poses are measurements without a hard bound
         warnings.filterwarnings("ignore", message=".*infinity.*")
-        warnings.filterwarnings("ignore", message=".*spec.*")
+        # with a spec, the checker also makes the env in each render mode and closes a fresh one
         check_env(env.unwrapped)
+    env.close()

@@ -1,8 +1,9 @@
 """dele_wbc.tasks.spaces: the observation space's keys and the chunk bounds' shape."""
 
 import numpy as np
+import pytest
 
-from dele_wbc.actions import ActionSpec
+from dele_wbc.actions import ActionSpec, DeltaMode
 from dele_wbc.tasks.spaces import CAMERA_KEYS, action_bounds, observation_space
 
 
@@ -21,3 +22,12 @@ def test_action_bounds_shape_and_gripper_range():
     low, high = action_bounds(ActionSpec(), 60)
     assert low.shape == high.shape == (60, 14)
     assert (low[:, [6, 13]] == 0).all() and (high[:, [6, 13]] == 1).all() and (low < high).all()
+
+
+def test_action_bounds_in_each_delta_mode():
+    low, high = action_bounds(ActionSpec(max_translation=0.02, max_rotation=0.1), 4)
+    assert high.shape == (4, 14) and np.all(high[:, 0] == 0.02) and np.all(low[:, 10] == -0.1)
+    low, high = action_bounds(ActionSpec(max_rotation=2.0, delta_mode=DeltaMode.CHUNK_RELATIVE), 3)
+    assert list(high[:, 7]) == pytest.approx([0.05, 0.10, 0.15])  # offsets from the chunk start
+    assert list(high[:, 3]) == pytest.approx([2.0, np.pi, np.pi])
+    assert np.all(low[:, 6] == 0.0) and np.all(high[:, 13] == 1.0)

@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pytest
 
-from dele_wbc.actions import ActionSpec, DeltaMode
 from dele_wbc.controller import ControllerConfig
+from dele_wbc.errors import ConfigError
+from dele_wbc.tasks.door import DoorConfig
 from dele_wbc.tasks.door.env import DOOR_TASK
+from dele_wbc.tasks.door.monitor import DoorMonitor
 from dele_wbc.tasks.stages import Stage, StageMonitor
-from dele_wbc.tasks.task_env import TaskEnv, action_bounds
+from dele_wbc.tasks.task_env import START_FIELDS, TaskEnv, TaskMonitor, start_from_config
 
 RATE = 30.0
 STILL = ControllerConfig(gaze=False)  # a zero chunk then plans no motion at all (no head turn)
@@ -64,10 +66,42 @@ def test_step_records_follow_the_action_steps(robot):
     assert info["latency"].keys() == {"controller_ms", "retiming_ms", "physics_ms"}
 
 
-def test_action_bounds_in_each_delta_mode():
-    low, high = action_bounds(ActionSpec(max_translation=0.02, max_rotation=0.1), 4)
-    assert high.shape == (4, 14) and np.all(high[:, 0] == 0.02) and np.all(low[:, 10] == -0.1)
-    low, high = action_bounds(ActionSpec(max_rotation=2.0, delta_mode=DeltaMode.CHUNK_RELATIVE), 3)
-    assert list(high[:, 7]) == pytest.approx([0.05, 0.10, 0.15])  # offsets from the chunk start
-    assert list(high[:, 3]) == pytest.approx([2.0, np.pi, np.pi])
-    assert np.all(low[:, 6] == 0.0) and np.all(high[:, 13] == 1.0)
+def test_the_default_start_reads_the_configs_start_fields():
+    config = DoorConfig(robot_start_x=0.01, robot_start_y=-0.02, robot_start_yaw=0.03)
+    assert DOOR_TASK.robot_start is start_from_config
+    assert start_from_config(config) == (0.01, -0.02, 0.03)
+    assert START_FIELDS == ("robot_start_x", "robot_start_y", "robot_start_yaw")
+
+
+def test_the_chassis_starts_where_the_config_says(robot):
+    env = TaskEnv(DOOR_TASK, robot=robot, image_size=None, robot_start_x=0.04, robot_start_yaw=-0.05)
+    obs, _ = env.reset(seed=3)
+    chassis = robot.group_index("chassis")
+    expected = [0.04, env.config.robot_start_y, -0.05]
+    np.testing.assert_allclose(obs["q"][chassis], expected, rtol=0, atol=4 * np.finfo(np.float64).eps)
+
+
+def test_a_config_without_start_fields_needs_its_own_robot_start():
+    @dataclass(frozen=True)
+    class NoStart:
+        width: float = 1.0
+
+    with pytest.raises(ConfigError, match=r"NoStart has no \['robot_start_x', 'robot_start_y', 'robot_start_yaw'\]"):
+        replace(DOOR_TASK, config_type=NoStart)
+    task = replace(DOOR_TASK, config_type=NoStart, robot_start=lambda config: (0.0, 0.0, 0.0))
+    assert task.robot_start(NoStart()) == (0.0, 0.0, 0.0)
+
+
+def test_monitors_are_task_monitors_and_anything_else_is_refused(robot):
+    assert isinstance(StageMonitor([Stage("a", bool)], budget_s=1.0), TaskMonitor)
+    assert isinstance(DoorMonitor(robot=robot), TaskMonitor)
+    not_a_monitor = replace(DOOR_TASK, make_monitor=lambda config, overrides, robot: object())
+    with pytest.raises(ConfigError, match="not a TaskMonitor"):
+        TaskEnv(not_a_monitor, robot=robot, image_size=None)
+
+
+def test_render_mode_is_gymnasiums(robot):
+    env = TaskEnv(DOOR_TASK, robot=robot, image_size=None, n_exec=15, render_mode="rgb_array")
+    assert env.render_mode == "rgb_array" and env.metadata["render_fps"] == pytest.approx(RATE / 15)
+    with pytest.raises(ConfigError, match="render_mode"):
+        TaskEnv(DOOR_TASK, robot=robot, image_size=None, render_mode="human")

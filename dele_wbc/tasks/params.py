@@ -12,12 +12,16 @@ when it is overridden, so overriding one field never changes the draws of the
 others. :func:`check_fields` (called from the config's ``__post_init__``)
 coerces each field to float (or a tuple of floats) and raises
 :class:`~dele_wbc.errors.ConfigError` naming ``Class.field`` and its range.
+
+A config that is not drawn (a monitor's thresholds) declares its fields the
+same way and is overridden with :func:`override_config`: the same checks, the
+same errors.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from types import MappingProxyType
 from typing import Any, TypeVar
 
@@ -25,7 +29,7 @@ import numpy as np
 
 from ..errors import ConfigError
 
-__all__ = ["ParamRange", "check_fields", "param", "ranges_of", "sample_config"]
+__all__ = ["ParamRange", "check_fields", "override_config", "param", "ranges_of", "sample_config"]
 
 C = TypeVar("C")
 
@@ -120,11 +124,31 @@ def sample_config(cls: type[C], seed: int | None, **overrides: Any) -> C:
         ConfigError: an override names an unknown field or lies outside its range.
     """
     ranges = ranges_of(cls)
+    check_known(cls, overrides, ranges)
     for name, value in overrides.items():
-        if name not in ranges:
-            raise ConfigError(f"unknown {cls.__name__} field {name!r}; known fields: {sorted(ranges)}")
         check(cls.__name__, name, ranges[name], coerce(cls.__name__, name, ranges[name], value))
     rng = np.random.default_rng(seed)
     drawn = {name: r.sample(rng) for name, r in ranges.items()}
     drawn.update(overrides)
     return cls(**drawn)
+
+
+def override_config(config: C, **overrides: Any) -> C:
+    """``config`` with ``overrides`` replacing fields, checked as at construction.
+
+    ``config`` is a frozen dataclass whose ``__post_init__`` checks its fields
+    (:func:`check_fields`); the result is ``dataclasses.replace(config, **overrides)``.
+
+    Raises:
+        ConfigError: an override names an unknown field, or the config's checks
+            reject a value (naming ``Class.field`` and its range).
+    """
+    check_known(type(config), overrides, {f.name for f in fields(config) if f.init})
+    return replace(config, **overrides)
+
+
+def check_known(cls: type, names: Mapping[str, Any], known: Mapping[str, Any] | set[str]) -> None:
+    """Raise ConfigError naming the first of ``names`` that is not a field in ``known``."""
+    for name in names:
+        if name not in known:
+            raise ConfigError(f"unknown {cls.__name__} field {name!r}; known fields: {sorted(known)}")

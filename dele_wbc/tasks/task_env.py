@@ -31,12 +31,9 @@ observation, the commanded EE targets and gripper bits into ``info["steps"]``
 
 from __future__ import annotations
 
-import os
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field, replace
-from typing import Any
-
-os.environ.setdefault("MUJOCO_GL", "egl")
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field, fields, replace
+from typing import Any, Protocol, runtime_checkable
 
 import gymnasium as gym
 import mujoco
@@ -52,10 +49,48 @@ from ..execution import MujocoRobot
 from ..robot import RobotModel, load_robot
 from .physics import add_floor, add_look_at_camera, configure_physics
 from .rendering import SceneRenderer
-from .spaces import CAMERA_KEYS, INSTRUCTION_CHARSET, action_bounds, observation_space
+from .spaces import CAMERA_KEYS, action_bounds, observation_space
+from .stages import MonitorStatus
 
-# CAMERA_KEYS, INSTRUCTION_CHARSET and action_bounds live in .spaces; importable from here as before
-__all__ = ["CAMERA_KEYS", "INSTRUCTION_CHARSET", "Task", "TaskEnv", "action_bounds"]
+__all__ = ["START_FIELDS", "Task", "TaskEnv", "TaskMonitor", "start_from_config"]
+
+START_FIELDS = ("robot_start_x", "robot_start_y", "robot_start_yaw")
+"""The config fields a task's default :attr:`Task.robot_start` reads: the chassis start [m, m, rad]."""
+
+
+def start_from_config(config: Any) -> tuple[float, float, float]:
+    """The chassis start ``(x, y, yaw)`` from the config's :data:`START_FIELDS`."""
+    x, y, yaw = (getattr(config, name) for name in START_FIELDS)
+    return (x, y, yaw)
+
+
+@runtime_checkable
+class TaskMonitor(Protocol):
+    """What :class:`TaskEnv` asks of a task's monitor (a
+    :class:`~dele_wbc.tasks.stages.StageMonitor` is one).
+
+    ``update`` is called every ``monitor_period`` of simulated time with the task's
+    ``monitor_state(env)``; the environment reads the stages, success, the ending and
+    the budget from the status it returns.
+    """
+
+    @property
+    def stage_names(self) -> Sequence[str]:
+        """Names of stages 1..K, in order."""
+
+    @property
+    def num_stages(self) -> int:
+        """K."""
+
+    @property
+    def status(self) -> MonitorStatus:
+        """The status after the last update."""
+
+    def reset(self, start_time: float = 0.0) -> None:
+        """Start a trial at simulated time ``start_time`` [s]."""
+
+    def update(self, sim_time: float, state: Any) -> MonitorStatus:
+        """Advance to ``sim_time`` [s] with the task's state there."""
 
 
 @dataclass(frozen=True)
@@ -70,12 +105,14 @@ class Task:
         build_scene: ``(spec, config) -> None``: add the task's bodies, lights and
             cameras to the robot's spec (floor, physics options and the overview
             camera are added by the environment).
-        robot_start: ``config -> (x, y, yaw)``, the chassis start [m, m, rad].
-        make_monitor: ``(config, monitor_overrides, robot) -> monitor`` with
-            ``reset(start_time)``, ``update(sim_time, state) -> MonitorStatus``,
-            ``status``, ``stage_names``, ``num_stages`` (a ``StageMonitor``).
+        make_monitor: ``(config, monitor_overrides, robot) -> monitor``, a
+            :class:`TaskMonitor`; the task's monitor config takes the overrides with
+            :func:`~dele_wbc.tasks.params.override_config`, so an unknown or bad one
+            raises ConfigError naming ``Class.field``.
         monitor_state: ``env -> state``, what the monitor reads now.
         privileged_info: ``env -> dict`` merged into ``info`` (values compare by value).
+        robot_start: ``config -> (x, y, yaw)``, the chassis start [m, m, rad]; by
+            default the config's :data:`START_FIELDS` (:func:`start_from_config`).
         resolve_ids: ``env -> ids`` resolved once per reset, as ``env.task_ids``.
         obstacle_prefixes: static geoms handed to the controller as obstacles.
         extra_obstacles: ``model -> tuple[Obstacle, ...]``, further obstacles (a closed
@@ -89,10 +126,10 @@ class Task:
     instruction: str
     config_type: type
     build_scene: Callable[[mujoco.MjSpec, Any], None]
-    robot_start: Callable[[Any], tuple[float, float, float]]
-    make_monitor: Callable[[Any, Mapping[str, Any], RobotModel], Any]
+    make_monitor: Callable[[Any, Mapping[str, Any], RobotModel], TaskMonitor]
     monitor_state: Callable[[TaskEnv], Any]
     privileged_info: Callable[[TaskEnv], dict]
+    robot_start: Callable[[Any], tuple[float, float, float]] = start_from_config
     resolve_ids: Callable[[TaskEnv], Any] | None = None
     obstacle_prefixes: tuple[str, ...] = ()
     extra_obstacles: Callable[[mujoco.MjModel], tuple] | None = None
@@ -101,6 +138,16 @@ class Task:
     overview_fovy: float = 55.0
     observation_extras: Callable[[TaskEnv], dict] | None = None
     extra_spaces: Mapping[str, gym.Space] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.robot_start is start_from_config:
+            names = {f.name for f in fields(self.config_type)}
+            missing = [name for name in START_FIELDS if name not in names]
+            if missing:
+                raise ConfigError(
+                    f"task {self.name!r}: {self.config_type.__name__} has no {missing}; "
+                    "declare the start fields or give the Task a robot_start"
+                )
 
     @property
     def overview_camera(self) -> str:
@@ -133,6 +180,7 @@ class TaskEnv(gym.Env):
         monitor_period: float = 0.01,
         video_fps: float | None = None,
         record_steps: bool = False,
+        render_mode: str | None = None,
         **task_overrides: Any,
     ):
         if not (isinstance(n_exec, int) and isinstance(horizon, int) and 1 <= n_exec <= horizon):
@@ -162,9 +210,16 @@ class TaskEnv(gym.Env):
         self.monitor_period = monitor_period
         self.video_fps = video_fps
         self.record_steps = bool(record_steps)
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ConfigError(
+                f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}"
+            )
+        self.render_mode = render_mode
+        # one frame per step plays the episode in real time (gymnasium's video wrappers read it)
+        self.metadata = {**type(self).metadata, "render_fps": self.action_rate / n_exec}
         self._overrides = dict(task_overrides)
         # validate the overrides once now, so a bad one fails at construction
-        task.make_monitor(task.config_type.sample(0, **self._overrides), self.monitor_overrides, self.robot)
+        self._make_monitor(task.config_type.sample(0, **self._overrides))
         self._seed = seed
         self._frames: list[np.ndarray] = []
         self._steps: list[dict] = []
@@ -208,7 +263,7 @@ class TaskEnv(gym.Env):
         self.gripper_command = np.zeros(2, dtype=np.int8)
         self.robot_geoms = self.robot.geom_ids(self.model)
         self.task_ids = None if self.task.resolve_ids is None else self.task.resolve_ids(self)
-        self.monitor = self.task.make_monitor(self.config, self.monitor_overrides, self.robot)
+        self.monitor = self._make_monitor(self.config)
         self.monitor.reset(0.0)
         self._status = self.monitor.update(0.0, self.task.monitor_state(self))
         return self._observe(), self._info({})
@@ -245,7 +300,8 @@ class TaskEnv(gym.Env):
         """The monitor's status after the last update."""
         return self._status
 
-    def render(self):
+    def render(self) -> np.ndarray:
+        """The ``rgb_array`` frame now (:meth:`render_frame`), whatever ``render_mode``."""
         return self.render_frame()
 
     def close(self):
@@ -253,12 +309,18 @@ class TaskEnv(gym.Env):
 
     # ------------------------------------------------------------------ internals
 
-    def _monitor_for_names(self):
+    def _monitor_for_names(self) -> TaskMonitor:
         if getattr(self, "monitor", None) is None:
-            self.monitor = self.task.make_monitor(
-                self.task.config_type.sample(0, **self._overrides), self.monitor_overrides, self.robot
-            )
+            self.monitor = self._make_monitor(self.task.config_type.sample(0, **self._overrides))
         return self.monitor
+
+    def _make_monitor(self, config: Any) -> TaskMonitor:
+        monitor = self.task.make_monitor(config, self.monitor_overrides, self.robot)
+        if not isinstance(monitor, TaskMonitor):
+            raise ConfigError(
+                f"task {self.task.name!r}: make_monitor returned {type(monitor).__name__}, not a TaskMonitor"
+            )
+        return monitor
 
     def _build_scene(self) -> mujoco.MjModel:
         """Robot + floor + the task's scene + the overview camera, compiled."""

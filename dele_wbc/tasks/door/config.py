@@ -28,7 +28,7 @@ from typing import Any
 from ...errors import ConfigError
 from ..params import ParamRange, check_fields, param, ranges_of, sample_config
 
-__all__ = ["BOLT_PROTRUSION", "LATCH_ENGAGEMENT", "LATCH_GAP", "LEVER_RANGE", "RANGES", "DoorConfig", "ParamRange"]
+__all__ = ["BOLT_PROTRUSION", "LATCH_ENGAGEMENT", "LATCH_GAP", "LEVER_RANGE", "RANGES", "DoorConfig"]
 
 # Bolt retraction [m] at which the bolt tip clears the keeper: the bolt sticks
 # out 14 mm past the leaf edge and the latch-side gap to the jamb is 4 mm, so

@@ -1,6 +1,6 @@
 """The door task's monitor: ordered stages, full success, unsafe termination, budget.
 
-The paper's four ordered stages for door opening (DESIGN section 8), each
+The paper's four ordered stages for door opening (``docs/evaluation.md``), each
 checked on the door's state and the robot-door contacts at one instant:
 
 1. **handle contact**: a hand geom (``RobotModel.hand_geoms(side)``: the
@@ -66,7 +66,7 @@ from functools import lru_cache
 from ...robot import RobotModel, load_robot
 from ..contacts import Contact
 from ..grasp import PadLoad, held_between_pads
-from ..stages import TIME_EPS, MonitorError, MonitorStatus, Stage, StageMonitor
+from ..stages import MonitorStatus, Stage, StageMonitor
 from .config import LATCH_ENGAGEMENT
 from .monitor_config import MonitorConfig
 from .state import LATCHED_MAX_DOOR_ANGLE, DoorState
@@ -75,14 +75,10 @@ __all__ = [
     "FRAME_PREFIXES",
     "NUM_STAGES",
     "STAGE_NAMES",
-    "TIME_EPS",
     "DoorMonitor",
     "DoorSnapshot",
     "DoorTracker",
     "HandRoles",
-    "MonitorConfig",
-    "MonitorError",
-    "MonitorStatus",
     "door_open_degrees",
     "door_stage_monitor",
     "door_stages",

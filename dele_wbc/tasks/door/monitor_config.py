@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
-
-import numpy as np
+from dataclasses import dataclass
 
 from ...errors import ConfigError
-from .config import LATCH_ENGAGEMENT, RANGES, DoorConfig
+from ..params import check_fields, param
+from .config import LATCH_ENGAGEMENT, LEVER_RANGE, RANGES, DoorConfig
 
 __all__ = ["MonitorConfig"]
 
@@ -16,6 +15,8 @@ __all__ = ["MonitorConfig"]
 @dataclass(frozen=True)
 class MonitorConfig:
     """Thresholds of the door monitor. Angles in radians, forces in newtons, times in seconds.
+
+    Each field is a :func:`~dele_wbc.tasks.params.param` with its valid range.
 
     Attributes:
         touch_force: pair normal force from which a hand-lever contact counts
@@ -38,7 +39,7 @@ class MonitorConfig:
         lever_release_angle: lever angle beyond which the latch counts as
             released [rad]. The default, ``LATCH_ENGAGEMENT / min latch_travel``
             = 0.5 rad, clears the keeper for every door in the randomisation
-            range; :meth:`for_door` uses the door's own angle. The bolt itself
+            range; :meth:`of_door` uses the door's own angle. The bolt itself
             (``DoorState.latched``) is the primary test.
         moving_angle: door angle beyond which the door counts as moving open
             [rad] (5 degrees: well past the keeper, which the bolt clears at
@@ -65,33 +66,25 @@ class MonitorConfig:
             torso or the chassis driven into the frame at even 0.1 m/s.
 
     Raises:
-        ConfigError: a threshold is not a finite number in its valid range.
+        ConfigError: a threshold is not a number in its range, ``moving_angle`` is not
+            below ``open_angle``, or ``strike_force`` exceeds ``max_contact_force``.
     """
 
-    touch_force: float = 0.5
-    grasp_hold_s: float = 0.3
-    grasp_force: float = 5.0
-    grasp_max_angle: float = math.radians(20.0)
-    bolt_push_tolerance: float = 0.002
-    lever_release_angle: float = LATCH_ENGAGEMENT / float(RANGES["latch_travel"].low)
-    moving_angle: float = math.radians(5.0)
-    open_angle: float = math.radians(45.0)
-    open_hold_s: float = 3.0
-    budget_s: float = 180.0
-    max_contact_force: float = 400.0
-    strike_force: float = 50.0
+    touch_force: float = param(0.5, 0.0, 50.0, "N")
+    grasp_hold_s: float = param(0.3, 0.0, 10.0, "s")
+    grasp_force: float = param(5.0, 0.0, 30.0, "N")
+    grasp_max_angle: float = param(math.radians(20.0), 0.0, math.pi / 2, "rad")
+    bolt_push_tolerance: float = param(0.002, 0.0, LATCH_ENGAGEMENT, "m")
+    lever_release_angle: float = param(LATCH_ENGAGEMENT / float(RANGES["latch_travel"].low), *LEVER_RANGE, "rad")
+    moving_angle: float = param(math.radians(5.0), 0.0, math.pi / 2, "rad")
+    open_angle: float = param(math.radians(45.0), 0.0, math.pi / 2, "rad")
+    open_hold_s: float = param(3.0, 0.0, 60.0, "s")
+    budget_s: float = param(180.0, 1.0, 3600.0, "s")
+    max_contact_force: float = param(400.0, 50.0, 5000.0, "N")
+    strike_force: float = param(50.0, 0.0, 5000.0, "N")
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-                raise ConfigError(f"MonitorConfig.{f.name} = {value!r} is not a number")
-            value = float(value)
-            if not math.isfinite(value) or value < 0.0:
-                raise ConfigError(f"MonitorConfig.{f.name} = {value} must be finite and >= 0")
-            object.__setattr__(self, f.name, value)
-        if self.budget_s <= 0.0:
-            raise ConfigError(f"MonitorConfig.budget_s = {self.budget_s} must be > 0")
+        check_fields(self)
         if not self.moving_angle < self.open_angle:
             raise ConfigError(
                 f"MonitorConfig.moving_angle ({self.moving_angle}) must be below open_angle ({self.open_angle})"
@@ -102,8 +95,7 @@ class MonitorConfig:
             )
 
     @classmethod
-    def for_door(cls, door: DoorConfig, **overrides: float) -> MonitorConfig:
-        """The defaults with ``door``'s own lever release angle; ``overrides`` replace fields."""
-        values = {"lever_release_angle": door.lever_release_angle}
-        values.update(overrides)
-        return cls(**values)
+    def of_door(cls, door: DoorConfig) -> MonitorConfig:
+        """The defaults with ``door``'s own lever release angle (override the result with
+        :func:`~dele_wbc.tasks.params.override_config`)."""
+        return cls(lever_release_angle=door.lever_release_angle)

@@ -108,7 +108,6 @@ __all__ = [
     "LEVER_RANGE",
     "HINGE_RANGE",
     "add_door",
-    "configure_physics",
     "door_scene_spec",
 ]
 

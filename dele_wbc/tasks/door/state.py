@@ -13,19 +13,16 @@ import mujoco
 import numpy as np
 
 from ...errors import DeleWbcError
-from ..contacts import Contact, contacts_with, equal_by_value, geoms_with_prefix
+from ..contacts import equal_by_value
 from .config import LATCH_ENGAGEMENT
 
 __all__ = [
     "LATCHED_MAX_DOOR_ANGLE",
-    "Contact",
     "DoorIds",
     "DoorModelError",
     "DoorState",
-    "contacts_with",
     "door_ids",
     "door_state",
-    "geoms_with_prefix",
 ]
 
 # Beyond this door angle [rad] the bolt can no longer be behind the keeper: the

@@ -29,10 +29,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from ...robot import RobotModel
+from ..params import override_config
 from ..task_env import Task, TaskEnv
 from .appliance import ApplianceIds, MicrowaveElectronics, appliance_ids, apply_outputs
 from .config import MicrowaveConfig
-from .monitor import microwave_monitor
+from .monitor import MicrowaveMonitorConfig, microwave_monitor
 from .scene import OBSTACLE_PREFIXES, add_microwave, button_params
 from .state import MicrowaveIds, MicrowaveState, microwave_ids, microwave_state
 
@@ -50,12 +51,8 @@ class MicrowaveRuntime:
     electronics: MicrowaveElectronics
 
 
-def _robot_start(config: MicrowaveConfig) -> tuple[float, float, float]:
-    return (config.robot_start_x, config.robot_start_y, config.robot_start_yaw)
-
-
 def _make_monitor(config: MicrowaveConfig, overrides: Mapping[str, Any], robot: RobotModel):
-    return microwave_monitor(overrides)
+    return microwave_monitor(override_config(MicrowaveMonitorConfig(), **overrides))
 
 
 def _resolve_ids(env) -> MicrowaveRuntime:
@@ -88,7 +85,6 @@ MICROWAVE_TASK = Task(
     instruction=INSTRUCTION,
     config_type=MicrowaveConfig,
     build_scene=add_microwave,
-    robot_start=_robot_start,
     make_monitor=_make_monitor,
     monitor_state=_monitor_state,
     privileged_info=_privileged_info,
@@ -98,14 +94,15 @@ MICROWAVE_TASK = Task(
     overview_target=(0.7, 0.0, 0.95),
     overview_fovy=55.0,
 )
-"""The microwave popcorn task (issue 11, section 3)."""
+"""The microwave popcorn task's description for :class:`TaskEnv`."""
 
 
 class MicrowaveEnv(TaskEnv):
-    """``TaskEnv(MICROWAVE_TASK, ...)``; keyword arguments as :class:`TaskEnv`'s, task
-    overrides as :class:`~.config.MicrowaveConfig` fields."""
+    """``TaskEnv(MICROWAVE_TASK, ...)``; keywords as :class:`TaskEnv`'s (``monitor_overrides``:
+    :class:`~.monitor.MicrowaveMonitorConfig` fields), task overrides as
+    :class:`~.config.MicrowaveConfig` fields."""
 
-    def __init__(self, seed: int | None = None, **kwargs: Any):
+    def __init__(self, seed: int | None = None, **kwargs: Any) -> None:
         super().__init__(MICROWAVE_TASK, seed=seed, **kwargs)
 
     @property

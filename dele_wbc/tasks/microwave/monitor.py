@@ -29,11 +29,9 @@ striking the counter, the cabinet or the panel with more than ``strike_force``
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
-from ...errors import ConfigError
-from ..params import check_non_negative
+from ..params import check_fields, param
 from ..stages import Stage, StageMonitor
 from .state import MicrowaveState
 
@@ -46,25 +44,22 @@ STAGE_NAMES = ("door open", "package pickup", "insertion", "door closed", "heati
 class MicrowaveMonitorConfig:
     """Thresholds of the microwave monitor (radians, seconds, newtons); reasons in the module docstring.
 
+    Each field is a :func:`~dele_wbc.tasks.params.param` with its valid range (``open_angle``
+    within the door hinge's 115 degrees).
+
     Raises:
-        ConfigError: a threshold that is not a finite number >= 0 (``budget_s`` > 0).
+        ConfigError: a threshold that is not a number in its range.
     """
 
-    open_angle: float = math.radians(60.0)
-    pickup_hold_s: float = 0.2
-    insert_hold_s: float = 0.3
-    budget_s: float = 180.0
-    max_contact_force: float = 400.0
-    strike_force: float = 50.0
+    open_angle: float = param(math.radians(60.0), 0.2, 1.9, "rad")
+    pickup_hold_s: float = param(0.2, 0.0, 10.0, "s")
+    insert_hold_s: float = param(0.3, 0.0, 10.0, "s")
+    budget_s: float = param(180.0, 1.0, 3600.0, "s")
+    max_contact_force: float = param(400.0, 50.0, 5000.0, "N")
+    strike_force: float = param(50.0, 0.0, 5000.0, "N")
 
     def __post_init__(self) -> None:
-        check_non_negative(self)
-        if self.budget_s <= 0.0:
-            raise ConfigError(f"MicrowaveMonitorConfig.budget_s = {self.budget_s} must be > 0")
-        if not 0.0 < self.open_angle < math.radians(115.0):
-            raise ConfigError(
-                f"MicrowaveMonitorConfig.open_angle = {self.open_angle} must lie in (0, 115 deg) (the hinge's range)"
-            )
+        check_fields(self)
 
 
 def microwave_stages(config: MicrowaveMonitorConfig) -> tuple[Stage, ...]:
@@ -91,15 +86,9 @@ def unsafe_reason(state: MicrowaveState, config: MicrowaveMonitorConfig) -> str 
     return None
 
 
-def microwave_monitor(overrides: Mapping[str, float] | None = None) -> StageMonitor:
-    """A :class:`StageMonitor` over the five stages; ``overrides`` replace
-    :class:`MicrowaveMonitorConfig` fields (unknown names raise ConfigError)."""
-    overrides = dict(overrides or {})
-    known = {f.name for f in fields(MicrowaveMonitorConfig)}
-    unknown = set(overrides) - known
-    if unknown:
-        raise ConfigError(f"unknown MicrowaveMonitorConfig fields {sorted(unknown)}; known: {sorted(known)}")
-    config = MicrowaveMonitorConfig(**overrides)
+def microwave_monitor(config: MicrowaveMonitorConfig | None = None) -> StageMonitor[MicrowaveState]:
+    """A :class:`StageMonitor` over :class:`MicrowaveState` with the five stages and the unsafe rules."""
+    config = config or MicrowaveMonitorConfig()
     return StageMonitor(
         microwave_stages(config),
         budget_s=config.budget_s,

@@ -24,6 +24,7 @@ import mujoco
 
 from ...controller.obstacles import Obstacle
 from ...robot import RobotModel
+from ..params import override_config
 from ..task_env import Task, TaskEnv
 from .config import PepsiConfig
 from .monitor import PepsiMonitorConfig, pepsi_monitor
@@ -39,12 +40,8 @@ def _build_scene(spec, config: PepsiConfig) -> None:
     add_fridge(spec, config)
 
 
-def _robot_start(config: PepsiConfig) -> tuple[float, float, float]:
-    return (config.robot_start_x, config.robot_start_y, config.robot_start_yaw)
-
-
 def _make_monitor(config: PepsiConfig, overrides: Mapping[str, Any], robot: RobotModel):
-    return pepsi_monitor(PepsiMonitorConfig.with_overrides(dict(overrides or {})))
+    return pepsi_monitor(override_config(PepsiMonitorConfig(), **overrides))
 
 
 def _resolve_ids(env):
@@ -89,7 +86,6 @@ PEPSI_TASK = Task(
     instruction=INSTRUCTION,
     config_type=PepsiConfig,
     build_scene=_build_scene,
-    robot_start=_robot_start,
     make_monitor=_make_monitor,
     monitor_state=_monitor_state,
     privileged_info=_privileged_info,
@@ -104,8 +100,8 @@ PEPSI_TASK = Task(
 
 
 class PepsiEnv(TaskEnv):
-    """``TaskEnv(PEPSI_TASK, ...)``; keywords as :class:`TaskEnv`'s, scene overrides as
-    :class:`PepsiConfig` fields."""
+    """``TaskEnv(PEPSI_TASK, ...)``; keywords as :class:`TaskEnv`'s (``monitor_overrides``:
+    :class:`PepsiMonitorConfig` fields), task overrides as :class:`PepsiConfig` fields."""
 
     def __init__(self, seed: int | None = None, **kwargs: Any) -> None:
         super().__init__(PEPSI_TASK, seed=seed, **kwargs)

@@ -26,10 +26,9 @@ The trial is truncated after ``budget_s`` of simulated time.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
-from typing import Any
+from dataclasses import dataclass
 
-from ...errors import ConfigError
+from ..params import check_fields, param
 from ..stages import Stage, StageMonitor
 from .state import PepsiState
 
@@ -41,7 +40,8 @@ STAGE_NAMES = ("handle interaction", "door open", "can extracted", "left-hand ha
 
 @dataclass(frozen=True)
 class PepsiMonitorConfig:
-    """Thresholds of the Pepsi stages and unsafe rules.
+    """Thresholds of the Pepsi stages and unsafe rules, each a
+    :func:`~dele_wbc.tasks.params.param` with its valid range.
 
     Attributes:
         open_angle: door angle beyond which the door is open [rad] (0.2-1.9;
@@ -53,46 +53,21 @@ class PepsiMonitorConfig:
         drop_height: a can whose centre falls below this height has fallen [m].
         max_contact_force: largest robot-fridge pair force before the trial is unsafe [N].
         budget_s: simulated time budget [s].
+
+    Raises:
+        ConfigError: a threshold that is not a number in its range.
     """
 
-    open_angle: float = math.radians(60.0)
-    handle_hold_s: float = 0.2
-    handoff_hold_s: float = 0.3
-    closed_hold_s: float = 1.0
-    drop_height: float = 0.5
-    max_contact_force: float = 400.0
-    budget_s: float = 180.0
+    open_angle: float = param(math.radians(60.0), 0.2, 1.9, "rad")
+    handle_hold_s: float = param(0.2, 0.0, 10.0, "s")
+    handoff_hold_s: float = param(0.3, 0.0, 10.0, "s")
+    closed_hold_s: float = param(1.0, 0.0, 10.0, "s")
+    drop_height: float = param(0.5, 0.0, 0.9, "m")
+    max_contact_force: float = param(400.0, 50.0, 5000.0, "N")
+    budget_s: float = param(180.0, 1.0, 3600.0, "s")
 
     def __post_init__(self) -> None:
-        limits = {
-            "open_angle": (0.2, 1.9),
-            "handle_hold_s": (0.0, 10.0),
-            "handoff_hold_s": (0.0, 10.0),
-            "closed_hold_s": (0.0, 10.0),
-            "drop_height": (0.0, 0.9),
-            "max_contact_force": (50.0, 5000.0),
-            "budget_s": (1.0, 3600.0),
-        }
-        for f in fields(self):
-            value = getattr(self, f.name)
-            lo, hi = limits[f.name]
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
-                raise ConfigError(f"PepsiMonitorConfig.{f.name} = {value!r} is outside its range [{lo}, {hi}]")
-            object.__setattr__(self, f.name, float(value))
-
-    @classmethod
-    def with_overrides(cls, overrides: dict[str, Any] | None) -> PepsiMonitorConfig:
-        """The default config with ``overrides`` (a mapping of field names).
-
-        Raises:
-            ConfigError: an unknown field.
-        """
-        overrides = dict(overrides or {})
-        known = {f.name for f in fields(cls)}
-        for name in overrides:
-            if name not in known:
-                raise ConfigError(f"unknown PepsiMonitorConfig field {name!r}; known fields: {sorted(known)}")
-        return cls(**overrides)
+        check_fields(self)
 
 
 def pepsi_stages(config: PepsiMonitorConfig) -> tuple[Stage[PepsiState], ...]:

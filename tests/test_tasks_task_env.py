@@ -2,18 +2,16 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from dele_wbc.controller import ControllerConfig
 from dele_wbc.errors import ConfigError
-from dele_wbc.tasks.door import DoorConfig
 from dele_wbc.tasks.door.env import DOOR_TASK
-from dele_wbc.tasks.door.monitor import DoorMonitor
 from dele_wbc.tasks.stages import Stage, StageMonitor
-from dele_wbc.tasks.task_env import START_FIELDS, TaskEnv, TaskMonitor, start_from_config
+from dele_wbc.tasks.task_env import TaskEnv
 
 RATE = 30.0
 STILL = ControllerConfig(gaze=False)  # a zero chunk then plans no motion at all (no head turn)
@@ -66,13 +64,6 @@ def test_step_records_follow_the_action_steps(robot):
     assert info["latency"].keys() == {"controller_ms", "retiming_ms", "physics_ms"}
 
 
-def test_the_default_start_reads_the_configs_start_fields():
-    config = DoorConfig(robot_start_x=0.01, robot_start_y=-0.02, robot_start_yaw=0.03)
-    assert DOOR_TASK.robot_start is start_from_config
-    assert start_from_config(config) == (0.01, -0.02, 0.03)
-    assert START_FIELDS == ("robot_start_x", "robot_start_y", "robot_start_yaw")
-
-
 def test_the_chassis_starts_where_the_config_says(robot):
     env = TaskEnv(DOOR_TASK, robot=robot, image_size=None, robot_start_x=0.04, robot_start_yaw=-0.05)
     obs, _ = env.reset(seed=3)
@@ -81,20 +72,7 @@ def test_the_chassis_starts_where_the_config_says(robot):
     np.testing.assert_allclose(obs["q"][chassis], expected, rtol=0, atol=4 * np.finfo(np.float64).eps)
 
 
-def test_a_config_without_start_fields_needs_its_own_robot_start():
-    @dataclass(frozen=True)
-    class NoStart:
-        width: float = 1.0
-
-    with pytest.raises(ConfigError, match=r"NoStart has no \['robot_start_x', 'robot_start_y', 'robot_start_yaw'\]"):
-        replace(DOOR_TASK, config_type=NoStart)
-    task = replace(DOOR_TASK, config_type=NoStart, robot_start=lambda config: (0.0, 0.0, 0.0))
-    assert task.robot_start(NoStart()) == (0.0, 0.0, 0.0)
-
-
-def test_monitors_are_task_monitors_and_anything_else_is_refused(robot):
-    assert isinstance(StageMonitor([Stage("a", bool)], budget_s=1.0), TaskMonitor)
-    assert isinstance(DoorMonitor(robot=robot), TaskMonitor)
+def test_a_make_monitor_that_returns_no_monitor_is_refused(robot):
     not_a_monitor = replace(DOOR_TASK, make_monitor=lambda config, overrides, robot: object())
     with pytest.raises(ConfigError, match="not a TaskMonitor"):
         TaskEnv(not_a_monitor, robot=robot, image_size=None)

@@ -11,7 +11,7 @@ FLOOR_RGBA = (0.55, 0.52, 0.48, 1.0)
 
 
 def configure_physics(spec: mujoco.MjSpec) -> None:
-    """Set the options every task assumes (DESIGN section 8).
+    """Set the options every task assumes (the conventions: ``docs/how_it_works.md``).
 
     2 ms step, implicitfast integration (stable with joint damping), elliptic
     friction cones and impratio 10 so that grasp contacts do not slip.

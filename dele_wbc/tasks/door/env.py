@@ -25,7 +25,8 @@ from ...controller.obstacles import rest_pose_obstacle
 from ...robot import RobotModel
 from ..contacts import contacts_with, geoms_with_prefix
 from ..params import override_config
-from ..task_env import Task, TaskEnv
+from ..task import Task
+from ..task_env import TaskEnv
 from .config import DoorConfig
 from .monitor import DoorSnapshot, HandRoles, door_stage_monitor
 from .monitor_config import MonitorConfig

@@ -1,4 +1,4 @@
-"""The microwave popcorn task: "put the popcorn in the microwave and start it" (issue 11, section 3).
+"""The microwave popcorn task: "put the popcorn in the microwave and start it".
 
 - :mod:`.config`: :class:`MicrowaveConfig`, every parameter with its range, seeded sampling.
 - :mod:`.scene`: :func:`add_microwave` on an ``MjSpec`` (counter, cabinet, hinged

@@ -30,7 +30,8 @@ from typing import Any
 
 from ...robot import RobotModel
 from ..params import override_config
-from ..task_env import Task, TaskEnv
+from ..task import Task
+from ..task_env import TaskEnv
 from .appliance import ApplianceIds, MicrowaveElectronics, appliance_ids, apply_outputs
 from .config import MicrowaveConfig
 from .monitor import MicrowaveMonitorConfig, microwave_monitor

@@ -1,10 +1,12 @@
-"""The Pepsi retrieval task: "take the Pepsi can out of the fridge" (issue 11, section 2).
+"""The Pepsi retrieval task: "take the Pepsi can out of the fridge".
 
 - :mod:`.config`: :class:`PepsiConfig`, every parameter with its range, seeded sampling.
 - :mod:`.scene`: :func:`add_fridge` on an ``MjSpec`` (cabinet, sealed door with
   a pull bar, shelves, cans); :func:`fridge_scene_spec` for a fridge-only scene.
 - :mod:`.state`: :func:`pepsi_state`, what the stages read (grasps, can outside, seal).
 - :mod:`.monitor`: the five ordered stages and the unsafe rules on a ``StageMonitor``.
+- :mod:`.env`: :data:`~.env.PEPSI_TASK` and ``PepsiEnv`` (imported lazily: it pulls in
+  the controller).
 """
 
 from .config import CAN_HALF_HEIGHT, CAN_RADIUS, RANGES, PepsiConfig

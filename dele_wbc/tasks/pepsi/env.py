@@ -25,7 +25,8 @@ import mujoco
 from ...controller.obstacles import Obstacle
 from ...robot import RobotModel
 from ..params import override_config
-from ..task_env import Task, TaskEnv
+from ..task import Task
+from ..task_env import TaskEnv
 from .config import PepsiConfig
 from .monitor import PepsiMonitorConfig, pepsi_monitor
 from .scene import add_fridge

@@ -37,7 +37,7 @@ def start_from_config(config: Any) -> tuple[float, float, float]:
 
 @runtime_checkable
 class TaskMonitor(Protocol):
-    """What :class:`TaskEnv` asks of a task's monitor (a
+    """What :class:`~dele_wbc.tasks.task_env.TaskEnv` asks of a task's monitor (a
     :class:`~dele_wbc.tasks.stages.StageMonitor` is one).
 
     ``update`` is called every ``monitor_period`` of simulated time with the task's
@@ -66,7 +66,7 @@ class TaskMonitor(Protocol):
 
 @dataclass(frozen=True)
 class Task:
-    """What one task supplies to :class:`TaskEnv` (a task module defines one instance).
+    """What one task supplies to :class:`~dele_wbc.tasks.task_env.TaskEnv` (a task module defines one instance).
 
     Attributes:
         name: the registry's name ("door").

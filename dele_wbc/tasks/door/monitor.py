@@ -9,7 +9,7 @@ checked on the door's state and the robot-door contacts at one instant:
 2. **stable grasp**: the lever held between both finger pads of one gripper
    (``RobotModel.pad_geoms(side)``): each pad pushes on it
    with at least ``grasp_force``, from opposite sides (their force-weighted
-   contact normals within ``grasp_max_angle`` of opposed; :mod:`.grasp`),
+   contact normals within ``grasp_max_angle`` of opposed; :mod:`~dele_wbc.tasks.grasp`),
    continuously for ``grasp_hold_s`` (by either gripper: a grasp handed from one
    gripper to the other without a gap keeps the clock running). The commanded
    gripper bit plays no part:

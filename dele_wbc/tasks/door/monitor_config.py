@@ -32,7 +32,7 @@ class MonitorConfig:
         grasp_max_angle: the largest angle between one pad's contact normal and
             the other's reversed [rad] (20 degrees: a grip between the pads'
             faces gives 0; fingertips pinching a 21 mm grip 2 mm past their ends
-            already give more; see :mod:`.grasp`).
+            already give more; see :mod:`~dele_wbc.tasks.grasp`).
         bolt_push_tolerance: how far the bolt of a latched door may be pushed
             into the leaf without the lever before the latch counts as forced
             [m] (2 mm; a 1,000 N push moves it 0.1 mm).

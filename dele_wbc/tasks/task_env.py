@@ -1,9 +1,9 @@
 """``TaskEnv``: one gymnasium environment for every task, driven by action chunks.
 
-A task supplies only what is its own, in a :class:`~dele_wbc.tasks.task.Task`: its config (ranges and
-seeded sampling), its scene, the robot's start, its stage monitor and the state
-the monitor reads, its privileged info and observation extras. ``TaskEnv``
-holds everything else: the robot, the whole-body controller (with the task's
+A task supplies only what is its own, in a :class:`~dele_wbc.tasks.task.Task`:
+its config (ranges and seeded sampling), its scene, the robot's start, its
+stage monitor and the state the monitor reads, its privileged info and
+observation extras. ``TaskEnv`` holds everything else: the robot, the whole-body controller (with the task's
 static geoms as obstacles), the :class:`~dele_wbc.chunk_pipeline.ChunkPipeline`,
 the cameras and the observation.
 
@@ -56,7 +56,7 @@ __all__ = ["TaskEnv"]
 
 
 class TaskEnv(gym.Env):
-    """A task (:class:`Task`) with the chunk interface; see the module docstring.
+    """A task (:class:`~dele_wbc.tasks.task.Task`) with the chunk interface; see the module docstring.
 
     ``render_mode`` is gymnasium's (``"rgb_array"`` or None; :meth:`render` returns the
     :meth:`render_frame` either way); ``metadata["render_fps"]`` is one frame per step.

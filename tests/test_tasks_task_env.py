@@ -10,11 +10,11 @@ from config_helpers import ANY_VALUES, NOTHING_VALID, TYPICAL_BAD, anything, ass
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dele_wbc.actions import ActionSpec, DeltaMode
 from dele_wbc.controller import ControllerConfig
+from dele_wbc.errors import ConfigError
 from dele_wbc.tasks.door.env import DOOR_TASK
 from dele_wbc.tasks.stages import Stage, StageMonitor
-from dele_wbc.tasks.task_env import TaskEnv, action_bounds
+from dele_wbc.tasks.task_env import TaskEnv
 
 RATE = 30.0
 STILL = ControllerConfig(gaze=False)  # a zero chunk then plans no motion at all (no head turn)
@@ -67,15 +67,6 @@ def test_step_records_follow_the_action_steps(robot):
     assert info["latency"].keys() == {"controller_ms", "retiming_ms", "physics_ms"}
 
 
-def test_action_bounds_in_each_delta_mode():
-    low, high = action_bounds(ActionSpec(max_translation=0.02, max_rotation=0.1), 4)
-    assert high.shape == (4, 14) and np.all(high[:, 0] == 0.02) and np.all(low[:, 10] == -0.1)
-    low, high = action_bounds(ActionSpec(max_rotation=2.0, delta_mode=DeltaMode.CHUNK_RELATIVE), 3)
-    assert list(high[:, 7]) == pytest.approx([0.05, 0.10, 0.15])  # offsets from the chunk start
-    assert list(high[:, 3]) == pytest.approx([2.0, np.pi, np.pi])
-    assert np.all(low[:, 6] == 0.0) and np.all(high[:, 13] == 1.0)
-
-
 def env_arguments(robot):
     return {
         "task": closing_task(),
@@ -91,6 +82,7 @@ def env_arguments(robot):
         "monitor_period": 0.01,
         "video_fps": None,
         "record_steps": False,
+        "render_mode": None,
     }
 
 
@@ -119,7 +111,26 @@ def test_any_value_of_any_argument_is_accepted_or_a_config_error_naming_it(robot
 
 
 def test_n_exec_beyond_the_horizon_names_both():
-    from dele_wbc.errors import ConfigError
-
     with pytest.raises(ConfigError, match=r"^TaskEnv\.n_exec = 30 exceeds horizon = 20$"):
         TaskEnv(closing_task(), horizon=20)
+
+
+def test_the_chassis_starts_where_the_config_says(robot):
+    env = TaskEnv(DOOR_TASK, robot=robot, image_size=None, robot_start_x=0.04, robot_start_yaw=-0.05)
+    obs, _ = env.reset(seed=3)
+    chassis = robot.group_index("chassis")
+    expected = [0.04, env.config.robot_start_y, -0.05]
+    np.testing.assert_allclose(obs["q"][chassis], expected, rtol=0, atol=4 * np.finfo(np.float64).eps)
+
+
+def test_a_make_monitor_that_returns_no_monitor_is_refused(robot):
+    not_a_monitor = replace(DOOR_TASK, make_monitor=lambda config, overrides, robot: object())
+    with pytest.raises(ConfigError, match="not a TaskMonitor"):
+        TaskEnv(not_a_monitor, robot=robot, image_size=None)
+
+
+def test_render_mode_is_gymnasiums(robot):
+    env = TaskEnv(DOOR_TASK, robot=robot, image_size=None, n_exec=15, render_mode="rgb_array")
+    assert env.render_mode == "rgb_array" and env.metadata["render_fps"] == pytest.approx(RATE / 15)
+    with pytest.raises(ConfigError, match="render_mode"):
+        TaskEnv(DOOR_TASK, robot=robot, image_size=None, render_mode="human")

@@ -1,9 +1,9 @@
 """``TaskEnv``: one gymnasium environment for every task, driven by action chunks.
 
-A task supplies only what is its own, in a :class:`Task`: its config (ranges and
-seeded sampling), its scene, the robot's start, its stage monitor and the state
-the monitor reads, its privileged info and observation extras. ``TaskEnv``
-holds everything else: the robot, the whole-body controller (with the task's
+A task supplies only what is its own, in a :class:`~dele_wbc.tasks.task.Task`:
+its config (ranges and seeded sampling), its scene, the robot's start, its
+stage monitor and the state the monitor reads, its privileged info and
+observation extras. ``TaskEnv`` holds everything else: the robot, the whole-body controller (with the task's
 static geoms as obstacles), the :class:`~dele_wbc.chunk_pipeline.ChunkPipeline`,
 the cameras and the observation.
 
@@ -31,8 +31,8 @@ observation, the commanded EE targets and gripper bits into ``info["steps"]``
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field, replace
+from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 import gymnasium as gym
@@ -45,65 +45,15 @@ from ..chunk_pipeline import ChunkPipeline
 from ..controller import ControllerConfig, WholeBodyController
 from ..controller.config import BACKENDS
 from ..controller.obstacles import obstacles_from_model
-from ..errors import DeleWbcError
+from ..errors import ConfigError, DeleWbcError
 from ..execution import MujocoRobot
 from ..robot import RobotModel, load_robot
 from .physics import add_floor, add_look_at_camera, configure_physics
 from .rendering import SceneRenderer
-from .spaces import CAMERA_KEYS, INSTRUCTION_CHARSET, action_bounds, observation_space
+from .spaces import CAMERA_KEYS, action_bounds, observation_space
+from .task import Task, TaskMonitor
 
-# CAMERA_KEYS, INSTRUCTION_CHARSET and action_bounds live in .spaces; importable from here as before
-__all__ = ["CAMERA_KEYS", "INSTRUCTION_CHARSET", "Task", "TaskEnv", "action_bounds"]
-
-
-@dataclass(frozen=True)
-class Task:
-    """What one task supplies to :class:`TaskEnv` (a task module defines one instance).
-
-    Attributes:
-        name: the registry's name ("door").
-        instruction: the language instruction in every observation.
-        config_type: the task's config dataclass, with ``sample(seed, **overrides)``
-            raising ConfigError for an unknown field or a value outside its range.
-        build_scene: ``(spec, config) -> None``: add the task's bodies, lights and
-            cameras to the robot's spec (floor, physics options and the overview
-            camera are added by the environment).
-        robot_start: ``config -> (x, y, yaw)``, the chassis start [m, m, rad].
-        make_monitor: ``(config, monitor_overrides, robot) -> monitor`` with
-            ``reset(start_time)``, ``update(sim_time, state) -> MonitorStatus``,
-            ``status``, ``stage_names``, ``num_stages`` (a ``StageMonitor``).
-        monitor_state: ``env -> state``, what the monitor reads now.
-        privileged_info: ``env -> dict`` merged into ``info`` (values compare by value).
-        resolve_ids: ``env -> ids`` resolved once per reset, as ``env.task_ids``.
-        obstacle_prefixes: static geoms handed to the controller as obstacles.
-        extra_obstacles: ``model -> tuple[Obstacle, ...]``, further obstacles (a closed
-            leaf for the body, say), after the static ones.
-        overview_eye, overview_target, overview_fovy: the video camera [m, m, deg].
-        observation_extras: ``env -> dict`` added to the observation, with
-            ``extra_spaces`` their spaces.
-    """
-
-    name: str
-    instruction: str
-    config_type: type
-    build_scene: Callable[[mujoco.MjSpec, Any], None]
-    robot_start: Callable[[Any], tuple[float, float, float]]
-    make_monitor: Callable[[Any, Mapping[str, Any], RobotModel], Any]
-    monitor_state: Callable[[TaskEnv], Any]
-    privileged_info: Callable[[TaskEnv], dict]
-    resolve_ids: Callable[[TaskEnv], Any] | None = None
-    obstacle_prefixes: tuple[str, ...] = ()
-    extra_obstacles: Callable[[mujoco.MjModel], tuple] | None = None
-    overview_eye: tuple[float, float, float] = (-0.5, -1.4, 2.6)
-    overview_target: tuple[float, float, float] = (1.1, 0.0, 0.6)
-    overview_fovy: float = 55.0
-    observation_extras: Callable[[TaskEnv], dict] | None = None
-    extra_spaces: Mapping[str, gym.Space] = field(default_factory=dict)
-
-    @property
-    def overview_camera(self) -> str:
-        """Name of the overview camera in the scene."""
-        return f"{self.name}_overview"
+__all__ = ["TaskEnv"]
 
 
 def _check_arguments(**args: Any) -> None:
@@ -123,6 +73,7 @@ def _check_arguments(**args: Any) -> None:
         "monitor_period": Real(0.0, open_low=True, unit="s"),
         "video_fps": OrNone(Real(0.0, 100.0, open_low=True, unit="Hz")),
         "record_steps": Flag(),
+        "render_mode": OrNone(Choice(tuple(TaskEnv.metadata["render_modes"]))),
     }
     for name, rule in rules.items():
         check_value(f"TaskEnv.{name}", args[name], rule)
@@ -134,7 +85,12 @@ def _check_arguments(**args: Any) -> None:
 
 
 class TaskEnv(gym.Env):
-    """A task (:class:`Task`) with the chunk interface; see the module docstring.
+    """A task (:class:`~dele_wbc.tasks.task.Task`) with the chunk interface; see the module docstring.
+
+    ``render_mode`` is gymnasium's (``"rgb_array"`` or None; :meth:`render` returns the
+    :meth:`render_frame` either way); ``metadata["render_fps"]`` is one frame per step.
+    Keywords other than the environment's are the task config's fields
+    (``task.config_type.sample(seed, **task_overrides)``).
 
     Raises:
         ConfigError: a bad option, or a task or monitor override that is unknown or
@@ -158,6 +114,7 @@ class TaskEnv(gym.Env):
         monitor_period: float = 0.01,
         video_fps: float | None = None,
         record_steps: bool = False,
+        render_mode: str | None = None,
         **task_overrides: Any,
     ):
         _check_arguments(
@@ -174,6 +131,7 @@ class TaskEnv(gym.Env):
             monitor_period=monitor_period,
             video_fps=video_fps,
             record_steps=record_steps,
+            render_mode=render_mode,
         )
         self.task = task
         self.robot = load_robot() if robot is None else robot
@@ -190,9 +148,12 @@ class TaskEnv(gym.Env):
         self.monitor_period = monitor_period
         self.video_fps = video_fps
         self.record_steps = bool(record_steps)
+        self.render_mode = render_mode
+        # one frame per step plays the episode in real time (gymnasium's video wrappers read it)
+        self.metadata = {**type(self).metadata, "render_fps": self.action_rate / n_exec}
         self._overrides = dict(task_overrides)
         # validate the overrides once now, so a bad one fails at construction
-        task.make_monitor(task.config_type.sample(0, **self._overrides), self.monitor_overrides, self.robot)
+        self._make_monitor(task.config_type.sample(0, **self._overrides))
         self._seed = seed
         self._frames: list[np.ndarray] = []
         self._steps: list[dict] = []
@@ -236,7 +197,7 @@ class TaskEnv(gym.Env):
         self.gripper_command = np.zeros(2, dtype=np.int8)
         self.robot_geoms = self.robot.geom_ids(self.model)
         self.task_ids = None if self.task.resolve_ids is None else self.task.resolve_ids(self)
-        self.monitor = self.task.make_monitor(self.config, self.monitor_overrides, self.robot)
+        self.monitor = self._make_monitor(self.config)
         self.monitor.reset(0.0)
         self._status = self.monitor.update(0.0, self.task.monitor_state(self))
         return self._observe(), self._info({})
@@ -273,7 +234,8 @@ class TaskEnv(gym.Env):
         """The monitor's status after the last update."""
         return self._status
 
-    def render(self):
+    def render(self) -> np.ndarray:
+        """The ``rgb_array`` frame now (:meth:`render_frame`), whatever ``render_mode``."""
         return self.render_frame()
 
     def close(self):
@@ -281,12 +243,18 @@ class TaskEnv(gym.Env):
 
     # ------------------------------------------------------------------ internals
 
-    def _monitor_for_names(self):
+    def _monitor_for_names(self) -> TaskMonitor:
         if getattr(self, "monitor", None) is None:
-            self.monitor = self.task.make_monitor(
-                self.task.config_type.sample(0, **self._overrides), self.monitor_overrides, self.robot
-            )
+            self.monitor = self._make_monitor(self.task.config_type.sample(0, **self._overrides))
         return self.monitor
+
+    def _make_monitor(self, config: Any) -> TaskMonitor:
+        monitor = self.task.make_monitor(config, self.monitor_overrides, self.robot)
+        if not isinstance(monitor, TaskMonitor):
+            raise ConfigError(
+                f"task {self.task.name!r}: make_monitor returned {type(monitor).__name__}, not a TaskMonitor"
+            )
+        return monitor
 
     def _build_scene(self) -> mujoco.MjModel:
         """Robot + floor + the task's scene + the overview camera, compiled."""

@@ -1,6 +1,6 @@
 """The door task's monitor: ordered stages, full success, unsafe termination, budget.
 
-The paper's four ordered stages for door opening (DESIGN section 8), each
+The paper's four ordered stages for door opening (``docs/evaluation.md``), each
 checked on the door's state and the robot-door contacts at one instant:
 
 1. **handle contact**: a hand geom (``RobotModel.hand_geoms(side)``: the
@@ -9,7 +9,7 @@ checked on the door's state and the robot-door contacts at one instant:
 2. **stable grasp**: the lever held between both finger pads of one gripper
    (``RobotModel.pad_geoms(side)``): each pad pushes on it
    with at least ``grasp_force``, from opposite sides (their force-weighted
-   contact normals within ``grasp_max_angle`` of opposed; :mod:`.grasp`),
+   contact normals within ``grasp_max_angle`` of opposed; :mod:`~dele_wbc.tasks.grasp`),
    continuously for ``grasp_hold_s`` (by either gripper: a grasp handed from one
    gripper to the other without a gap keeps the clock running). The commanded
    gripper bit plays no part:
@@ -66,7 +66,7 @@ from functools import lru_cache
 from ...robot import RobotModel, load_robot
 from ..contacts import Contact
 from ..grasp import PadLoad, held_between_pads
-from ..stages import TIME_EPS, MonitorError, MonitorStatus, Stage, StageMonitor
+from ..stages import MonitorStatus, Stage, StageMonitor
 from .config import LATCH_ENGAGEMENT
 from .monitor_config import MonitorConfig
 from .state import LATCHED_MAX_DOOR_ANGLE, DoorState
@@ -75,14 +75,10 @@ __all__ = [
     "FRAME_PREFIXES",
     "NUM_STAGES",
     "STAGE_NAMES",
-    "TIME_EPS",
     "DoorMonitor",
     "DoorSnapshot",
     "DoorTracker",
     "HandRoles",
-    "MonitorConfig",
-    "MonitorError",
-    "MonitorStatus",
     "door_open_degrees",
     "door_stage_monitor",
     "door_stages",

@@ -23,7 +23,7 @@ NON_NEGATIVE = Real(0.0)
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """Weights, limits and stopping rule of the per-waypoint QP (DESIGN section 6).
+    """Weights, limits and stopping rule of the per-waypoint QP (docs/how_it_works.md).
 
     Costs follow mink's convention: a task's residual is multiplied by its cost, so
     the QP minimises ``sum_i ||cost_i * (J_i dq - e_i)||^2``.

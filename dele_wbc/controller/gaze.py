@@ -6,7 +6,7 @@ frame (``RobotModel.camera("head")``). For a point ``p`` the gaze error is the c
 y axes: ``e = [x_cam . u, y_cam . u]``, zero when the camera looks at ``p``.
 A few Gauss-Newton steps on the two head joints, with a finite-difference
 Jacobian, solve ``e(q_head) = 0`` within the joint limits; the result becomes
-the head's posture target in the QP (DESIGN section 6, "optional head gaze").
+the head's posture target in the QP (the optional head gaze of docs/how_it_works.md).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """mink backend: the whole-body QP on the project's MJCF.
 
-Per solve (mink's differential IK, DESIGN section 6):
+Per solve (mink's differential IK; the QP of docs/how_it_works.md):
 
     min_dq  sum_arms ||W_ee (J_ee dq - e_ee)||^2 + ||W_post (dq - (q_home - q))||^2
             + ||W_base dq_base||^2 + mu ||dq||^2

@@ -110,7 +110,7 @@ class DeleConfig:
             0 drops L_o from the objective exactly (it is still reported).
         timestep_scale: tau is multiplied by this before the sinusoidal
             embedding (the paper's frequencies 10000^(-j/k) barely resolve
-            tau in [0, 1]; DESIGN section 9).
+            tau in [0, 1]; docs/policy.md).
         qk_temperature: initial per-head logit scale after QKNorm (None:
             sqrt(head_dim), the logit size of unnormalised attention).
         euler_steps: Euler steps from tau = 0 (noise) to 1 (data) at inference.

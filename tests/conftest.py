@@ -11,8 +11,10 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from controller_helpers import BACKENDS  # noqa: E402 (mujoco, which it imports, reads MUJOCO_GL once)
 
-REFERENCE_DIR = Path(__file__).resolve().parents[2] / "shared" / "reference" / "astribot_s1"
-REFERENCE_URDF = REFERENCE_DIR / "urdf" / "astribot_s1_urdf" / "astribot_whole_body_with_head.urdf"
+REFERENCE_DIR_ENV = "DELE_WBC_REFERENCE_DIR"
+"""Where a copy of Astribot's public robot description (its ``astribot_s1`` folder) lies;
+the conformance tests against it run only where this is set."""
+REFERENCE_URDF = Path("urdf") / "astribot_s1_urdf" / "astribot_whole_body_with_head.urdf"
 
 
 @pytest.fixture(scope="session")
@@ -24,12 +26,15 @@ def robot():
 
 @pytest.fixture(scope="session")
 def reference_urdf() -> Path:
-    if not REFERENCE_URDF.is_file():
+    root = os.environ.get(REFERENCE_DIR_ENV)
+    urdf = Path(root) / REFERENCE_URDF if root else None
+    if urdf is None or not urdf.is_file():
         pytest.skip(
-            f"the manufacturer's reference description is absent ({REFERENCE_URDF} not found); "
+            f"the manufacturer's reference description is absent ({REFERENCE_DIR_ENV} is "
+            f"{'unset' if urdf is None else f'{root!r}, without {REFERENCE_URDF}'}); "
             "conformance against it cannot be checked on this machine"
         )
-    return REFERENCE_URDF
+    return urdf
 
 
 # --------------------------------------------------------------------------- the controller's test modules

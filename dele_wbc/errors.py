@@ -39,3 +39,26 @@ class UnknownTaskError(DeleWbcError, KeyError):
 
 class RolloutError(DeleWbcError):
     """Trials could not be run at all: a worker process that cannot start, no trial that finished."""
+
+
+class RolloutInterrupted(KeyboardInterrupt):
+    """Ctrl-C stopped a rollout; the trials that had finished travel with it.
+
+    A ``KeyboardInterrupt`` (``except Exception`` does not catch it), raised by
+    the runner after every worker has stopped.
+
+    Attributes:
+        outcomes: the finished trials' outcomes (``TrialOutcome``), in seed order.
+        n_trials: how many trials the rollout had.
+        result: the ``EvalResult`` of the finished trials, set by ``evaluate``
+            (None when none finished or no trial reported its stages).
+    """
+
+    def __init__(self, outcomes: list, n_trials: int, result: object = None) -> None:
+        self.outcomes = list(outcomes)
+        self.n_trials = n_trials
+        self.result = result
+        super().__init__(f"KeyboardInterrupt after {len(self.outcomes)} of {n_trials} trials had finished")
+
+    def __reduce__(self):
+        return type(self), (self.outcomes, self.n_trials, self.result)

@@ -127,3 +127,20 @@ def test_mismatched_config_and_weights(saved, tmp_path):
         load_checkpoint(dst)
     with pytest.raises(CheckpointError, match="'state'"):
         save_checkpoint(tmp_path / "bad", randomized_model(tiny_config(state_dim=6)), stats)
+
+
+def test_checkpoint_errors_pickle_as_themselves(saved, tmp_path):
+    """A worker process sends its errors to the parent by pickle: each arrives as itself."""
+    import pickle
+
+    import dele.errors
+    from dele.lerobot_v3.layout import DatasetLayoutError
+
+    with pytest.raises(CheckpointError) as info:
+        load_checkpoint(tmp_path / "missing")
+    again = pickle.loads(pickle.dumps(info.value))
+    assert type(again) is CheckpointError and str(again) == str(info.value)
+    assert (again.path, again.problem) == (info.value.path, info.value.problem)
+    for cls in (DatasetLayoutError, *(getattr(dele.errors, n) for n in dir(dele.errors) if n.endswith("Error"))):
+        exc = cls(tmp_path, "bad") if issubclass(cls, dele.errors.FileProblem) else cls("bad")
+        assert type(pickle.loads(pickle.dumps(exc))) is cls and str(pickle.loads(pickle.dumps(exc))) == str(exc)

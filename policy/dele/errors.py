@@ -34,6 +34,11 @@ class FileProblem:
         self.problem = problem
         super().__init__(f"{self.path}: {problem}")
 
+    def __reduce__(self):
+        # rebuilt from (path, problem), not from the joined message: an error raised in a
+        # worker process arrives in the parent as itself
+        return type(self), (self.path, self.problem)
+
 
 class CheckpointError(FileProblem, DelePolicyError, ValueError):
     """A checkpoint is missing, corrupt, truncated or does not match the model (``path``, ``problem``)."""

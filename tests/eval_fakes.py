@@ -147,7 +147,9 @@ class Policy:
     Args:
         fail_at: {seed: chunk index at which act raises}.
         fail_reset: seeds on which reset raises.
-        exit_at: {seed: exit code or "SIGKILL"}: act ends the process abruptly.
+        exit_at: {seed: exit code or "SIGKILL"}: act ends the process abruptly at its
+            first chunk; ``{seed: (code, k)}`` at chunk k.
+        interrupt_at: seeds on which act raises KeyboardInterrupt (Ctrl-C in a serial run).
         delay: seconds act sleeps (a trial long enough to interrupt).
         pid_dir: reset writes a file named after the process id there.
     """
@@ -162,6 +164,7 @@ class Policy:
         exit_at=None,
         delay=0.0,
         pid_dir=None,
+        interrupt_at=(),
     ):
         self.name = name
         self.privileged = privileged
@@ -171,6 +174,7 @@ class Policy:
         self.exit_at = exit_at or {}
         self.delay = delay
         self.pid_dir = pid_dir
+        self.interrupt_at = interrupt_at
         self.seeds = []
         self.infos = []
 
@@ -185,10 +189,14 @@ class Policy:
     def act(self, obs, info):
         self.infos.append(info)
         seed = self.seeds[-1]
-        if seed in self.exit_at:
-            if self.exit_at[seed] == "SIGKILL":
+        if seed in self.interrupt_at:
+            raise KeyboardInterrupt
+        exit_spec = self.exit_at.get(seed)
+        code, at = exit_spec if isinstance(exit_spec, tuple) else (exit_spec, 0)
+        if exit_spec is not None and self.n == at:
+            if code == "SIGKILL":
                 os.kill(os.getpid(), signal.SIGKILL)  # what the kernel's OOM killer does
-            os._exit(self.exit_at[seed])
+            os._exit(code)
         if self.fail_at.get(seed) == self.n:
             raise ValueError("shape mismatch in the action head")
         if self.delay:

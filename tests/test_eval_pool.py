@@ -78,14 +78,18 @@ def test_two_workers_give_the_serial_records_videos_and_episodes(tmp_path):
 
 
 def test_a_raising_policy_and_a_dying_worker_end_only_their_trials():
-    policy = Factory(Policy, {"fail_at": {1: 2}, "exit_at": {2: 3, 3: "SIGKILL"}})
+    policy = Factory(Policy, {"fail_at": {1: 2}, "exit_at": {2: (3, 1), 3: "SIGKILL"}})
     result = evaluate(policy, FakeFactory(), n_trials=6, progress=False, workers=2)
     t = result.trials
     assert t[1].end == "policy_error" and t[1].error == "ValueError: shape mismatch in the action head"
     assert t[1].highest_stage == 2  # kept: the worker lived
     assert t[2].end == "worker_died" and t[2].error == "worker process died: exit code 3"
     assert t[3].end == "worker_died" and t[3].error == "worker process died: killed by SIGKILL"
-    assert (t[2].highest_stage, t[2].n_chunks, t[2].success) == (0, 0, False)
+    # seed 2 died at its second chunk: what its worker last reported (chunk 1, 1 s, stage 1)
+    assert (t[2].highest_stage, t[2].n_chunks, t[2].sim_time, t[2].success) == (1, 1, 1.0, False)
+    # seed 3 died before its first chunk: nothing heard, so unknown rather than 0
+    assert (t[3].highest_stage, t[3].n_chunks, t[3].sim_time) == (0, None, None)
+    assert result.to_json()["per_episode"][3]["n_chunks"] is None
     serial = evaluate(Policy(), FakeFactory(), n_trials=6, progress=False)
     for k in (0, 4, 5):
         assert (
@@ -157,7 +161,7 @@ def test_ctrl_c_stops_every_worker(tmp_path):
     proc, pids = start_evaluation(tmp_path)
     os.killpg(proc.pid, signal.SIGINT)  # the terminal sends it to the whole group
     _, err = proc.communicate(timeout=30)
-    assert proc.returncode != 0 and "KeyboardInterrupt" in err, err[-2000:]
+    assert proc.returncode != 0 and "RolloutInterrupted: KeyboardInterrupt after" in err, err[-2000:]
     assert err.count("Traceback") == 1, "one traceback, the parent's: the workers ignore SIGINT"
     deadline = time.monotonic() + 5
     while any(alive(p) for p in pids) and time.monotonic() < deadline:

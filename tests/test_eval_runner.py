@@ -12,7 +12,7 @@ import time
 import pytest
 from eval_fakes import FakeFactory, Policy, Recorder
 
-from dele_wbc.errors import ConfigError
+from dele_wbc.errors import ConfigError, RolloutInterrupted
 from dele_wbc.eval import Factory, RolloutSpec, check_workers, evaluate, run_rollouts
 from dele_wbc.eval.progress import ProgressBar
 from dele_wbc.eval.runner import _policy_label
@@ -50,3 +50,21 @@ def test_a_factory_policy_is_named_after_its_target():
     assert _policy_label(Policy(name="p")) == "p"
     with pytest.raises(ConfigError, match="no_such_module"):
         evaluate(Factory("no_such_module:Policy"), FakeFactory(), n_trials=1, progress=False)
+
+
+def test_ctrl_c_hands_back_the_finished_trials(tmp_path):
+    with pytest.raises(RolloutInterrupted) as info:
+        evaluate(Policy(interrupt_at=(7,)), FakeFactory(), n_trials=4, start_seed=5, progress=False)
+    exc = info.value
+    assert isinstance(exc, KeyboardInterrupt) and exc.n_trials == 4
+    assert [o.record.seed for o in exc.outcomes] == [5, 6]
+    assert [t.seed for t in exc.result.trials] == [5, 6] and exc.result.num_stages == 4
+    assert "2 of 4 trials" in str(exc)
+    full = evaluate(Policy(), FakeFactory(), n_trials=2, start_seed=5, progress=False)
+    assert exc.result.trials[1].end == full.trials[1].end and "seeds 5..6" in exc.result.table()
+
+
+def test_ctrl_c_before_any_trial_finished_has_no_result():
+    with pytest.raises(RolloutInterrupted) as info:
+        evaluate(Policy(interrupt_at=(0,)), FakeFactory(), n_trials=3, progress=False)
+    assert info.value.outcomes == [] and info.value.result is None

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import pickle
 
+import pytest
 from eval_fakes import Broken, FakeFactory, Policy, Recorder, fake_env
 
+import dele_wbc.errors
 from dele_wbc.errors import ConfigError
 from dele_wbc.eval import Factory, RolloutSpec
-from dele_wbc.eval.worker import RemoteFault, RemoteTraceback, Worker, died, ray_trial
+from dele_wbc.eval.worker import RemoteFault, RemoteTraceback, Worker, died, ray_trial, throttled
 
 
 def test_an_env_factory_is_called_for_each_trial_and_closed():
@@ -69,11 +71,34 @@ def test_remote_fault_raises_the_original_with_the_workers_traceback():
     assert isinstance(again, RuntimeError) and "Unpicklable: local" in str(again)
 
 
-def test_died_is_a_failure_with_its_reason():
+def test_died_is_a_failure_with_its_reason_and_unknown_progress():
     o = died(RolloutSpec(Policy(), FakeFactory(), start_seed=10), 2, "worker process died: killed by SIGKILL")
     r = o.record
     assert (r.seed, r.episode_ix, r.end, r.success, r.highest_stage) == (12, 2, "worker_died", False, 0)
     assert r.error == "worker process died: killed by SIGKILL" and o.num_stages is None
+    assert r.n_chunks is None and r.sim_time is None, "unknown, not 0"
+
+
+def test_died_keeps_what_was_last_heard():
+    spec = RolloutSpec(Policy(), FakeFactory())
+    r = died(spec, 0, "worker process died: exit code 3", 4.0, heard=(7, 6.5, 2)).record
+    assert (r.n_chunks, r.sim_time, r.highest_stage, r.wall_s) == (7, 6.5, 2, 4.0)
+
+
+def test_throttled_progress_sends_each_trials_first_chunk_and_every_stage_change():
+    sent = []
+    on_chunk = throttled(sent.append, period_s=3600.0)
+    for args in ((0, 1, 1.0, 0), (0, 2, 2.0, 0), (0, 3, 3.0, 1), (0, 4, 4.0, 1), (1, 1, 1.0, 1), (1, 2, 2.0, 1)):
+        on_chunk(*args)
+    assert [m[1:] for m in sent] == [(0, 1, 1.0, 0), (0, 3, 3.0, 1), (1, 1, 1.0, 1)]
+
+
+@pytest.mark.parametrize("name", sorted(n for n in dir(dele_wbc.errors) if n.endswith(("Error", "Interrupted"))))
+def test_every_error_of_the_stack_arrives_from_a_worker_as_itself(name):
+    cls = getattr(dele_wbc.errors, name)
+    exc = cls([], 3) if name == "RolloutInterrupted" else cls("bad value 9")
+    again = RemoteFault.capture(exc, 0).exception_here()
+    assert type(again) is cls and str(again) == str(exc)
 
 
 def test_ray_trial_keeps_the_worker_of_its_rollout():

@@ -12,13 +12,14 @@ when a worker dies the first marks the whole pool broken and fails every pending
 trial without saying which one killed it, and the second loses the dead worker's
 task and waits for it forever. Here the parent knows which trial each worker
 runs, so a worker that dies (killed by the kernel, ``os._exit`` in a policy)
-ends exactly that trial as ``worker_died`` with its exit status; a new worker
-takes the remaining trials.
+ends exactly that trial as ``worker_died`` with its exit status and the progress
+it last reported (:func:`~.worker.died`); a new worker takes the remaining trials.
 
 Messages, over one duplex pipe per worker: the worker says ``("ready",)`` once it
 has the spec (one that dies before cannot run anything: :class:`RolloutError`);
-the parent sends a trial index (or None: stop); the worker answers ``("chunk", i, n, sim_time, stage)`` at most five
-times a second (progress), then ``("done", outcome)``, or ``("fault",
+the parent sends a trial index (or None: stop); the worker answers ``("chunk", i,
+n, sim_time, stage)`` at most five times a second and at each change of stage
+(progress), then ``("done", outcome)``, or ``("fault",
 RemoteFault)`` for an exception of the stack, which the parent raises again
 after stopping every worker.
 
@@ -105,6 +106,7 @@ class _Proc:
     episode_ix: int | None = None
     since: float = 0.0
     ready: bool = False  # it started: unpickled the spec
+    heard: tuple[int, float, int] | None = None  # the running trial's last progress message
 
 
 @contextmanager
@@ -158,6 +160,7 @@ def _drain(proc: _Proc, on_chunk: ChunkCallback | None) -> TrialOutcome | None:
         if kind == "ready":
             proc.ready = True
         elif kind == "chunk":
+            proc.heard = tuple(message[2:5])
             if on_chunk is not None:
                 on_chunk(*message[1:])
         elif kind == "done":
@@ -218,7 +221,7 @@ def run_pool(
                         p.conn.send(pending[0])
                     except OSError:
                         continue  # died while idle: found below, replaced
-                    p.episode_ix, p.since = pending.popleft(), time.monotonic()
+                    p.episode_ix, p.since, p.heard = pending.popleft(), time.monotonic(), None
             busy = [p for p in procs if p.episode_ix is not None]
             if busy:
                 wait([p.conn for p in busy] + [p.process.sentinel for p in busy])
@@ -244,7 +247,7 @@ def run_pool(
                         )
                     ix, wall = p.episode_ix, time.monotonic() - p.since
                     p.episode_ix = None
-                    on_outcome(died(spec, ix, _exit_reason(p.process.exitcode), wall))
+                    on_outcome(died(spec, ix, _exit_reason(p.process.exitcode), wall, p.heard))
                 if not p.process.is_alive() and pending:
                     p.process.join()
                     p.conn.close()

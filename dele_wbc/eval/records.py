@@ -43,7 +43,8 @@ END_REASONS = (
 )
 """How a trial can end. ``"terminated"`` is an environment ending that is neither
 success nor unsafe; ``"worker_died"`` a worker process that exited (killed by the
-kernel, say) while it ran the trial, whose progress died with it."""
+kernel, say) while it ran the trial: its record holds what the caller's process
+last heard of the trial, or None for what it never heard (:class:`TrialRecord`)."""
 
 
 @dataclass(frozen=True)
@@ -60,6 +61,12 @@ class TrialRecord:
         unsafe_reason: the environment's reason, None when safe.
         sim_time: simulated time at the end [s].
         n_chunks: number of chunks executed (``env.step`` calls).
+
+            Of a ``worker_died`` trial, ``highest_stage``, ``sim_time`` and
+            ``n_chunks`` are the last progress its worker reported (lower bounds:
+            it may have run further); ``sim_time`` and ``n_chunks`` are None
+            (unknown) when it reported none (on Ray, or a death before its first
+            chunk), and ``highest_stage`` is then 0.
         n_faults: chunks the environment held on instead of executing (rejected by
             validation, or a plan that failed: ``info["fault"]``).
         wall_s: wall-clock time of the trial, reset included [s] (the only field
@@ -80,8 +87,8 @@ class TrialRecord:
     completion_time: float | None
     unsafe: bool
     unsafe_reason: str | None
-    sim_time: float
-    n_chunks: int
+    sim_time: float | None
+    n_chunks: int | None
     wall_s: float
     truncated: bool = False
     end: str = "budget"

@@ -39,7 +39,7 @@ def table(result: EvalResult) -> str:
     width = max(len(r.stage_label(k)) for k in range(r.num_stages + 1))
     lines = [
         f"{r.task}: {r.policy}{' (privileged)' if r.privileged else ''}, "
-        f"{r.n_trials} trials, seeds {r.start_seed}..{r.start_seed + r.n_trials - 1}",
+        f"{r.n_trials} trials, seeds {r.trials[0].seed}..{r.trials[-1].seed}",
         f"{'ep':>3} {'seed':>6}  {'highest stage':<{width}}  {'succ':<4} "
         f"{'time [s]':>8} {'sim [s]':>8} {'chunks':>6} {'faults':>6}  end",
     ]
@@ -50,16 +50,18 @@ def table(result: EvalResult) -> str:
             end += f": {t.unsafe_reason}"
         elif t.error:
             end += f": {t.error}"
+        sim = f"{t.sim_time:8.2f}" if t.sim_time is not None else f"{'?':>8}"
+        chunks = t.n_chunks if t.n_chunks is not None else "?"
         lines.append(
             f"{t.episode_ix:>3} {t.seed:>6}  {r.stage_label(t.highest_stage):<{width}}  "
-            f"{'yes' if t.success else 'no':<4} {done} {t.sim_time:8.2f} {t.n_chunks:>6} {t.n_faults:>6}  {end}"
+            f"{'yes' if t.success else 'no':<4} {done} {sim} {chunks:>6} {t.n_faults:>6}  {end}"
         )
     ct = r.completion_time_mean
     lines += [
         "",
         f"Prog. {r.progress:5.1f} %   Succ. {r.success_rate:5.1f} % "
         f"({r.n_success}/{r.n_trials})   unsafe {r.n_unsafe}/{r.n_trials}   "
-        f"faults {sum(t.n_faults for t in r.trials)} of {sum(t.n_chunks for t in r.trials)} chunks",
+        f"faults {sum(t.n_faults for t in r.trials)} of {sum(t.n_chunks or 0 for t in r.trials)} chunks",
         "Stage reach P(s >= k):",
         *(f"  {r.stage_label(k):<{width}}  {p:5.1f} %" for k, p in enumerate(r.stage_reach, start=1)),
         "Completion time (successes): " + (f"mean {ct:.2f} s over {r.n_success}" if ct is not None else "-"),
@@ -94,8 +96,8 @@ def to_json(result: EvalResult) -> dict[str, Any]:
             "truncated": bool(t.truncated),
             "end": t.end,
             "error": t.error,
-            "sim_time": float(t.sim_time),
-            "n_chunks": int(t.n_chunks),
+            "sim_time": None if t.sim_time is None else float(t.sim_time),
+            "n_chunks": None if t.n_chunks is None else int(t.n_chunks),
             "n_faults": int(t.n_faults),
             "wall_s": float(t.wall_s),
         }

@@ -16,7 +16,12 @@ wall-clock timings (:func:`~.report.without_timings`).
 Faults stay local: a policy that raises ends its trial (``policy_error``), a
 worker process that dies ends its trial (``worker_died``), and the other trials
 go on. A fault of the stack (the environment, an observer) stops the run and is
-raised here with the worker's traceback. Ctrl-C stops every worker.
+raised here with the worker's traceback.
+
+Ctrl-C stops every worker and raises :class:`~dele_wbc.errors.RolloutInterrupted`
+(a ``KeyboardInterrupt``) holding the outcomes of the trials that had finished,
+in seed order; :func:`evaluate` adds their :class:`~.records.EvalResult`, so a
+caller can report and write what ran.
 
 Collection of demonstrations uses the same seam: an observer (a
 :class:`~.protocol.TrialObserver` built in each worker from a
@@ -36,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError, RolloutError
+from ..errors import ConfigError, RolloutError, RolloutInterrupted
 from .cluster import PROBE_TIMEOUT_S, check_ray_arg, run_on_ray
 from .pool import run_pool
 from .progress import ProgressBar
@@ -87,6 +92,7 @@ def run_rollouts(
         ConfigError: bad ``workers``/``ray``, a spec that cannot be sent to workers,
             a Ray address that does not answer.
         ImportError: ``ray`` asked for and not installed.
+        RolloutInterrupted: Ctrl-C; every worker stopped, the finished outcomes attached.
     """
     workers = check_workers(workers)
     ray_arg = check_ray_arg(ray)
@@ -121,6 +127,11 @@ def run_rollouts(
                     finished(worker.run(ix, on_chunk=on_chunk))
             finally:
                 worker.close()
+    except KeyboardInterrupt as exc:
+        if isinstance(exc, RolloutInterrupted):
+            raise
+        finished_in_order = [outcomes[ix] for ix in indices if ix in outcomes]
+        raise RolloutInterrupted(finished_in_order, len(indices)).with_traceback(exc.__traceback__) from None
     finally:
         if progress is not None:
             progress.close()
@@ -181,6 +192,8 @@ def evaluate(
         ValueError: environments that disagree on K.
         RolloutError: a worker that could not start, no trial that reported K.
         ImportError: videos asked for without ``imageio-ffmpeg``; Ray without ``ray``.
+        RolloutInterrupted: Ctrl-C; its ``result`` is the finished trials' EvalResult
+            (None when none had finished).
     """
     spec = RolloutSpec(
         policy=policy,
@@ -198,8 +211,20 @@ def evaluate(
     label = _policy_label(policy)
     bar = ProgressBar(spec.n_trials, label) if progress else None
     t_start = time.perf_counter()
-    outcomes = run_rollouts(spec, workers=workers, ray=ray, progress=bar, on_trial=on_trial, video_dir=video_dir)
-    eval_s = time.perf_counter() - t_start
+    try:
+        outcomes = run_rollouts(spec, workers=workers, ray=ray, progress=bar, on_trial=on_trial, video_dir=video_dir)
+    except RolloutInterrupted as exc:
+        if any(o.num_stages is not None for o in exc.outcomes):
+            exc.result = _result(exc.outcomes, spec, task, label, policy, time.perf_counter() - t_start)
+        raise
+    return _result(outcomes, spec, task, label, policy, time.perf_counter() - t_start)
+
+
+def _result(
+    outcomes: list[TrialOutcome], spec: RolloutSpec, task: str | None, label: str, policy: Any, eval_s: float
+) -> EvalResult:
+    """The :class:`EvalResult` of ``outcomes`` (seed order): K, stage names and the policy's label
+    as the workers reported them."""
     num_stages, stage_names = None, None
     for o in outcomes:
         if o.num_stages is None:

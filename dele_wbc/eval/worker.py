@@ -110,22 +110,32 @@ class RemoteFault:
         return exc
 
 
-def died(spec: RolloutSpec, episode_ix: int, reason: str, wall_s: float = 0.0) -> TrialOutcome:
+def died(
+    spec: RolloutSpec,
+    episode_ix: int,
+    reason: str,
+    wall_s: float = 0.0,
+    heard: tuple[int, float, int] | None = None,
+) -> TrialOutcome:
     """The outcome of a trial whose worker process died: a failure with ``reason``.
 
-    What the trial had reached died with the worker, so its stage, chunks and sim
-    time are recorded as 0 whichever executor ran it.
+    What the trial reached died with the worker; the record keeps what this
+    process last heard of it, ``heard = (n_chunks, sim_time, stage)`` from its
+    progress messages (lower bounds: the trial may have run further). Without any
+    (a Ray task, or a death before the first message) ``n_chunks`` and
+    ``sim_time`` are None (unknown) and ``highest_stage`` 0.
     """
+    n_chunks, sim_time, stage = heard if heard is not None else (None, None, 0)
     record = TrialRecord(
         episode_ix=episode_ix,
         seed=spec.seed(episode_ix),
-        highest_stage=0,
+        highest_stage=int(stage),
         success=False,
         completion_time=None,
         unsafe=False,
         unsafe_reason=None,
-        sim_time=0.0,
-        n_chunks=0,
+        sim_time=sim_time,
+        n_chunks=n_chunks,
         wall_s=wall_s,
         end="worker_died",
         error=reason,
@@ -212,13 +222,15 @@ def _close(env: Any) -> None:
 
 
 def throttled(send: Callable[[tuple], None], period_s: float = 0.2) -> ChunkCallback:
-    """A chunk callback that forwards at most one update per ``period_s`` (progress only)."""
-    last = [0.0]
+    """A chunk callback that forwards at most one update per ``period_s``, and at once a
+    trial's first chunk and every change of stage (the parent's last word on a trial
+    whose worker dies)."""
+    last: list = [0.0, None, None]  # time, trial, stage of the last update sent
 
     def on_chunk(episode_ix: int, n_chunks: int, sim_time: float, stage: int) -> None:
         now = time.monotonic()
-        if now - last[0] >= period_s:
-            last[0] = now
+        if now - last[0] >= period_s or (episode_ix, stage) != (last[1], last[2]):
+            last[:] = [now, episode_ix, stage]
             send(("chunk", episode_ix, n_chunks, sim_time, stage))
 
     return on_chunk

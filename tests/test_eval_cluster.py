@@ -9,6 +9,7 @@ from __future__ import annotations
 import socket
 import subprocess
 import sys
+import textwrap
 import time
 
 import pytest
@@ -59,6 +60,44 @@ def test_an_address_that_does_not_answer_is_a_config_error_without_waiting():
     assert time.perf_counter() - t < 10.0
 
 
+GRPC_LOOKALIKE = textwrap.dedent("""
+    import socket, sys, threading, time
+    from dele_wbc.errors import ConfigError
+    from dele_wbc.eval.cluster import ray_session
+
+    # answers the probe as a gRPC server would (an HTTP/2 SETTINGS frame), then says nothing
+    server = socket.create_server(("127.0.0.1", 0))
+    conns = []
+
+    def serve():
+        while True:
+            conn, _ = server.accept()
+            conns.append(conn)
+            conn.sendall(bytes([0, 0, 0, 4, 0, 0, 0, 0, 0]))
+
+    threading.Thread(target=serve, daemon=True).start()
+    address = f"127.0.0.1:{server.getsockname()[1]}"
+    t = time.monotonic()
+    try:
+        with ray_session(address, timeout_s=1.0, init_timeout_s=3.0):
+            sys.exit("joined a cluster that is not there")
+    except ConfigError as exc:
+        print(f"{time.monotonic() - t:.1f}", exc)
+""")
+
+
+@pytest.mark.slow
+def test_an_address_that_passes_the_probe_but_is_no_ray_node_is_a_config_error_in_seconds():
+    pytest.importorskip("ray")
+    done = subprocess.run(
+        [sys.executable, "-c", GRPC_LOOKALIKE], capture_output=True, text=True, timeout=120
+    )  # a process of its own: the ray.init given up on goes on in a daemon thread until it exits
+    assert done.returncode == 0, done.stderr[-2000:]
+    seconds, message = done.stdout.strip().split(" ", 1)
+    assert "Ray address '127.0.0.1:" in message and "within 3 s" in message
+    assert float(seconds) < 3.0 + 2.0, "ray.init is given up at its deadline"
+
+
 @pytest.fixture(scope="module")
 def ray_local():
     ray = pytest.importorskip("ray")
@@ -102,6 +141,7 @@ def test_faults_on_ray_end_only_their_trials(ray_local):
     assert [x.seed for x in t] == [0, 1, 2, 3]
     assert t[1].end == "policy_error" and t[1].highest_stage == 2
     assert t[2].end == "worker_died" and t[2].error.startswith("worker process died: WorkerCrashedError")
+    assert (t[2].n_chunks, t[2].sim_time) == (None, None), "Ray tasks report no progress: unknown"
     serial = without_timings(evaluate(Policy(), FakeFactory(), n_trials=4, progress=False).to_json())
     got = without_timings(result.to_json())
     assert [got["per_episode"][k] for k in (0, 3)] == [serial["per_episode"][k] for k in (0, 3)]

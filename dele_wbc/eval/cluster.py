@@ -24,7 +24,11 @@ local instance started here is shut down.
 
 A cluster address that does not answer would make ``ray.init`` retry for
 minutes, so the address is first probed (a TCP connection, then the HTTP/2
-greeting every gRPC server sends), each step bounded by ``timeout_s``.
+greeting every gRPC server sends), each step bounded by ``timeout_s``; and
+whatever the probe saw (a proxy or another gRPC server answers it too),
+``ray.init`` itself gets :data:`INIT_TIMEOUT_S`: it runs in a daemon thread, and
+one that has not connected by then is given up with a :class:`ConfigError`
+naming the address (the thread ends with the process).
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ import hashlib
 import logging
 import os
 import socket
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any
@@ -41,9 +46,11 @@ from ..errors import ConfigError
 from .spec import RolloutSpec
 from .worker import WORKER_ENV, RemoteFault, TrialOutcome, died, ray_trial
 
-__all__ = ["PROBE_TIMEOUT_S", "check_ray_arg", "probe_address", "ray_session", "run_on_ray"]
+__all__ = ["INIT_TIMEOUT_S", "PROBE_TIMEOUT_S", "check_ray_arg", "probe_address", "ray_session", "run_on_ray"]
 
 PROBE_TIMEOUT_S = 5.0
+INIT_TIMEOUT_S = 10.0
+"""Bound on ``ray.init`` joining a cluster address [s]; a local instance has none."""
 _GCS_PORT, _CLIENT_PORT = 6379, 10001  # Ray's defaults: head node's GCS, Ray Client server
 # HTTP/2 client preface and an empty SETTINGS frame; a gRPC server answers with its SETTINGS
 _H2_PREFACE = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + b"\x00\x00\x00\x04\x00\x00\x00\x00\x00"
@@ -127,13 +134,58 @@ def _resolve(ray_mod: Any, address: str) -> str:
         ) from exc
 
 
+class _NotMainThreadNote(logging.Filter):
+    """Drops Ray's note that a driver started off the main thread sets no SIGTERM handler."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "SIGTERM handler is not set" not in record.getMessage()
+
+
+def _init_within(ray_mod: Any, address: str, timeout_s: float, **kwargs: Any) -> None:
+    """``ray.init(address=address, **kwargs)``, given up after ``timeout_s``.
+
+    Raises:
+        ConfigError: it raised (what Ray said is in the message), or it had not
+            connected after ``timeout_s``.
+    """
+    outcome: dict[str, BaseException] = {}
+
+    def connect() -> None:
+        try:
+            ray_mod.init(address=address, **kwargs)
+        except BaseException as exc:  # handed to the waiting thread
+            outcome["error"] = exc
+
+    note = _NotMainThreadNote()
+    logger = logging.getLogger("ray._private.worker")
+    logger.addFilter(note)
+    try:
+        thread = threading.Thread(target=connect, name="dele_wbc-ray-init", daemon=True)
+        thread.start()
+        thread.join(timeout_s)
+    finally:
+        logger.removeFilter(note)
+    if thread.is_alive():
+        raise ConfigError(
+            f"Ray address {address!r} answers, but no Ray cluster joined within {timeout_s:g} s: "
+            "is it a Ray head node's address (`ray start --head` prints it)?"
+        )
+    error = outcome.get("error")
+    if error is not None:
+        first = str(error).strip().splitlines()[0] if str(error).strip() else ""
+        raise ConfigError(f"Ray address {address!r}: ray.init failed ({type(error).__name__}: {first})") from error
+
+
 @contextmanager
-def ray_session(ray: bool | str, timeout_s: float = PROBE_TIMEOUT_S) -> Iterator[Any]:
+def ray_session(
+    ray: bool | str, timeout_s: float = PROBE_TIMEOUT_S, init_timeout_s: float = INIT_TIMEOUT_S
+) -> Iterator[Any]:
     """The connected ``ray`` module; starts or joins as ``ray`` says, shuts down what it started.
 
     Raises:
         ImportError: Ray is not installed.
-        ConfigError: a cluster address that does not answer.
+        ConfigError: a cluster address that does not answer, or where no Ray
+            cluster joins within ``init_timeout_s``.
     """
     ray_mod = import_ray()
     started = False
@@ -146,7 +198,7 @@ def ray_session(ray: bool | str, timeout_s: float = PROBE_TIMEOUT_S) -> Iterator
             address = _resolve(ray_mod, ray)
             if address != "auto":
                 probe_address(address, timeout_s)
-            ray_mod.init(address=address, runtime_env=runtime_env, logging_level=logging.WARNING)
+            _init_within(ray_mod, address, init_timeout_s, runtime_env=runtime_env, logging_level=logging.WARNING)
             started = True  # the connection, not the cluster: shutdown only disconnects
     try:
         yield ray_mod

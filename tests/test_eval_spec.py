@@ -65,6 +65,12 @@ def test_env_spec_options():
         env.close()
 
 
+@pytest.mark.parametrize("size", [(0, 96), (96, -1), (96,), 96, (9.5, 9), (True, 8)])
+def test_a_bad_image_size_is_a_config_error(size):
+    with pytest.raises(ConfigError, match="image_size must be"):
+        EnvSpec("door", image_size=size)
+
+
 def test_rollout_spec_checks_and_seeds():
     spec = RolloutSpec(Policy(), FakeFactory(), n_trials=3, start_seed=7)
     assert [spec.seed(i) for i in range(3)] == [7, 8, 9]
@@ -74,6 +80,7 @@ def test_rollout_spec_checks_and_seeds():
         ({"n_trials": 2.0}, "n_trials"),
         ({"max_chunks": -1}, "max_chunks"),
         ({"start_seed": "0"}, "start_seed"),
+        ({"start_seed": -5}, "start_seed must be a non-negative int"),
         ({"video_fps": 0.0}, "video_fps"),
         ({"observer": Policy()}, "observer"),
         ({"env": 3}, "env"),

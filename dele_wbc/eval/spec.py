@@ -120,7 +120,7 @@ class EnvSpec:
         backend: the whole-body controller's backend (``"mink"``, ``"placo"``).
         images: render the policy's cameras (False: no ``obs["images"]``, faster
             for an expert that does not look).
-        image_size: camera resolution (height, width) when ``images``.
+        image_size: camera resolution (height, width), positive ints, when ``images``.
         video_fps: the environment records video frames at this rate during execution.
 
     Raises:
@@ -145,7 +145,13 @@ class EnvSpec:
             raise ConfigError(f"overrides must be a mapping, got {type(self.overrides).__name__}")
         _positive_int("n_exec", self.n_exec, optional=True)
         if self.image_size is not None:
-            object.__setattr__(self, "image_size", tuple(int(x) for x in self.image_size))
+            try:
+                size = tuple(self.image_size)
+            except TypeError:  # a bare int
+                size = ()
+            if len(size) != 2 or any(isinstance(x, bool) or not hasattr(x, "__index__") or x < 1 for x in size):
+                raise ConfigError(f"image_size must be (height, width), positive ints, got {self.image_size!r}")
+            object.__setattr__(self, "image_size", tuple(int(x) for x in size))
 
     def options(self) -> dict[str, Any]:
         """The keyword arguments of ``make_env`` (overrides included)."""
@@ -179,7 +185,7 @@ class RolloutSpec:
             once per worker, reset on each trial's seed), or ``env_factory(seed) ->
             env`` (built for each trial and closed after it).
         n_trials: number of trials; trial i runs on seed ``start_seed + i``.
-        start_seed: seed of trial 0.
+        start_seed: seed of trial 0, non-negative.
         max_chunks: stop each trial after this many chunks (smoke tests); None
             runs to the environment's ending.
         video: collect video frames of each trial (encoded to mp4 where it ran).
@@ -207,8 +213,8 @@ class RolloutSpec:
     def __post_init__(self) -> None:
         _positive_int("n_trials", self.n_trials)
         _positive_int("max_chunks", self.max_chunks, optional=True)
-        if isinstance(self.start_seed, bool) or not hasattr(self.start_seed, "__index__"):
-            raise ConfigError(f"start_seed must be an int, got {self.start_seed!r}")
+        if isinstance(self.start_seed, bool) or not hasattr(self.start_seed, "__index__") or self.start_seed < 0:
+            raise ConfigError(f"start_seed must be a non-negative int (gymnasium's seeds are), got {self.start_seed!r}")
         if self.video_fps is not None and not (float(self.video_fps) > 0 and float(self.video_fps) < float("inf")):
             raise ConfigError(f"video_fps must be positive, got {self.video_fps!r}")
         if self.observer is not None and not isinstance(self.observer, Factory):

@@ -14,14 +14,19 @@ its mean completion time, and the paper's two aggregate columns, Macro Prog.
 (the mean of the tasks' Prog., each task with equal weight whatever its number
 of stages) and Overall Succ. (all successes over all trials), beside the paper's
 DELE-w0.5 figures. A task that is not registered is not in ``all``.
+
+Trials run on local worker processes, one per usable core by default
+(``--workers``); the record is the same for any number of workers. Bad options,
+an unwritable ``--json`` or ``--video`` path and a checkpoint that does not load
+stop it before the first trial (status 2); an evaluation that ran exits 0
+whatever its success rate (``--fail-under`` for a gate); Ctrl-C writes the
+record of the trials that finished and exits 130 (``--help`` lists the statuses).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import shutil
 import sys
 import tempfile
 import time
@@ -32,7 +37,21 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-from dele_wbc.errors import ConfigError  # noqa: E402
+from run_support import (  # noqa: E402 (examples/: the script's own folder is on sys.path)
+    EXIT_STATUSES,
+    check_checkpoint,
+    default_workers,
+    failed,
+    is_policy_error,
+    move_videos,
+    positive_int,
+    rate,
+    seed_int,
+    writable_problem,
+    write_record,
+)
+
+from dele_wbc.errors import ConfigError, DeleWbcError, RolloutInterrupted  # noqa: E402
 from dele_wbc.eval import EnvSpec, EvalResult, Factory, evaluate, macro_summary  # noqa: E402
 from dele_wbc.tasks import expert_path, make_env, task_names  # noqa: E402
 
@@ -40,8 +59,7 @@ POLICIES = ("expert", "dele")
 DELE_POLICY = "dele.runner:DeleChunkPolicy"
 DEFAULT_POLICY = {"door": "dele"}
 """A task's default policy where it is not the scripted expert: the door's committed
-DELE checkpoint meets the issue's target (19 of 20 on the held-out seeds 1000-1019,
-progress 98.8 %; README)."""
+DELE checkpoint (its success rate on held-out seeds is in docs/benchmarks.md)."""
 VIDEO_FPS = 15.0  # frames per simulated second in the videos
 
 PAPER_DELE = {  # DELE-w0.5 on the real robot (the paper's main table and completion times)
@@ -61,15 +79,15 @@ def policy_factory(
     name = DEFAULT_POLICY.get(task, "expert") if name is None else name
     if name == "dele":
         if euler_steps is not None and euler_steps < 1:
-            raise SystemExit(f"--euler-steps must be a positive int, got {euler_steps}")
+            raise ConfigError(f"--euler-steps must be a positive int, got {euler_steps}")
         return Factory(
             DELE_POLICY, {"checkpoint": None if checkpoint is None else str(checkpoint), "steps": euler_steps}
         )
     if checkpoint is not None or euler_steps is not None:
-        raise SystemExit(f"--checkpoint and --euler-steps are for --policy dele, not {name!r}")
+        raise ConfigError(f"--checkpoint and --euler-steps are for --policy dele, not {name!r}")
     path = expert_path(task)
     if path is None:
-        raise SystemExit(f"task {task!r} has no scripted expert")
+        raise ConfigError(f"task {task!r} has no scripted expert")
     return Factory(path)
 
 
@@ -94,7 +112,12 @@ def run_viewer(task: str, args) -> None:
 
 
 def run_one(task: str, args, video: Path | None) -> EvalResult:
-    """Evaluate the policy on one task; videos to ``video`` (trial i > 0: ``<stem>_<i>``)."""
+    """Evaluate the policy on one task; videos to ``video`` (trial i > 0: ``<stem>_<i>``).
+
+    The videos of the trials that finished are moved there even when the run
+    stops (Ctrl-C, an error); one that cannot be moved stays in a temporary
+    folder, which a line on stderr names (``args.problems`` counts it).
+    """
     env = EnvSpec(
         task,
         n_exec=args.n_exec,
@@ -103,28 +126,22 @@ def run_one(task: str, args, video: Path | None) -> EvalResult:
         video_fps=VIDEO_FPS if video else None,
     )
     video_dir = Path(tempfile.mkdtemp(prefix="dele_wbc_video_")) if video else None
-    result = evaluate(
-        policy_factory(args.policy, task, args.checkpoint, args.euler_steps),
-        env,
-        n_trials=args.trials,
-        start_seed=args.seed,
-        task=task,
-        video_dir=video_dir,
-        video_fps=VIDEO_FPS if video else None,
-        max_chunks=args.max_chunks,
-        workers=args.workers,
-        ray=args.ray,
-    )
-    if video_dir is not None:
-        video.parent.mkdir(parents=True, exist_ok=True)
-        for i in range(args.trials):
-            src = video_dir / f"eval_episode_{i}.mp4"
-            if src.exists():
-                dst = video if i == 0 else video.with_name(f"{video.stem}_{i}{video.suffix}")
-                shutil.move(str(src), dst)
-                print(f"wrote {dst}")
-        shutil.rmtree(video_dir, ignore_errors=True)
-    return result
+    try:
+        return evaluate(
+            policy_factory(args.policy, task, args.checkpoint, args.euler_steps),
+            env,
+            n_trials=args.trials,
+            start_seed=args.seed,
+            task=task,
+            video_dir=video_dir,
+            video_fps=VIDEO_FPS if video else None,
+            max_chunks=args.max_chunks,
+            workers=args.workers,
+            ray=args.ray,
+        )
+    finally:
+        if video_dir is not None:
+            args.problems += move_videos(video_dir, video, args.trials)
 
 
 def macro_table(results: list[EvalResult]) -> str:
@@ -151,11 +168,14 @@ def macro_table(results: list[EvalResult]) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None, task: str | None = None, description: str | None = None) -> int:
-    """The command line; with ``task`` set, that task alone and no ``--task`` option
-    (``run_door.py`` is ``main(argv, task="door")``)."""
+def build_parser(task: str | None = None, description: str | None = None) -> argparse.ArgumentParser:
+    """The options; with ``task`` set, no ``--task`` option (``run_door.py``)."""
     names = task_names()
-    parser = argparse.ArgumentParser(description=description or __doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        description=description or __doc__.split("\n\n")[0],
+        epilog=EXIT_STATUSES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     if task is None:
         parser.add_argument(
             "--task",
@@ -173,16 +193,17 @@ def main(argv: list[str] | None = None, task: str | None = None, description: st
     parser.add_argument(
         "--checkpoint",
         type=Path,
-        help="DELE checkpoint folder for --policy dele (default: the committed door checkpoint)",
+        help="DELE checkpoint folder for --policy dele (default: the committed door checkpoint); "
+        "checked before any trial runs",
     )
     parser.add_argument(
         "--euler-steps",
-        type=int,
-        help="Euler steps per chunk for --policy dele (default: the checkpoint's; 15 for the committed door "
-        "checkpoint, which opened 15 of 20 at 10 steps and 17 of 20 at 15)",
+        type=positive_int,
+        help="Euler steps per chunk for --policy dele (default: the checkpoint's config); how the "
+        "success rate depends on it is measured in docs/benchmarks.md",
     )
-    parser.add_argument("--trials", type=int, default=20, help="trials per task (default: 20, the paper's)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the first trial; trial i uses seed + i")
+    parser.add_argument("--trials", type=positive_int, default=20, help="trials per task (default: 20, the paper's)")
+    parser.add_argument("--seed", type=seed_int, default=0, help="seed of the first trial, >= 0; trial i uses seed + i")
     parser.add_argument(
         "--video", type=Path, help="write trial 0's mp4 here (trial i>0: <stem>_<i>.mp4; with all: <stem>_<task>...)"
     )
@@ -191,12 +212,22 @@ def main(argv: list[str] | None = None, task: str | None = None, description: st
         "--json", type=Path, help="write the evaluation record (eval_info.json fields; all: each task's and the macro)"
     )
     parser.add_argument(
-        "--n-exec", type=int, default=15, help="action steps executed per chunk before re-planning (default: 15)"
+        "--n-exec",
+        type=positive_int,
+        default=15,
+        help="action steps executed per chunk before re-planning (default: 15)",
     )
     parser.add_argument("--backend", default="mink", choices=("mink", "placo"), help="controller backend")
-    parser.add_argument("--image-size", type=int, default=96, help="policy camera resolution (square)")
     parser.add_argument(
-        "--workers", type=int, default=1, help="run the trials on N local worker processes (default: 1, serially)"
+        "--image-size", type=positive_int, default=96, help="policy camera resolution in pixels, square (default: 96)"
+    )
+    parser.add_argument(
+        "--workers",
+        type=positive_int,
+        default=None,
+        metavar="N",
+        help="run the trials on N local worker processes (default: this machine's usable cores, at most one "
+        "per trial; 1 runs them serially); the records are the same for every N",
     )
     parser.add_argument(
         "--ray",
@@ -207,43 +238,122 @@ def main(argv: list[str] | None = None, task: str | None = None, description: st
         help="run the trials as Ray tasks: alone, on a local Ray instance; with 'auto' or "
         "HOST:PORT, on that cluster (needs pip install 'dele-wbc[ray]')",
     )
-    parser.add_argument("--max-chunks", type=int, help="stop each trial after this many chunks (smoke tests)")
-    args = parser.parse_args(argv)
+    parser.add_argument("--max-chunks", type=positive_int, help="stop each trial after this many chunks (smoke tests)")
+    parser.add_argument(
+        "--fail-under",
+        type=rate,
+        metavar="RATE",
+        help="exit with status 1 when the success rate (with all: every task's successes over every "
+        "trial) is below RATE, a fraction in [0, 1] (0.9: nine trials in ten)",
+    )
+    return parser
 
+
+def main(argv: list[str] | None = None, task: str | None = None, description: str | None = None) -> int:
+    """The command line; with ``task`` set, that task alone and no ``--task`` option
+    (``run_door.py`` is ``main(argv, task="door")``). Returns the exit status (``EXIT_STATUSES``)."""
+    parser = build_parser(task, description)
+    args = parser.parse_args(argv)
     chosen = task or args.task
-    tasks = names if chosen == "all" else (chosen,)
+    tasks = task_names() if chosen == "all" else (chosen,)
     several = len(tasks) > 1 or chosen == "all"
-    if args.viewer:
-        run_viewer(tasks[0], args)
-    results = []
-    start = time.perf_counter()
-    for task in tasks:
-        video = args.video
-        if video is not None and several:
-            video = video.with_name(f"{video.stem}_{task}{video.suffix}")
+    if args.ray and args.workers not in (None, 1):
+        parser.error(f"choose --workers {args.workers} or --ray, not both (Ray places tasks on its own CPUs)")
+    if args.workers is None:
+        args.workers = 1 if args.ray else default_workers(args.trials)
+    args.workers = min(args.workers, args.trials)
+    videos = {t: video_for(args.video, t, several) for t in tasks} if args.video else {}
+    for path, option in [(args.json, "--json")] + [(v, "--video") for v in videos.values()]:
+        problem = writable_problem(path, option) if path is not None else None
+        if problem:
+            parser.error(problem)
+    for t in tasks:
         try:
-            result = run_one(task, args, video)
+            policy_factory(args.policy, t, args.checkpoint, args.euler_steps)
         except ConfigError as exc:
             parser.error(str(exc))
-        print(result.table())
-        print()
-        results.append(result)
+        if (args.policy or DEFAULT_POLICY.get(t, "expert")) == "dele":
+            problem = check_checkpoint(args.checkpoint)
+            if problem:
+                parser.error(problem)
+    args.problems = 0  # outputs that could not go where asked (written elsewhere)
+    try:
+        return run(parser, args, tasks, several, videos)
+    except KeyboardInterrupt:  # outside the trials: nothing had finished
+        print("interrupted outside the trials; nothing more written", file=sys.stderr)
+        return 130
+
+
+def video_for(video: Path, task: str, several: bool) -> Path:
+    """Trial 0's video of ``task``: ``video``, or ``<stem>_<task>`` when several tasks run."""
+    return video.with_name(f"{video.stem}_{task}{video.suffix}") if several else video
+
+
+def run(parser: argparse.ArgumentParser, args, tasks: tuple[str, ...], several: bool, videos: dict) -> int:
+    """Evaluate every task, print and write the records; the exit status."""
+    if args.viewer:
+        run_viewer(tasks[0], args)
+    results: list[EvalResult] = []
+    interrupted: RolloutInterrupted | None = None
+    error: Exception | None = None  # reported after what ran is written
+    start = time.perf_counter()
+    for t in tasks:
+        try:
+            result = run_one(t, args, videos.get(t))
+        except RolloutInterrupted as exc:
+            interrupted, result = exc, exc.result
+        except Exception as exc:
+            error = exc
+            break
+        if result is not None:
+            print(result.table())
+            print()
+            results.append(result)
+        if interrupted is not None:
+            break
     wall = time.perf_counter() - start
-    if several:
+    if several and results:
         print(macro_table(results))
     how = "serially" if args.workers == 1 else f"on {args.workers} worker processes"
     if args.ray:
         how = "on Ray" + ("" if args.ray is True else f" ({args.ray})")
     print(f"Wall time {wall:.1f} s {how}")
-    if args.json:
+    written = None
+    if args.json and results:
         if several:
-            args.json.parent.mkdir(parents=True, exist_ok=True)
             record = {"tasks": {r.task: r.to_json() for r in results}, "macro": macro_summary(results)}
-            args.json.write_text(json.dumps(record, indent=2))
         else:
-            results[0].write_json(args.json)
-        print(f"wrote {args.json}")
-    return 0 if all(r.n_success == r.n_trials for r in results) else 1
+            record = results[0].to_json()
+        if interrupted is not None:
+            record["interrupted"] = True
+        written, problem = write_record(record, args.json)
+        if problem:
+            print(f"error: --json {problem}; the record is in {written}", file=sys.stderr)
+            args.problems += 1
+        else:
+            print(f"wrote {written}")
+    if interrupted is not None:
+        finished = sum(r.n_trials for r in results)
+        where = f"its record is in {written}" if written else "the table above is its record (no --json)"
+        if not finished:
+            where = "nothing written"
+        print(f"interrupted: {finished} of {args.trials * len(tasks)} trials finished; {where}", file=sys.stderr)
+        return 130
+    if error is not None:
+        # a ConfigError, or a CheckpointError from a worker, is a usage error as in this process
+        if isinstance(error, ConfigError) or is_policy_error(error):
+            parser.error(str(error))
+        if isinstance(error, DeleWbcError):
+            return failed(error)
+        raise error
+    if args.problems:
+        return 1
+    if args.fail_under is not None:
+        n_success, n_trials = sum(r.n_success for r in results), sum(r.n_trials for r in results)
+        if n_success < args.fail_under * n_trials:
+            print(f"success rate {n_success / n_trials:.3f} is below --fail-under {args.fail_under:g}", file=sys.stderr)
+            return 1
+    return 0
 
 
 if __name__ == "__main__":

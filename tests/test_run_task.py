@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 import sys
 from pathlib import Path
 
@@ -11,6 +12,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
 import run_task  # noqa: E402
 
+from dele_wbc.errors import ConfigError, RolloutError, RolloutInterrupted  # noqa: E402
 from dele_wbc.eval import EvalResult, TrialRecord  # noqa: E402
 from dele_wbc.tasks import expert_path, task_names  # noqa: E402
 
@@ -42,13 +44,14 @@ def test_macro_table_weights_tasks_equally_and_counts_all_trials():
     assert "66.7" in rows["Overall"] and "4/6" in rows["Overall"]  # 4 successes of 6 trials
 
 
+@pytest.mark.slow
 def test_all_runs_every_registered_task_and_writes_one_record(tmp_path, capsys):
     out = tmp_path / "all.json"
     code = run_task.main(
         ["--task", "all", "--policy", "expert", "--trials", "1", "--max-chunks", "1", "--image-size", "16"]
         + ["--json", str(out)]
     )
-    assert code == 1  # nothing succeeds in one chunk
+    assert code == 0, "the evaluation ran: status 0, though nothing succeeds in one chunk"
     printed = capsys.readouterr().out
     assert "Macro Prog." in printed and "Overall" in printed
     record = json.loads(out.read_text())
@@ -67,9 +70,9 @@ def test_euler_steps_reach_the_dele_policy_and_only_it():
     factory = run_task.policy_factory("dele", "door", None, 30)
     assert factory.kwargs["steps"] == 30 and factory.kwargs["checkpoint"] is None
     assert run_task.policy_factory("dele", "door").kwargs["steps"] is None  # the checkpoint's own (10)
-    with pytest.raises(SystemExit, match="for --policy dele"):
+    with pytest.raises(ConfigError, match="for --policy dele"):
         run_task.policy_factory("expert", "door", None, 30)
-    with pytest.raises(SystemExit, match="positive"):
+    with pytest.raises(ConfigError, match="positive"):
         run_task.policy_factory("dele", "door", None, 0)
 
 
@@ -80,3 +83,207 @@ def test_the_door_defaults_to_the_learned_policy_and_the_other_tasks_to_their_ex
         if task != "door":
             assert run_task.policy_factory(None, task).target == expert_path(task)
     assert run_task.policy_factory("expert", "door").target == expert_path("door")
+
+
+# -- exit statuses and what is written, with the evaluation replaced by a fake (no trial runs) --
+
+EXPERT = ["--task", "door", "--policy", "expert", "--workers", "1"]
+
+
+@pytest.fixture
+def fake_evaluate(monkeypatch):
+    """``run_task.evaluate`` returning ``calls["result"]`` (or raising ``calls["raise"]``)."""
+    calls = {"n": 0, "result": _result("door", 4, [4, 2, 2, 1], [True, False, False, False])}
+
+    def evaluate(policy, env, **kwargs):
+        calls["n"] += 1
+        calls["kwargs"] = kwargs
+        if "raise" in calls:
+            raise calls["raise"]
+        return calls["result"]
+
+    monkeypatch.setattr(run_task, "evaluate", evaluate)
+    return calls
+
+
+def test_an_evaluation_that_ran_exits_0_whatever_its_success_rate(fake_evaluate, capsys):
+    assert run_task.main(EXPERT) == 0 and fake_evaluate["n"] == 1
+    assert "Wall time" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("rate, code", [("0.25", 0), ("0", 0), ("0.26", 1), ("1", 1)])
+def test_fail_under_gates_on_the_success_rate(fake_evaluate, capsys, rate, code):
+    assert run_task.main([*EXPERT, "--fail-under", rate]) == code  # 1 success in 4 trials
+    err = capsys.readouterr().err
+    assert (f"below --fail-under {float(rate):g}" in err) == (code == 1)
+
+
+@pytest.mark.parametrize(
+    "option, value, message",
+    [
+        ("--seed", "-5", "a seed is a non-negative int"),
+        ("--trials", "0", "must be a positive int"),
+        ("--n-exec", "0", "must be a positive int"),
+        ("--image-size", "0", "must be a positive int"),
+        ("--workers", "0", "must be a positive int"),
+        ("--max-chunks", "0", "must be a positive int"),
+        ("--euler-steps", "0", "must be a positive int"),
+        ("--fail-under", "2", "a success rate is a fraction in [0, 1]"),
+        ("--trials", "x", "invalid positive int value"),
+    ],
+)
+def test_bad_numbers_are_usage_errors_before_any_work(fake_evaluate, capsys, option, value, message):
+    with pytest.raises(SystemExit) as info:
+        run_task.main([*EXPERT, option, value])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert info.value.code == 2 and message in err[-1] and f": error: argument {option}: " in err[-1]
+    assert fake_evaluate["n"] == 0
+
+
+def test_unwritable_outputs_are_usage_errors_before_any_trial(fake_evaluate, tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    for argv in (["--json", str(tmp_path)], ["--json", str(blocker / "r.json")], ["--video", str(blocker / "a.mp4")]):
+        with pytest.raises(SystemExit) as info:
+            run_task.main([*EXPERT, *argv])
+        assert info.value.code == 2 and argv[1] in capsys.readouterr().err.splitlines()[-1]
+    with pytest.raises(SystemExit):  # with all, each task's video path is checked
+        run_task.main(["--task", "all", "--policy", "expert", "--video", str(blocker / "a.mp4")])
+    assert fake_evaluate["n"] == 0
+
+
+def test_a_record_that_fails_late_is_written_elsewhere_and_exits_1(fake_evaluate, tmp_path, capsys, monkeypatch):
+    target = tmp_path / "out" / "r.json"
+    run_one = run_task.run_one
+
+    def run_one_then_block(*args):
+        result = run_one(*args)
+        target.parent.rmdir()
+        target.parent.write_text("now a file")  # the folder checked at the start is gone
+        return result
+
+    monkeypatch.setattr(run_task, "run_one", run_one_then_block)
+    assert run_task.main([*EXPERT, "--json", str(target)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"error: --json {target} cannot be written")
+    fallback = Path(err[0].rsplit("the record is in ", 1)[1])
+    try:
+        assert json.loads(fallback.read_text())["n_trials"] == 4
+    finally:
+        fallback.unlink()
+
+
+def test_ctrl_c_writes_the_finished_trials_and_exits_130(fake_evaluate, tmp_path, capsys):
+    partial = _result("door", 4, [4, 1], [True, False])
+    fake_evaluate["raise"] = RolloutInterrupted([], 20, partial)
+    out = tmp_path / "r.json"
+    assert run_task.main([*EXPERT, "--json", str(out)]) == 130
+    captured = capsys.readouterr()
+    assert captured.err.strip().splitlines() == [f"interrupted: 2 of 20 trials finished; its record is in {out}"]
+    record = json.loads(out.read_text())
+    assert record["interrupted"] is True and record["n_trials"] == 2 and "Traceback" not in captured.err
+    assert "Prog." in captured.out, "the finished trials' table"
+    fake_evaluate["raise"] = RolloutInterrupted([], 20, None)
+    assert run_task.main(EXPERT) == 130
+    assert capsys.readouterr().err.strip() == "interrupted: 0 of 20 trials finished; nothing written"
+
+
+@pytest.mark.parametrize(
+    "error, code, line",
+    [
+        (
+            ConfigError("DoorConfig.door_width = 9 is outside [0.6, 1.2]"),
+            2,
+            ": error: DoorConfig.door_width",
+        ),
+        (RolloutError("no trial reported the number of stages"), 1, "error: RolloutError: no trial reported"),
+    ],
+)
+def test_errors_while_it_runs_are_one_line(fake_evaluate, capsys, error, code, line):
+    fake_evaluate["raise"] = error
+    if code == 2:
+        with pytest.raises(SystemExit) as info:
+            run_task.main(EXPERT)
+        assert info.value.code == 2
+    else:
+        assert run_task.main(EXPERT) == code
+    err = capsys.readouterr().err.strip().splitlines()
+    assert line in err[-1] and not any("Traceback" in x for x in err)
+
+
+def test_a_checkpoint_error_from_a_worker_is_a_usage_error(fake_evaluate, capsys):
+    from dele.errors import CheckpointError
+
+    fake_evaluate["raise"] = CheckpointError("/ckpt/model.safetensors", "truncated")
+    with pytest.raises(SystemExit) as info:
+        run_task.main(["--task", "door", "--policy", "dele", "--workers", "2"])
+    assert info.value.code == 2
+    assert capsys.readouterr().err.splitlines()[-1].endswith(": error: /ckpt/model.safetensors: truncated")
+
+
+def _broken_checkpoints(tmp_path):
+    from dele.runner import DEFAULT_CHECKPOINT
+
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    truncated = tmp_path / "truncated"
+    shutil.copytree(DEFAULT_CHECKPOINT, truncated)
+    weights = truncated / "model.safetensors"
+    weights.write_bytes(weights.read_bytes()[:1000])
+    unknown = tmp_path / "unknown"
+    shutil.copytree(DEFAULT_CHECKPOINT, unknown)
+    config = json.loads((unknown / "config.json").read_text())
+    config["model"]["no_such_field"] = 1
+    (unknown / "config.json").write_text(json.dumps(config))
+    return {
+        tmp_path / "missing": "no such checkpoint folder",
+        empty: "config.json: file is missing",
+        truncated: "truncated or altered",
+        unknown: "no_such_field",
+    }
+
+
+def test_a_bad_checkpoint_fails_in_this_process_before_any_worker(fake_evaluate, tmp_path, capsys):
+    for path, problem in _broken_checkpoints(tmp_path).items():
+        with pytest.raises(SystemExit) as info:
+            run_task.main(["--task", "door", "--checkpoint", str(path), "--workers", "2"])
+        last = capsys.readouterr().err.strip().splitlines()[-1]
+        assert info.value.code == 2 and ": error: --checkpoint: " in last and problem in last
+    assert fake_evaluate["n"] == 0
+
+
+def test_workers_default_to_the_cores_and_ray_to_one(fake_evaluate, capsys):
+    run_task.main(["--task", "door", "--policy", "expert", "--trials", "1000"])
+    assert fake_evaluate["kwargs"]["workers"] == run_task.default_workers(1000)
+    run_task.main(["--task", "door", "--policy", "expert", "--trials", "1"])
+    assert fake_evaluate["kwargs"]["workers"] == 1, "at most one per trial"
+    run_task.main(["--task", "door", "--policy", "expert", "--ray", "auto"])
+    assert fake_evaluate["kwargs"]["workers"] == 1 and fake_evaluate["kwargs"]["ray"] == "auto"
+    with pytest.raises(SystemExit) as info:
+        run_task.main(["--task", "door", "--policy", "expert", "--ray", "--workers", "2"])
+    assert info.value.code == 2 and "not both" in capsys.readouterr().err
+
+
+def test_help_documents_the_exit_statuses(capsys):
+    with pytest.raises(SystemExit) as info:
+        run_task.main(["--help"])
+    out = capsys.readouterr().out
+    assert info.value.code == 0
+    for status in ("0 ", "1 ", "2 ", "130 "):
+        assert f"\n  {status}" in out.split("exit status:")[1]
+
+
+def test_an_error_in_a_later_task_still_writes_what_ran(fake_evaluate, tmp_path, monkeypatch, capsys):
+    first = fake_evaluate["result"]
+
+    def evaluate(policy, env, **kwargs):
+        fake_evaluate["n"] += 1
+        if fake_evaluate["n"] > 1:
+            raise RolloutError("no trial reported the number of stages")
+        return first
+
+    monkeypatch.setattr(run_task, "evaluate", evaluate)
+    out = tmp_path / "all.json"
+    assert run_task.main(["--task", "all", "--policy", "expert", "--json", str(out)]) == 1
+    assert list(json.loads(out.read_text())["tasks"]) == ["door"]
+    assert capsys.readouterr().err.strip().splitlines()[-1].startswith("error: RolloutError: ")

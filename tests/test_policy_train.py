@@ -105,3 +105,104 @@ def test_command_line_on_synthetic_data(tmp_path, capsys):
     assert (wide.hidden, wide.euler_steps) == (64, 12)
     assert main([*args, "--set", "width=3"]) == 2
     assert "no fields ['width']" in capsys.readouterr().err
+
+
+def _synthetic_args(tmp_path, out="ck", steps="2"):
+    return [
+        "--data",
+        str(tmp_path / "data"),
+        "--out",
+        str(tmp_path / out),
+        "--synthetic",
+        "--steps",
+        steps,
+        "--batch-size",
+        "2",
+        "--warmup",
+        "1",
+        "--no-progress",
+        "--set",
+        "hidden=64",
+    ]
+
+
+def test_an_existing_checkpoint_is_refused_unless_resumed_or_overwritten(tmp_path, capsys):
+    assert main(_synthetic_args(tmp_path)) == 0
+    before = (tmp_path / "ck" / "model.safetensors").read_bytes()
+    capsys.readouterr()
+    assert main(_synthetic_args(tmp_path, steps="1")) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "already holds a checkpoint" in err[0] and "--overwrite" in err[0]
+    assert (tmp_path / "ck" / "model.safetensors").read_bytes() == before, "left as it was"
+    assert main([*_synthetic_args(tmp_path, steps="3"), "--resume"]) == 0
+    assert load_train_state(tmp_path / "ck")[2]["step"] == 3
+    assert main([*_synthetic_args(tmp_path, steps="1"), "--overwrite"]) == 0
+    assert load_train_state(tmp_path / "ck")[2]["step"] == 1
+    (tmp_path / "a_file").write_text("x")
+    assert main(_synthetic_args(tmp_path, out="a_file")) == 2 and "is a file" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as info:
+        main([*_synthetic_args(tmp_path), "--resume", "--overwrite"])
+    assert info.value.code == 2
+
+
+@pytest.fixture
+def ctrl_c_at(monkeypatch):
+    """``ctrl_c_at(k, times)``: SIGINT to this process ``times`` times during training step k
+    (with Python's own Ctrl-C handler, also where the test runner started with SIGINT ignored)."""
+    import os
+    import signal
+
+    import dele.train
+
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    loss = dele.train.flow_matching_loss
+
+    def arm(k, times=1):
+        calls = [0]
+
+        def flow_matching_loss(*args, **kwargs):
+            calls[0] += 1
+            if calls[0] == k:
+                for _ in range(times):
+                    os.kill(os.getpid(), signal.SIGINT)
+            return loss(*args, **kwargs)
+
+        monkeypatch.setattr(dele.train, "flow_matching_loss", flow_matching_loss)
+
+    yield arm
+    signal.signal(signal.SIGINT, previous)
+
+
+def test_ctrl_c_finishes_the_step_saves_a_resumable_checkpoint_and_stops(small, tmp_path, ctrl_c_at):
+    import signal
+
+    cfg, cache = small
+    tcfg = TrainConfig(steps=6, batch_size=4, warmup_steps=2, save_every=0)
+    full = train(cache, tmp_path / "full", cfg, tcfg, progress=False)
+    ctrl_c_at(3)
+    cut = train(cache, tmp_path / "cut", cfg, tcfg, progress=False)
+    assert cut.interrupted and cut.steps == 3 and load_train_state(tmp_path / "cut")[2]["step"] == 3
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler, "the handler is put back"
+    resumed = train(cache, tmp_path / "cut", cfg, tcfg, resume=True, progress=False)
+    assert not resumed.interrupted and resumed.steps == 6
+    a, b = load_checkpoint(tmp_path / "full").weights, load_checkpoint(tmp_path / "cut").weights
+    assert all(torch.equal(a[k], b[k]) for k in a), "what was saved at Ctrl-C resumes to the same weights"
+    assert full.history[-1]["loss"] == resumed.history[-1]["loss"]
+
+
+def test_a_second_ctrl_c_stops_at_once(small, tmp_path, ctrl_c_at):
+    cfg, cache = small
+    ctrl_c_at(2, times=2)
+    with pytest.raises(KeyboardInterrupt):
+        train(cache, tmp_path / "ck", cfg, TrainConfig(steps=6, batch_size=4, save_every=0), progress=False)
+
+
+def test_ctrl_c_on_the_command_line_says_where_the_checkpoint_is(tmp_path, capsys, ctrl_c_at):
+    ctrl_c_at(2)
+    assert main(_synthetic_args(tmp_path, steps="5")) == 130
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [
+        f"interrupted at step 2 of 5: checkpoint saved in {tmp_path / 'ck'} with its resume files "
+        "(continue with --resume)"
+    ]
+    assert load_train_state(tmp_path / "ck")[2]["step"] == 2

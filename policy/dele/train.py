@@ -20,19 +20,29 @@ What a run does:
   with the resume files; ``--resume`` continues from ``CKPT`` to ``--steps``
   and gives the same weights as an uninterrupted run (the batch order and the
   tau / epsilon draws are functions of the seed and the step);
+- Ctrl-C lets the step in flight finish, saves the checkpoint with its resume
+  files and stops (a second Ctrl-C stops at once, saving nothing);
+- an ``--out`` that already holds a checkpoint is refused unless ``--resume``
+  continues it or ``--overwrite`` replaces it;
 - a progress bar with both losses, and ``CKPT/loss.png``, the loss curve.
 
-On the CPU torch runs one thread unless ``--threads`` says otherwise
-(beside a MuJoCo loop more threads ran about 10x slower on this machine).
-``--device cuda`` trains the same code on a GPU.
+On the CPU torch runs one thread unless ``--threads`` says otherwise (beside
+a MuJoCo loop, more threads contend with it; ``benchmarks/bench_policy.py``
+measures the step time). ``--device cuda`` trains the same code on a GPU.
+
+Exit status: 0 trained, 2 a usage error (bad option, data, checkpoint or
+``--out``; nothing trained), 130 interrupted (the checkpoint saved first).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import signal
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -40,7 +50,16 @@ from typing import Any
 import numpy as np
 import torch
 
-from .checkpoint import TRAIN_STATE_FILE, load_checkpoint, load_train_state, save_checkpoint
+from .checkpoint import (
+    CONFIG_FILE,
+    OPTIMIZER_FILE,
+    TRAIN_STATE_FILE,
+    TRAIN_WEIGHTS_FILE,
+    WEIGHTS_FILE,
+    load_checkpoint,
+    load_train_state,
+    save_checkpoint,
+)
 from .config import CONFIGS, DeleConfig, TrainConfig, add_overrides_argument, named_config, parse_overrides
 from .data import ChunkDataset, FeatureCache, compute_stats, concatenate_caches
 from .errors import CheckpointError, DelePolicyError
@@ -123,6 +142,7 @@ class TrainResult:
         history: loss points ``{"step", "loss", "loss_a", "loss_o", "lr"}``.
         seconds: wall time of this call's steps.
         step_seconds: median wall time of one step in this call.
+        interrupted: Ctrl-C stopped it after ``steps`` (the checkpoint is saved, resumable).
     """
 
     out: Path
@@ -130,6 +150,33 @@ class TrainResult:
     history: list[dict[str, float]] = field(default_factory=list)
     seconds: float = 0.0
     step_seconds: float = 0.0
+    interrupted: bool = False
+
+
+@contextmanager
+def _ctrl_c_after_the_step() -> Iterator[dict[str, bool]]:
+    """While training: Ctrl-C sets ``flag["stop"]`` instead of raising, so the step in
+    flight completes and model, optimizer and EMA are saved consistent; a second
+    Ctrl-C raises at once. Where Ctrl-C does not raise (SIGINT ignored, another
+    handler, not the main thread) nothing changes."""
+    flag = {"stop": False}
+
+    def handler(signum: int, frame: Any) -> None:
+        if flag["stop"]:
+            raise KeyboardInterrupt
+        flag["stop"] = True
+
+    try:
+        installed = signal.getsignal(signal.SIGINT) is signal.default_int_handler
+        if installed:
+            signal.signal(signal.SIGINT, handler)
+    except ValueError:  # not the main thread
+        installed = False
+    try:
+        yield flag
+    finally:
+        if installed:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def train(
@@ -219,41 +266,56 @@ def train(
     times: list[float] = []
     t_run = time.perf_counter()
     end = tcfg.steps if stop_after is None else min(tcfg.steps, max(int(stop_after), start))
-    for step in range(start, end):
-        t0 = time.perf_counter()
-        rows = batch_rows(step, tcfg.batch_size, len(dataset), tcfg.seed)
-        batch = collate([dataset[int(i)] for i in rows], dev)
-        generator.manual_seed(tcfg.seed * 1_000_003 + step)
-        lr = tcfg.lr * lr_factor(step, tcfg)
-        for group in optimizer.param_groups:
-            group["lr"] = lr
-        loss, logs = flow_matching_loss(model, batch, generator=generator)
-        optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        if tcfg.grad_clip > 0:
-            logs["grad_norm"] = float(torch.nn.utils.clip_grad_norm_(model.parameters(), tcfg.grad_clip))
-        optimizer.step()
-        with torch.no_grad():
-            d = ema_decay(step, tcfg)
-            for k, v in model.state_dict().items():
-                ema[k].lerp_(v, 1.0 - d)
-        times.append(time.perf_counter() - t0)
-        done = step + 1
-        if done % tcfg.log_every == 0 or done == end or step == start:
-            history.append(
-                {"step": done, "loss": logs["loss"], "loss_a": logs["loss_a"], "loss_o": logs["loss_o"], "lr": lr}
-            )
+    interrupted = False
+    with _ctrl_c_after_the_step() as ctrl_c:
+        for step in range(start, end):
+            t0 = time.perf_counter()
+            rows = batch_rows(step, tcfg.batch_size, len(dataset), tcfg.seed)
+            batch = collate([dataset[int(i)] for i in rows], dev)
+            generator.manual_seed(tcfg.seed * 1_000_003 + step)
+            lr = tcfg.lr * lr_factor(step, tcfg)
+            for group in optimizer.param_groups:
+                group["lr"] = lr
+            loss, logs = flow_matching_loss(model, batch, generator=generator)
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            if tcfg.grad_clip > 0:
+                logs["grad_norm"] = float(torch.nn.utils.clip_grad_norm_(model.parameters(), tcfg.grad_clip))
+            optimizer.step()
+            with torch.no_grad():
+                d = ema_decay(step, tcfg)
+                for k, v in model.state_dict().items():
+                    ema[k].lerp_(v, 1.0 - d)
+            times.append(time.perf_counter() - t0)
+            done = step + 1
+            if done % tcfg.log_every == 0 or done == end or step == start:
+                history.append(
+                    {"step": done, "loss": logs["loss"], "loss_a": logs["loss_a"], "loss_o": logs["loss_o"], "lr": lr}
+                )
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix(L_a=f"{logs['loss_a']:.4f}", L_o=f"{logs['loss_o']:.4f}", lr=f"{lr:.1e}")
+            if tcfg.save_every and done % tcfg.save_every == 0 and done < end:
+                save(done)
+            if ctrl_c["stop"] and done < end:
+                interrupted, end = True, done
+                if history[-1]["step"] != done:
+                    history.append(
+                        {
+                            "step": done,
+                            "loss": logs["loss"],
+                            "loss_a": logs["loss_a"],
+                            "loss_o": logs["loss_o"],
+                            "lr": lr,
+                        }
+                    )
+                break
         if bar is not None:
-            bar.update(1)
-            bar.set_postfix(L_a=f"{logs['loss_a']:.4f}", L_o=f"{logs['loss_o']:.4f}", lr=f"{lr:.1e}")
-        if tcfg.save_every and done % tcfg.save_every == 0 and done < end:
-            save(done)
-    if bar is not None:
-        bar.close()
-    seconds = time.perf_counter() - t_run
-    if start < end or not (out / TRAIN_STATE_FILE).is_file():
-        save(end)
-    return TrainResult(out, end, history, seconds, float(np.median(times)) if times else 0.0)
+            bar.close()
+        seconds = time.perf_counter() - t_run
+        if start < end or not (out / TRAIN_STATE_FILE).is_file():
+            save(end)  # still under the handler: a Ctrl-C now does not tear the checkpoint
+    return TrainResult(out, end, history, seconds, float(np.median(times)) if times else 0.0, interrupted)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -278,11 +340,41 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--save-every", type=int, default=TrainConfig.save_every)
     parser.add_argument("--device", default="cpu", choices=("cpu", "cuda"))
     parser.add_argument("--threads", type=int, default=TrainConfig.threads, help="torch threads on the CPU")
-    parser.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
+    existing = parser.add_mutually_exclusive_group()
+    existing.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
+    existing.add_argument(
+        "--overwrite", action="store_true", help="replace the checkpoint in --out (without it, one there is refused)"
+    )
     parser.add_argument("--all-episodes", action="store_true", help="train on failed episodes too")
     parser.add_argument("--synthetic", action="store_true", help="write a small synthetic cache to --data first")
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
+    try:
+        return _run(args)
+    except KeyboardInterrupt:  # before the first step or at a second Ctrl-C
+        print("interrupted; no checkpoint written by this run", file=sys.stderr)
+        return 130
+
+
+CHECKPOINT_FILES = (CONFIG_FILE, WEIGHTS_FILE, TRAIN_WEIGHTS_FILE, OPTIMIZER_FILE, TRAIN_STATE_FILE)
+"""A folder holding any of these holds a checkpoint (or part of one)."""
+
+
+def out_problem(out: Path, resume: bool, overwrite: bool) -> str | None:
+    """Why training cannot write ``out``, or None: a file, or a checkpoint that
+    neither ``resume`` continues nor ``overwrite`` replaces."""
+    if out.exists() and not out.is_dir():
+        return f"--out {out} is a file; a checkpoint is a folder"
+    held = [name for name in CHECKPOINT_FILES if (out / name).exists()]
+    if held and not (resume or overwrite):
+        return (
+            f"--out {out} already holds a checkpoint ({', '.join(held)}): --resume continues it, "
+            "--overwrite replaces it"
+        )
+    return None
+
+
+def _run(args: argparse.Namespace) -> int:
     try:
         overrides = parse_overrides(args.set)
         if args.lambda_o is not None:
@@ -300,6 +392,9 @@ def main(argv: list[str] | None = None) -> int:
         )
         if args.device == "cuda" and not torch.cuda.is_available():
             raise DelePolicyError("--device cuda: torch sees no CUDA device")
+        problem = out_problem(args.out, args.resume, args.overwrite)
+        if problem:
+            raise DelePolicyError(problem)
         if args.synthetic:
             for folder in args.data:
                 synthetic_cache(cfg, episodes=4, frames=64, seed=args.seed).save(folder)
@@ -318,6 +413,13 @@ def main(argv: list[str] | None = None) -> int:
     except DelePolicyError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    if result.interrupted:
+        print(
+            f"interrupted at step {result.steps} of {tcfg.steps}: checkpoint saved in {result.out} with its "
+            "resume files (continue with --resume)",
+            file=sys.stderr,
+        )
+        return 130
     last = result.history[-1] if result.history else {}
     print(
         f"trained {result.steps} steps ({result.seconds:.1f} s here, median {result.step_seconds:.3f} s/step); "

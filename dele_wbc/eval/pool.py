@@ -59,7 +59,7 @@ def _worker_main(conn: Connection, payload: bytes) -> None:
     """A worker process: serve trials, then exit without the interpreter's teardown.
 
     Everything it made is closed by then; tearing down MuJoCo, numba and the rest
-    module by module would only keep the caller waiting (about 0.3 s).
+    module by module would only keep the caller waiting.
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _serve(conn, payload)

@@ -203,7 +203,7 @@ def macro_summary(results: Sequence[EvalResult]) -> dict[str, Any]:
 
     ``macro_progress``: the mean of the tasks' Prog., each task with equal weight
     whatever its K; ``overall_success``: all successes over all trials (the paper's
-    "Overall", 50/80); ``macro_success``: the mean of the tasks' Succ. (equal to
+    "Overall"); ``macro_success``: the mean of the tasks' Succ. (equal to
     ``overall_success`` when every task has as many trials).
     """
     if not results:

@@ -10,16 +10,16 @@ interface, as a squashing head would), and returns an ``ActionChunk`` that
 passed strict validation. Why the limit: the expert's demonstrations carry a
 few label steps past the bound (a hand that lags its commanded target by 5-7 cm
 when a new chunk restarts from the measured pose), the decoder's clamp to the
-data range lets them through, and in the first evaluation they made 51 of 1,348
-chunks fail validation, each one a 0.5 s hold. A chunk that still does not
+data range lets them through, and a chunk carrying one fails validation and
+costs a held chunk. A chunk that still does not
 validate (non-finite values) is handed on as the raw array, so the environment
 rejects it, holds the robot and records the fault: the control loop never dies
 on it.
 
 Determinism: the Euler sampler's noise comes from a generator seeded by
 ``reset(seed)``, so a trial gives the same chunks on every executor. torch runs
-on ``threads`` threads (1 by default: beside the MuJoCo loop two threads ran
-about 10x slower on this machine's 2 cores).
+on ``threads`` threads (1 by default: beside the MuJoCo loop more threads only
+contend with it; ``benchmarks/bench_policy.py`` measures a chunk's time).
 
 ``DEFAULT_CHECKPOINT`` is the door checkpoint committed with the package.
 """

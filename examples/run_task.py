@@ -254,6 +254,15 @@ def main(argv: list[str] | None = None, task: str | None = None, description: st
     (``run_door.py`` is ``main(argv, task="door")``). Returns the exit status (``EXIT_STATUSES``)."""
     parser = build_parser(task, description)
     args = parser.parse_args(argv)
+    try:
+        return checked_run(parser, args, task)
+    except KeyboardInterrupt:  # outside the trials (their Ctrl-C is RolloutInterrupted, handled in run)
+        print("interrupted outside the trials; nothing more written", file=sys.stderr)
+        return 130
+
+
+def checked_run(parser: argparse.ArgumentParser, args, task: str | None) -> int:
+    """Check what can be checked before the first trial (usage errors, status 2), then :func:`run`."""
     chosen = task or args.task
     tasks = task_names() if chosen == "all" else (chosen,)
     several = len(tasks) > 1 or chosen == "all"
@@ -277,11 +286,7 @@ def main(argv: list[str] | None = None, task: str | None = None, description: st
             if problem:
                 parser.error(problem)
     args.problems = 0  # outputs that could not go where asked (written elsewhere)
-    try:
-        return run(parser, args, tasks, several, videos)
-    except KeyboardInterrupt:  # outside the trials: nothing had finished
-        print("interrupted outside the trials; nothing more written", file=sys.stderr)
-        return 130
+    return run(parser, args, tasks, several, videos)
 
 
 def video_for(video: Path, task: str, several: bool) -> Path:
@@ -343,7 +348,7 @@ def run(parser: argparse.ArgumentParser, args, tasks: tuple[str, ...], several: 
         # a ConfigError, or a CheckpointError from a worker, is a usage error as in this process
         if isinstance(error, ConfigError) or is_policy_error(error):
             parser.error(str(error))
-        if isinstance(error, DeleWbcError):
+        if isinstance(error, (DeleWbcError, ImportError)):  # ImportError: Ray or imageio-ffmpeg, with how to install
             return failed(error)
         raise error
     if args.problems:

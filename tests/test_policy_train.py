@@ -206,3 +206,10 @@ def test_ctrl_c_on_the_command_line_says_where_the_checkpoint_is(tmp_path, capsy
         "(continue with --resume)"
     ]
     assert load_train_state(tmp_path / "ck")[2]["step"] == 2
+
+
+def test_help_documents_the_exit_statuses(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["--help"])
+    statuses = capsys.readouterr().out.split("exit status:")[1]
+    assert info.value.code == 0 and all(f"\n  {s} " in statuses for s in ("0", "1", "2", "130"))

@@ -30,8 +30,7 @@ On the CPU torch runs one thread unless ``--threads`` says otherwise (beside
 a MuJoCo loop, more threads contend with it; ``benchmarks/bench_policy.py``
 measures the step time). ``--device cuda`` trains the same code on a GPU.
 
-Exit status: 0 trained, 2 a usage error (bad option, data, checkpoint or
-``--out``; nothing trained), 130 interrupted (the checkpoint saved first).
+Exit statuses: :data:`EXIT_STATUSES` (``--help`` prints them).
 """
 
 from __future__ import annotations
@@ -67,6 +66,13 @@ from .flow import flow_matching_loss
 from .model import DeleModel
 from .normalize import PolicyStats
 from .synthetic import synthetic_cache
+
+EXIT_STATUSES = """exit status:
+  0    trained to --steps
+  1    an error while training (with its traceback)
+  2    a usage error: a bad option, data or checkpoint, an --out that holds a
+       checkpoint without --resume or --overwrite; nothing trained
+  130  interrupted (Ctrl-C): the checkpoint was saved with its resume files first"""
 
 LOSS_PLOT = "loss.png"
 """The loss curve written into the checkpoint folder."""
@@ -319,7 +325,12 @@ def train(
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m dele.train", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m dele.train",
+        description=__doc__.split("\n\n")[0],
+        epilog=EXIT_STATUSES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument(
         "--data",
         required=True,

@@ -1,6 +1,6 @@
 """Trials as Ray tasks (``dele_wbc.eval.cluster``), on a local Ray instance with 2 CPUs.
 
-Also the issue's check that serial, 2 local workers and Ray give equal records on
+Also the check that serial, 2 local workers and Ray give equal records on
 the real door (3 short trials).
 """
 

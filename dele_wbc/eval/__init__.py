@@ -1,4 +1,4 @@
-"""Evaluate a chunk policy with the paper's protocol (DESIGN section 10), at any scale.
+"""Evaluate a chunk policy with the paper's protocol (docs/evaluation.md), at any scale.
 
 For a task, ``n_trials`` trials (20 by default) on seeds ``start_seed + i``, each
 reset to its seeded initial state and run until full success, unsafe execution

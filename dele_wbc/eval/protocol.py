@@ -1,4 +1,4 @@
-"""One trial of the paper's protocol (DESIGN section 10), and the interfaces it drives.
+"""One trial of the paper's protocol (docs/evaluation.md), and the interfaces it drives.
 
 A trial resets the environment and the policy on its seed, then alternates
 ``policy.act`` and ``env.step`` until the environment reports the trial

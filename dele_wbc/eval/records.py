@@ -1,4 +1,4 @@
-"""What an evaluation records, and the paper's metrics over it (DESIGN section 10).
+"""What an evaluation records, and the paper's metrics over it (docs/evaluation.md).
 
 A :class:`TrialRecord` is one trial; an :class:`EvalResult` is one policy on one
 task, with the per-task metrics

@@ -21,8 +21,8 @@ in the front row to its right, one in the back row behind and to its right.
 
 Derived figures, for the nominal fridge: the pull bar sits 0.49 m from the
 hinge axis, so the seal's 9-13 N m hold (``seal_moment``) plus the hinge's
-0.3-0.8 N m of dry friction take 19-29 N at the bar to break (the issue's
-"documented force"; :func:`~dele_wbc.tasks.articulated.seal.breakaway_force`);
+0.3-0.8 N m of dry friction take 19-29 N at the bar to break (the seal's
+breakaway force; :func:`~dele_wbc.tasks.articulated.seal.breakaway_force`);
 the can's centre is 0.96-1.04 m above the floor.
 """
 

@@ -20,8 +20,8 @@ HORIZON = 60
 DEFAULT_START_SEED = 10000
 """Collection seeds start here, clear of the evaluation's."""
 EVAL_SEEDS = frozenset([*range(0, 20), *range(100, 120), *range(1000, 1020), *range(2000, 2040)])
-"""Seeds the evaluation uses (DESIGN section 10 and issue 10; 2000-2039: the DELE checkpoints'
-validation seeds, ``docs/decisions.md``): never collected on."""
+"""Seeds the evaluation uses (``docs/evaluation.md``, Seed sets; 2000-2039: the DELE checkpoints'
+validation seeds): never collected on."""
 CAMERAS = ("head", "left_wrist", "right_wrist")
 """The policy's views, in the model's view order (``DeleConfig.views``)."""
 

@@ -127,6 +127,7 @@ def _synthetic_args(tmp_path, out="ck", steps="2"):
     ]
 
 
+@pytest.mark.slow  # four training runs of the command line
 def test_an_existing_checkpoint_is_refused_unless_resumed_or_overwritten(tmp_path, capsys):
     assert main(_synthetic_args(tmp_path)) == 0
     before = (tmp_path / "ck" / "model.safetensors").read_bytes()

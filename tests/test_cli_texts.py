@@ -35,6 +35,7 @@ sys.path.insert(0, str(ROOT / "examples"))
 CLI_FILES = (
     "examples/run_task.py",
     "examples/run_door.py",
+    "examples/video_to_gif.py",
     "policy/dele/train.py",
     "policy/dele/collect/__init__.py",
     "policy/dele/collect/__main__.py",

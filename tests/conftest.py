@@ -95,3 +95,34 @@ def full_fk(robot):
         return out
 
     return fk
+
+
+# --------------------------------------------------------------------------- training (test_policy_train*)
+
+
+@pytest.fixture
+def ctrl_c_at(monkeypatch):
+    """``ctrl_c_at(k, times)``: SIGINT to this process ``times`` times during training step k
+    (with Python's own Ctrl-C handler, also where the test runner started with SIGINT ignored)."""
+    import os
+    import signal
+
+    import dele.train
+
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    loss = dele.train.flow_matching_loss
+
+    def arm(k, times=1):
+        calls = [0]
+
+        def flow_matching_loss(*args, **kwargs):
+            calls[0] += 1
+            if calls[0] == k:
+                for _ in range(times):
+                    os.kill(os.getpid(), signal.SIGINT)
+            return loss(*args, **kwargs)
+
+        monkeypatch.setattr(dele.train, "flow_matching_loss", flow_matching_loss)
+
+    yield arm
+    signal.signal(signal.SIGINT, previous)

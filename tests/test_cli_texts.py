@@ -37,6 +37,7 @@ CLI_FILES = (
     "examples/run_door.py",
     "examples/video_to_gif.py",
     "policy/dele/train.py",
+    "policy/dele/train_cli.py",
     "policy/dele/collect/__init__.py",
     "policy/dele/collect/__main__.py",
     "policy/dele/collect/cli.py",
@@ -158,7 +159,7 @@ def helps() -> dict[str, object]:
         run_door.main(argv)
 
     def train(argv):
-        from dele.train import main
+        from dele.train_cli import main
 
         main(argv)
 

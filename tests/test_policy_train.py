@@ -11,7 +11,7 @@ from dele.checkpoint import load_checkpoint, load_train_state
 from dele.config import TrainConfig
 from dele.errors import CheckpointError
 from dele.synthetic import synthetic_cache
-from dele.train import LOSS_PLOT, batch_rows, lr_factor, main, train
+from dele.train import LOSS_PLOT, batch_rows, lr_factor, train
 from policy_helpers import tiny_config
 
 
@@ -71,110 +71,6 @@ def test_resume_equals_an_uninterrupted_run(small, tmp_path):
         train(cache, tmp_path / "none", cfg, tcfg, resume=True, progress=False)
 
 
-@pytest.mark.slow
-def test_command_line_on_synthetic_data(tmp_path, capsys):
-    rc = main(
-        [
-            "--data",
-            str(tmp_path / "data"),
-            "--out",
-            str(tmp_path / "ck"),
-            "--synthetic",
-            "--steps",
-            "2",
-            "--batch-size",
-            "2",
-            "--warmup",
-            "1",
-            "--no-progress",
-            "--lambda-o",
-            "0",
-            "--ema-decay",
-            "0.999",
-        ]
-    )
-    assert rc == 0
-    out = capsys.readouterr().out
-    assert "trained 2 steps" in out and "L_o" in out
-    ckpt = load_checkpoint(tmp_path / "ck")
-    assert ckpt.config.lambda_o == 0.0 and ckpt.summary["train_config"]["ema_decay"] == 0.999
-    assert main(["--data", str(tmp_path / "empty"), "--out", str(tmp_path / "ck2")]) == 2
-    assert "no feature cache" in capsys.readouterr().err
-    args = ["--data", str(tmp_path / "data"), "--out", str(tmp_path / "ck3"), "--steps", "1", "--batch-size", "2"]
-    assert main([*args, "--warmup", "1", "--no-progress", "--set", "hidden=64", "--set", "euler_steps=12"]) == 0
-    wide = load_checkpoint(tmp_path / "ck3").config
-    assert (wide.hidden, wide.euler_steps) == (64, 12)
-    assert main([*args, "--set", "width=3"]) == 2
-    assert "no fields ['width']" in capsys.readouterr().err
-
-
-def _synthetic_args(tmp_path, out="ck", steps="2"):
-    return [
-        "--data",
-        str(tmp_path / "data"),
-        "--out",
-        str(tmp_path / out),
-        "--synthetic",
-        "--steps",
-        steps,
-        "--batch-size",
-        "2",
-        "--warmup",
-        "1",
-        "--no-progress",
-        "--set",
-        "hidden=64",
-    ]
-
-
-@pytest.mark.slow  # four training runs of the command line
-def test_an_existing_checkpoint_is_refused_unless_resumed_or_overwritten(tmp_path, capsys):
-    assert main(_synthetic_args(tmp_path)) == 0
-    before = (tmp_path / "ck" / "model.safetensors").read_bytes()
-    capsys.readouterr()
-    assert main(_synthetic_args(tmp_path, steps="1")) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "already holds a checkpoint" in err[0] and "--overwrite" in err[0]
-    assert (tmp_path / "ck" / "model.safetensors").read_bytes() == before, "left as it was"
-    assert main([*_synthetic_args(tmp_path, steps="3"), "--resume"]) == 0
-    assert load_train_state(tmp_path / "ck")[2]["step"] == 3
-    assert main([*_synthetic_args(tmp_path, steps="1"), "--overwrite"]) == 0
-    assert load_train_state(tmp_path / "ck")[2]["step"] == 1
-    (tmp_path / "a_file").write_text("x")
-    assert main(_synthetic_args(tmp_path, out="a_file")) == 2 and "is a file" in capsys.readouterr().err
-    with pytest.raises(SystemExit) as info:
-        main([*_synthetic_args(tmp_path), "--resume", "--overwrite"])
-    assert info.value.code == 2
-
-
-@pytest.fixture
-def ctrl_c_at(monkeypatch):
-    """``ctrl_c_at(k, times)``: SIGINT to this process ``times`` times during training step k
-    (with Python's own Ctrl-C handler, also where the test runner started with SIGINT ignored)."""
-    import os
-    import signal
-
-    import dele.train
-
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-    loss = dele.train.flow_matching_loss
-
-    def arm(k, times=1):
-        calls = [0]
-
-        def flow_matching_loss(*args, **kwargs):
-            calls[0] += 1
-            if calls[0] == k:
-                for _ in range(times):
-                    os.kill(os.getpid(), signal.SIGINT)
-            return loss(*args, **kwargs)
-
-        monkeypatch.setattr(dele.train, "flow_matching_loss", flow_matching_loss)
-
-    yield arm
-    signal.signal(signal.SIGINT, previous)
-
-
 def test_ctrl_c_finishes_the_step_saves_a_resumable_checkpoint_and_stops(small, tmp_path, ctrl_c_at):
     import signal
 
@@ -197,21 +93,3 @@ def test_a_second_ctrl_c_stops_at_once(small, tmp_path, ctrl_c_at):
     ctrl_c_at(2, times=2)
     with pytest.raises(KeyboardInterrupt):
         train(cache, tmp_path / "ck", cfg, TrainConfig(steps=6, batch_size=4, save_every=0), progress=False)
-
-
-def test_ctrl_c_on_the_command_line_says_where_the_checkpoint_is(tmp_path, capsys, ctrl_c_at):
-    ctrl_c_at(2)
-    assert main(_synthetic_args(tmp_path, steps="5")) == 130
-    err = capsys.readouterr().err.strip().splitlines()
-    assert err == [
-        f"interrupted at step 2 of 5: checkpoint saved in {tmp_path / 'ck'} with its resume files "
-        "(continue with --resume)"
-    ]
-    assert load_train_state(tmp_path / "ck")[2]["step"] == 2
-
-
-def test_help_documents_the_exit_statuses(capsys):
-    with pytest.raises(SystemExit) as info:
-        main(["--help"])
-    statuses = capsys.readouterr().out.split("exit status:")[1]
-    assert info.value.code == 0 and all(f"\n  {s} " in statuses for s in ("0", "1", "2", "130"))

@@ -42,14 +42,15 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 import argparse  # noqa: E402
 import json  # noqa: E402
 import time  # noqa: E402
+from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-import mink  # noqa: E402
 import numpy as np  # noqa: E402
+from plain_mink import RawMink  # noqa: E402 (benchmarks/: the script's own folder is on sys.path)
+from task_states import TaskRecording, record_task  # noqa: E402
 
-from dele_wbc.actions import ActionChunk, ChunkAnchor  # noqa: E402
-from dele_wbc.controller import ControllerConfig, WholeBodyController, base_pose  # noqa: E402
-from dele_wbc.controller.mink_backend import controller_model, posture_costs  # noqa: E402
+from dele_wbc.actions import ActionChunk  # noqa: E402
+from dele_wbc.controller import ControllerConfig, WholeBodyController  # noqa: E402
 from dele_wbc.retiming import retime  # noqa: E402
 from dele_wbc.robot import load_robot  # noqa: E402
 from dele_wbc.state import RobotState  # noqa: E402
@@ -78,81 +79,6 @@ def random_chunks(n: int, seed: int = 0) -> list[np.ndarray]:
     return out
 
 
-class RawMink:
-    """Stage a: the plain mink loop, built with the backend's numbers."""
-
-    def __init__(self, robot, config: ControllerConfig):
-        self.config = config
-        self.model = controller_model(robot)
-        self.configuration = mink.Configuration(self.model)
-        self.ix = robot.mujoco_indices_joints_only(self.model)
-        self.dt = 1.0 / (config.action_rate * config.max_iterations)
-        nv = self.model.nv
-        self.frame_tasks = [
-            mink.FrameTask(
-                site,
-                "site",
-                position_cost=config.position_cost,
-                orientation_cost=config.orientation_cost,
-                lm_damping=0.0,
-            )
-            for site in robot.ee_sites
-        ]
-        cost = np.zeros(nv)
-        cost[self.ix] = posture_costs(robot, config)
-        posture = mink.PostureTask(self.model, cost=cost)
-        home = np.zeros(self.model.nq)
-        home[self.ix] = robot.home
-        posture.set_target(home)
-        damping = np.zeros(nv)
-        damping[self.ix[robot.group_index("chassis")]] = config.chassis_damping
-        self.tasks = [*self.frame_tasks, posture, mink.DampingTask(self.model, damping)]
-        self.limits = [
-            mink.ConfigurationLimit(self.model),
-            mink.VelocityLimit(self.model, dict(zip(robot.joint_names, robot.limits.velocity, strict=True))),
-            mink.CollisionAvoidanceLimit(
-                self.model,
-                list(robot.collision_pairs),
-                gain=0.85 * self.dt,
-                minimum_distance_from_collisions=config.collision_margin,
-                collision_detection_distance=config.collision_detection,
-            ),
-        ]
-        self.sites = [self.model.site(s).id for s in robot.ee_sites]
-        self.robot = robot
-
-    def plan(self, chunk: ActionChunk, q_start: np.ndarray) -> np.ndarray:
-        cfg, conf, dt = self.config, self.configuration, self.dt
-        full = np.zeros(self.model.nq)
-        full[self.ix] = q_start
-        conf.update(full)
-        data = conf.data
-        ee = np.zeros((2, 4, 4))
-        ee[:, 3, 3] = 1.0
-        for a, sid in enumerate(self.sites):
-            ee[a, :3, :3] = data.site_xmat[sid].reshape(3, 3)
-            ee[a, :3, 3] = data.site_xpos[sid]
-        targets = chunk.to_targets(ChunkAnchor(ee, base_pose(self.robot, q_start)))
-        q = np.empty((chunk.horizon + 1, len(self.ix)))
-        q[0] = q_start
-        for k, target in enumerate(targets):
-            for task, T in zip(self.frame_tasks, target, strict=True):
-                task.set_target(mink.SE3.from_matrix(T))
-            for _ in range(cfg.max_iterations):
-                v = mink.solve_ik(conf, self.tasks, dt, cfg.solver, cfg.damping, limits=self.limits)
-                conf.integrate_inplace(v, dt)
-                done = True
-                for sid, T in zip(self.sites, target, strict=True):
-                    dp = np.linalg.norm(data.site_xpos[sid] - T[:3, 3])
-                    R = data.site_xmat[sid].reshape(3, 3).T @ T[:3, :3]
-                    angle = np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0))
-                    done &= dp < cfg.position_tolerance and angle < cfg.orientation_tolerance
-                if done:
-                    break
-            q[k + 1] = conf.q[self.ix]
-        return q
-
-
 def run_interleaved(stages: dict, n: int) -> tuple[dict[str, np.ndarray], dict[str, list]]:
     """Time every stage on chunk i before moving to chunk i + 1.
 
@@ -177,11 +103,89 @@ def run_interleaved(stages: dict, n: int) -> tuple[dict[str, np.ndarray], dict[s
     return times, outputs
 
 
+TASKS = ("door", "pepsi", "microwave")
+SAME_Q = 1e-6  # [rad, m] waypoints this close are the same plan: far above the solvers' rounding, far below a step
+
+
+def in_task_stages(robot, recording: TaskRecording) -> tuple[dict[str, np.ndarray], dict]:
+    """Time the task's controller (gaze on, gaze off) and the plain loop on the recorded chunks.
+
+    Returns the per-chunk times [ms] by stage and the checks: how far the replayed
+    plans are from the environment's (``replay_gap``, 0 when a plan depends on
+    nothing but its inputs), how far the plain loop's waypoints are from them
+    (``plain_gap``; the step guard makes them differ where it shortens a step), how
+    many chunks the plain loop plans the same (``plain_same``, within ``SAME_Q``),
+    and the number of collision pairs.
+    """
+    calls = recording.chunks
+    gaze_on = WholeBodyController(robot, "mink", recording.config)
+    gaze_off = WholeBodyController(robot, "mink", replace(recording.config, gaze=False))
+    plain = RawMink(robot, recording.config)
+    times, outputs = run_interleaved(
+        {
+            "plan": lambda i, done: gaze_on.plan(calls[i].chunk, calls[i].state),
+            "plan_no_gaze": lambda i, done: gaze_off.plan(calls[i].chunk, calls[i].state),
+            "plain_mink": lambda i, done: plain.plan(calls[i].chunk, calls[i].state.q),
+        },
+        len(calls),
+    )
+    plans = outputs["plan"]
+    plain_gaps = [float(np.max(np.abs(q - p.q))) for q, p in zip(outputs["plain_mink"], plans, strict=True)]
+    checks = {
+        "replay_gap": max(float(np.max(np.abs(p.q - c.plan.q))) for p, c in zip(plans, calls, strict=True)),
+        "plain_gap": max(plain_gaps),
+        "plain_same": sum(gap <= SAME_Q for gap in plain_gaps),
+        "pairs": plain.n_pairs,
+    }
+    return times, checks
+
+
+def in_task_rows(robot, tasks: tuple[str, ...], seeds: tuple[int, ...]) -> dict[str, dict]:
+    """Record each task's expert on ``seeds``, time the stages on its chunks; the figures per task."""
+    out = {}
+    for task in tasks:
+        times: dict[str, list[np.ndarray]] = {}
+        runs = []
+        for seed in seeds:
+            recording = record_task(task, seed)
+            t, checks = in_task_stages(robot, recording)
+            for name, ms in t.items():
+                times.setdefault(name, []).append(ms)
+            runs.append({"seed": seed, "end": recording.end, "chunks": len(recording.chunks), **checks})
+        ms = {name: np.concatenate(parts) for name, parts in times.items()}
+        a, a0, b = ms["plan"], ms["plan_no_gaze"], ms["plain_mink"]
+        out[task] = {
+            "chunks": int(len(a)),
+            "median_ms": float(np.median(a)),
+            "p90_ms": float(np.percentile(a, 90)),
+            "no_gaze_median_ms": float(np.median(a0)),
+            "no_gaze_p90_ms": float(np.percentile(a0, 90)),
+            "plain_mink_median_ms": float(np.median(b)),
+            "plain_mink_p90_ms": float(np.percentile(b, 90)),
+            "ratio_median": float(np.median(a) / np.median(b)),
+            "ratio_p90": float(np.percentile(a, 90) / np.percentile(b, 90)),
+            "gaze_ms": float(np.median(a - a0)),
+            "runs": runs,
+        }
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=100, help="number of chunks (default 100)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path, default=None, help="write the figures here")
+    parser.add_argument(
+        "--tasks",
+        nargs="*",
+        default=list(TASKS),
+        choices=TASKS,
+        help="tasks whose recorded states time the controller beside the plain mink loop "
+        "(default: all three; --tasks alone: none)",
+    )
+    parser.add_argument(
+        "--seeds", type=int, nargs="+", default=[0], help="expert trials recorded per task (default: seed 0)"
+    )
     args = parser.parse_args()
 
     robot = load_robot("astribot_s1")
@@ -241,8 +245,36 @@ def main() -> None:
         "max_raw_vs_backend_q_gap": raw_gap,
         "stages": figures,
     }
+    tasks = in_task_rows(robot, tuple(args.tasks), tuple(args.seeds)) if args.tasks else {}
+    if tasks:
+        print(
+            f"in-task states: seeds {' '.join(map(str, args.seeds))}, n_exec 15; plan = the task's "
+            "controller (gaze on, the task's obstacles), plain = the plain mink loop on the same pairs and gaze"
+        )
+        print(
+            f"{'task':10s} {'chunks':>6s} {'pairs':>5s} {'plan med':>8s} {'p90':>7s} {'no gaze':>7s} {'p90':>7s} "
+            f"{'plain med':>9s} {'p90':>7s} {'ratio med':>9s} {'p90':>5s} {'gaze ms':>7s} {'plain gap':>9s}"
+        )
+        for task, f in tasks.items():
+            pairs = "/".join(sorted({str(r["pairs"]) for r in f["runs"]}))
+            same = sum(r["plain_same"] for r in f["runs"])
+            print(
+                f"{task:10s} {f['chunks']:6d} {pairs:>5s} {f['median_ms']:8.2f} {f['p90_ms']:7.2f} "
+                f"{f['no_gaze_median_ms']:7.2f} {f['no_gaze_p90_ms']:7.2f} {f['plain_mink_median_ms']:9.2f} "
+                f"{f['plain_mink_p90_ms']:7.2f} {f['ratio_median']:9.2f} {f['ratio_p90']:5.2f} "
+                f"{f['gaze_ms']:7.2f} {same:9d}"
+            )
+        replay = max(r["replay_gap"] for f in tasks.values() for r in f["runs"])
+        print(f"replayed plans vs the environment's: max |dq| = {replay:.1e}")
+        summary["in_task"] = {"seeds": list(args.seeds), "tasks": tasks}
     if args.json is not None:
         args.json.write_text(json.dumps(summary, indent=2) + "\n")
+    for task, f in tasks.items():
+        print(
+            f"in_task_controller_ms task={task} median={f['median_ms']:.2f} p90={f['p90_ms']:.2f} "
+            f"plain_mink_median={f['plain_mink_median_ms']:.2f} p90={f['plain_mink_p90_ms']:.2f} "
+            f"ratio_median={f['ratio_median']:.2f} ratio_p90={f['ratio_p90']:.2f} gaze_ms={f['gaze_ms']:.2f}"
+        )
     print(
         f"chunk_to_trajectory_ms median={summary['chunk_to_trajectory_median_ms']:.2f} "
         f"p90={summary['chunk_to_trajectory_p90_ms']:.2f} "

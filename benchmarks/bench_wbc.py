@@ -1,30 +1,44 @@
 """Whole-body control speed: chunk -> QP waypoints -> retimed trajectory, per stage.
 
-Run: ``python benchmarks/bench_wbc.py [--n 100] [--json PATH]``.
+Run: ``python benchmarks/bench_wbc.py [--n 100] [--json PATH] [--tasks [TASK ...]] [--seeds S ...]``.
 
 All stages run on the same ``n`` random reachable 60-step chunks (fixed seed):
 smooth small deltas from the home posture, both arms, per step at most 5 mm per
 translation component and 0.02 rad per rotation component. Stages:
 
-a. ``raw mink``: the loop a mink user would write, with the tasks, costs, limits,
-   dt and stopping rule of the project's mink backend (same numbers, from
-   ``ControllerConfig`` and the robot): per waypoint set both ``FrameTask``
-   targets, then up to ``max_iterations`` times ``mink.solve_ik`` (daqp) with
-   ``ConfigurationLimit``, ``VelocityLimit`` and ``CollisionAvoidanceLimit`` and
-   ``integrate_inplace``, stopping once both arms are within tolerance. The
-   collision limit gets ``gain = 0.85 dt``: mink divides its bound by dt while the
-   QP variable is a displacement, and the backend computes the rows with dt = 1,
-   so this is the same constraint (the timing does not depend on it).
+a. ``raw mink``: the loop a mink user would write (``plain_mink.RawMink``), with the
+   tasks, costs, limits, dt, collision pairs and stopping rule of the project's mink
+   backend: per waypoint set both ``FrameTask`` targets, then up to
+   ``max_iterations`` times ``mink.solve_ik`` (daqp) with ``ConfigurationLimit``,
+   ``VelocityLimit`` and ``CollisionAvoidanceLimit`` and ``integrate_inplace``,
+   stopping once both arms are within tolerance.
 b. ``WholeBodyController(robot, "mink").plan`` (includes the state checks, the
    anchor, the targets, the flags and the backend's collision guard).
 c. the same with the placo backend.
 d. ``retime(plan, robot.limits, 30.0)`` on the plans of b.
 e. end to end with the default backend: ``ActionChunk.from_array`` + plan + retime.
 
+Then, per task of ``--tasks`` (default door, pepsi, microwave; ``--tasks`` alone
+skips them), the chunks of its scripted expert's trials on ``--seeds`` (default 0),
+recorded with the state each started from (``task_states.record_task``), time:
+
+- ``plan``: the controller the environment used (its config: gaze on, every
+  obstacle of the task's scene), rebuilt from its config; the replayed plans are
+  checked against the environment's;
+- ``plan_no_gaze``: the same with ``gaze=False``;
+- ``plain_mink``: the plain loop of stage a on the task's model and pairs (every
+  self-collision pair and every robot-geom/obstacle pair of the backend), the head's
+  posture target following the controller's gaze point (the same ``HeadGaze``
+  solve) at the gaze's head cost. It has no step guard: where the guard shortens a
+  step its waypoints differ (``same plan`` counts the chunks where they do not).
+
 BLAS runs on one thread unless ``OPENBLAS_NUM_THREADS`` (or OMP/MKL) is set by the
 caller (see the note at the imports). Each stage is warmed up on 3 chunks first; the
-stages are interleaved (all five on chunk i, then chunk i + 1) so that they share the
-machine's load. The last line printed is
+stages are interleaved (every stage on chunk i, then chunk i + 1) so that they share
+the machine's load. Per task a line
+``in_task_controller_ms task=T median=X p90=Y plain_mink_median=A p90=B ratio_median=R ratio_p90=S gaze_ms=G``
+(``R = median(plan) / median(plain_mink)``, ``S`` the same of the p90s, ``G`` the
+median over chunks of ``plan - plan_no_gaze``) precedes the last line,
 ``chunk_to_trajectory_ms median=X p90=Y mink_overhead=Z placo_speedup=W`` with
 ``mink_overhead = median(b) / median(a)`` and ``placo_speedup = median(b) / median(c)``.
 """

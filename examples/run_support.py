@@ -18,6 +18,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from dele_wbc.eval import usable_cores
+
 EXIT_STATUSES = """exit status:
   0    the evaluation ran, whatever its success rate (or --help)
   1    an error while it ran, a record that could not be written where asked
@@ -59,11 +61,7 @@ del _type, _name
 
 def default_workers(trials: int) -> int:
     """The machine's usable cores (this process's CPU affinity), at most one per trial."""
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):  # not Linux
-        cores = os.cpu_count() or 1
-    return max(1, min(cores, trials))
+    return max(1, min(usable_cores(), trials))
 
 
 def writable_problem(path: Path, option: str) -> str | None:

@@ -183,3 +183,10 @@ def test_workers_exit_when_their_parent_is_killed(tmp_path):
     while any(alive(p) for p in pids) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not any(alive(p) for p in pids), "a worker outlived its parent"
+
+
+def test_usable_cores_are_this_process_affinity():
+    from dele_wbc.eval import usable_cores
+
+    expected = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    assert usable_cores() == expected >= 1

@@ -8,6 +8,8 @@ import sys
 import pytest
 from dele.collect.cli import main
 
+from dele_wbc.eval import usable_cores
+
 
 def test_refused_seeds_exit_with_status_2_and_the_reason(tmp_path, capsys):
     assert main(["--episodes", "2", "--out", str(tmp_path / "z"), "--seed", "18"]) == 2
@@ -55,3 +57,20 @@ def test_a_dagger_beta_out_of_range_or_with_a_rehearsal_exits_with_status_2(tmp_
     assert main([*out, "--miss", "0.5"]) == 2
     assert "give one of them" in capsys.readouterr().err
     assert not (tmp_path / "z").exists()
+
+
+@pytest.mark.parametrize(("argv", "expected"), [([], "cores"), (["--workers", "1"], 1), (["--workers", "3"], 3)])
+def test_workers_default_to_the_usable_cores_at_most_one_per_episode(tmp_path, monkeypatch, argv, expected):
+    import dele.collect.cli as cli
+
+    seen = {}
+
+    def fake_collect(task, episodes, out, **kwargs):
+        seen.update(kwargs)
+        raise cli.DatasetError("stop here")
+
+    monkeypatch.setattr(cli, "collect", fake_collect)
+    assert main(["--episodes", "1000", "--out", str(tmp_path / "d"), *argv]) == 2
+    assert seen["workers"] == (usable_cores() if expected == "cores" else expected)
+    assert main(["--episodes", "1", "--out", str(tmp_path / "d")]) == 2
+    assert seen["workers"] == 1, "by default at most one worker per episode"

@@ -25,6 +25,7 @@ Imports point one way: this package knows no task (stage names come from the
 environment) and never imports Ray unless trials are sent to it.
 """
 
+from .pool import usable_cores
 from .protocol import ChunkPolicy, EnvFactory, EvalEnv, TrialContext, TrialObserver, run_trial
 from .records import END_REASONS, LATENCY_KEYS, EvalResult, TrialRecord, macro_summary
 from .report import TIMING_FIELDS, without_timings
@@ -55,6 +56,7 @@ __all__ = [
     "macro_summary",
     "run_rollouts",
     "run_trial",
+    "usable_cores",
     "without_timings",
     "write_mp4",
 ]

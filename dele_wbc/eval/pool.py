@@ -50,9 +50,18 @@ from .protocol import ChunkCallback
 from .spec import RolloutSpec
 from .worker import WORKER_ENV, RemoteFault, TrialOutcome, Worker, died, throttled
 
-__all__ = ["run_pool"]
+__all__ = ["run_pool", "usable_cores"]
 
 STOP_TIMEOUT_S = 5.0  # a worker told to stop gets this long to close its environment
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity; ``os.cpu_count()`` where the
+    platform has none): the command lines' default number of local workers."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # not Linux
+        return os.cpu_count() or 1
 
 
 def _worker_main(conn: Connection, payload: bytes) -> None:

@@ -11,6 +11,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from dele_wbc.eval import usable_cores
+
 from ..errors import DatasetError
 from .collection import collect
 from .config import DEFAULT_START_SEED, HORIZON, TASKS
@@ -26,7 +28,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--task", default="door", choices=sorted(TASKS))
     parser.add_argument("--episodes", type=int, required=True, help="number of demonstrations (trials)")
     parser.add_argument("--out", type=Path, required=True, help="the dataset folder (new or empty)")
-    parser.add_argument("--workers", type=int, default=1, help="local worker processes (default 1: this one)")
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="local worker processes (default: the usable cores, at most one per episode; 1 runs here)",
+    )
     parser.add_argument(
         "--seed",
         type=int,
@@ -78,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
             args.task,
             args.episodes,
             args.out,
-            workers=args.workers,
+            workers=args.workers if args.workers is not None else max(1, min(usable_cores(), args.episodes)),
             start_seed=args.seed,
             image_size=args.image_size,
             n_exec=args.n_exec,

@@ -137,9 +137,9 @@ def in_task_stages(robot, recording: TaskRecording) -> tuple[dict[str, np.ndarra
     plain = RawMink(robot, recording.config)
     times, outputs = run_interleaved(
         {
-            "plan": lambda i, done: gaze_on.plan(calls[i].chunk, calls[i].state),
-            "plan_no_gaze": lambda i, done: gaze_off.plan(calls[i].chunk, calls[i].state),
-            "plain_mink": lambda i, done: plain.plan(calls[i].chunk, calls[i].state.q),
+            "plan": lambda i, done: gaze_on.plan(calls[i].chunk, calls[i].state, calls[i].scene),
+            "plan_no_gaze": lambda i, done: gaze_off.plan(calls[i].chunk, calls[i].state, calls[i].scene),
+            "plain_mink": lambda i, done: plain.plan(calls[i].chunk, calls[i].state.q, calls[i].scene),
         },
         len(calls),
     )

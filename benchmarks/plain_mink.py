@@ -22,6 +22,8 @@ from dele_wbc.controller import ControllerConfig, base_pose
 from dele_wbc.controller.collision import collision_pairs
 from dele_wbc.controller.gaze import HeadGaze
 from dele_wbc.controller.mink_backend import controller_model, posture_costs
+from dele_wbc.controller.obstacles import set_scene_poses
+from dele_wbc.state import ScenePoses
 
 
 class PairLimit(mink.CollisionAvoidanceLimit):
@@ -98,8 +100,9 @@ class RawMink:
         self.sites = [self.model.site(s).id for s in robot.ee_sites]
         self.robot = robot
 
-    def plan(self, chunk: ActionChunk, q_start: np.ndarray) -> np.ndarray:
+    def plan(self, chunk: ActionChunk, q_start: np.ndarray, scene: ScenePoses | None = None) -> np.ndarray:
         cfg, conf, dt, robot = self.config, self.configuration, self.dt, self.robot
+        set_scene_poses(self.model, conf.data, scene)  # the moving obstacles, as the controller's
         full = np.zeros(self.model.nq)
         full[self.ix] = q_start
         conf.update(full)

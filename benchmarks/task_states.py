@@ -3,11 +3,11 @@
 :func:`record_task` runs a task's scripted expert through the evaluation's trial
 loop (``dele_wbc.eval.run_trial``, as ``examples/run_task.py`` drives it) and, at
 every chunk, keeps what the environment's controller was asked and answered: the
-chunk, the measured ``RobotState`` at the chunk start and the ``Plan``. The
+chunk, the measured ``RobotState`` and ``ScenePoses`` at the chunk start and the ``Plan``. The
 controller's ``ControllerConfig`` (the environment's: gaze on, the task's
 obstacles) is kept beside them; a ``WholeBodyController`` built from it plans
 every recorded chunk as the environment did, since a plan depends on nothing
-but the chunk, the state and the configuration.
+but the chunk, the state, the scene and the configuration.
 
 The hook is a proxy put in place of ``env.pipeline.controller`` after each reset
 (the pipeline reads its controller from that attribute at every chunk); the
@@ -22,7 +22,7 @@ from dele_wbc.actions import ActionChunk
 from dele_wbc.controller import ControllerConfig
 from dele_wbc.eval import Factory, run_trial
 from dele_wbc.plan import Plan
-from dele_wbc.state import RobotState
+from dele_wbc.state import RobotState, ScenePoses
 from dele_wbc.tasks import expert_path, make_env
 
 N_EXEC = 15  # action steps per chunk, as the experts' evaluations run
@@ -35,6 +35,7 @@ class RecordedChunk:
     chunk: ActionChunk
     state: RobotState
     plan: Plan
+    scene: ScenePoses | None = None
 
 
 @dataclass(frozen=True)
@@ -55,9 +56,9 @@ class RecordingController:
         self._controller = controller
         self._sink = sink
 
-    def plan(self, chunk: ActionChunk, state: RobotState) -> Plan:
-        plan = self._controller.plan(chunk, state)
-        self._sink.append(RecordedChunk(chunk=chunk, state=state, plan=plan))
+    def plan(self, chunk: ActionChunk, state: RobotState, scene: ScenePoses | None = None) -> Plan:
+        plan = self._controller.plan(chunk, state, scene)
+        self._sink.append(RecordedChunk(chunk=chunk, state=state, plan=plan, scene=scene))
         return plan
 
     def __getattr__(self, name: str):  # anchor, config, robot, ...: the controller's own

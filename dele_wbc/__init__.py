@@ -28,7 +28,7 @@ from .limits import JointLimits
 from .plan import Plan
 from .retiming import RetimingConfig, Trajectory, retime
 from .robot import RobotModel, load_robot
-from .state import RobotState
+from .state import RobotState, ScenePoses
 from .tasks import make_env
 
 __all__ = [
@@ -43,6 +43,7 @@ __all__ = [
     "RobotInterface",
     "RobotModel",
     "RobotState",
+    "ScenePoses",
     "Trajectory",
     "WholeBodyController",
     "chunk_from_poses",

@@ -5,8 +5,9 @@ The robot-level loop that every task environment runs, and that knows no task:
 1. **validate**: ``ActionChunk.from_array(action, action_spec)`` (an ``ActionChunk``
    passes through); a chunk that fails raises ``ActionError``, and the pipeline
    **holds** instead (zero deltas, the current gripper bits) with ``fault`` set;
-2. **plan**: ``controller.plan(chunk, state)``, one QP per waypoint from the
-   measured state;
+2. **plan**: ``controller.plan(chunk, state, scene)``, one QP per waypoint from
+   the measured state, the controller's moving obstacles where the robot
+   interface's ``read_scene`` measures them (when it has one);
 3. **retime**: TOPP-RA under the robot's limits, starting from the previous
    chunk's end velocity, ``qd(0) = qd_end(previous)``, so consecutive chunks join
    with continuous commanded joint velocity (zero after a reset or a hold);
@@ -35,6 +36,7 @@ from .errors import ActionError, DeleWbcError
 from .execution import RobotInterface, execute
 from .retiming import retime
 from .robot import RobotModel
+from .state import ScenePoses
 
 __all__ = ["ChunkOutcome", "ChunkPipeline", "Latency", "OnStep", "OnWaypoint"]
 
@@ -179,7 +181,7 @@ class ChunkPipeline:
         n_steps = min(self.n_exec, chunk.horizon)
         try:
             t0 = time.perf_counter()
-            plan = self.controller.plan(chunk, state)
+            plan = self.controller.plan(chunk, state, self._read_scene())
             t1 = time.perf_counter()
             trajectory = retime(plan, self.robot.limits, self.action_rate, start_velocity=self._carry)
             t2 = time.perf_counter()
@@ -218,6 +220,13 @@ class ChunkPipeline:
         )
 
     # ------------------------------------------------------------------ internals
+
+    def _read_scene(self) -> ScenePoses | None:
+        """The measured poses of the controller's moving obstacles, when it has some
+        and the robot interface measures the scene (``read_scene``)."""
+        bodies = getattr(self.controller, "tracked_bodies", ())
+        read_scene = getattr(self.sim, "read_scene", None)
+        return read_scene(bodies) if bodies and read_scene is not None else None
 
     def _hold_chunk(self) -> ActionChunk:
         return ActionChunk.hold(self.horizon, gripper=tuple(int(b) for b in self._bits))

@@ -26,7 +26,7 @@ import mujoco
 import numpy as np
 
 from .robot import RobotModel
-from .state import RobotState
+from .state import RobotState, ScenePoses
 
 
 class RobotInterface(Protocol):
@@ -65,6 +65,8 @@ class MujocoRobot:
         self._fk_data = mujoco.MjData(self.model)
         self._qacc = np.zeros(self.model.nv)
         self._tau = np.zeros(self.model.nv)
+        hands = {*robot.hand_geoms("left"), *robot.hand_geoms("right")}
+        self._hand_geoms = frozenset(g for g in range(self.model.ngeom) if self.model.geom(g).name in hands)
 
     # -- setup ----------------------------------------------------------------
 
@@ -110,6 +112,30 @@ class MujocoRobot:
         mujoco.mj_step(self.model, self.data)
 
     # -- extras -----------------------------------------------------------------
+
+    def read_scene(self, bodies: tuple[str, ...]) -> ScenePoses:
+        """The world poses of the scene ``bodies`` now, and which of them a hand carries:
+        a body with a free joint in contact with a hand geom (pads or palm).
+
+        Raises:
+            KeyError: a body the model does not have.
+        """
+        model, data = self.model, self.data
+        ids = [model.body(name).id for name in bodies]
+        touched = set()
+        for g1, g2 in data.contact.geom[: data.ncon].tolist():
+            if g1 in self._hand_geoms:
+                touched.add(int(model.geom_bodyid[g2]))
+            if g2 in self._hand_geoms:
+                touched.add(int(model.geom_bodyid[g1]))
+        carried = frozenset(
+            name
+            for name, b in zip(bodies, ids, strict=True)
+            if b in touched
+            and model.body_jntnum[b] == 1
+            and model.jnt_type[model.body_jntadr[b]] == mujoco.mjtJoint.mjJNT_FREE
+        )
+        return ScenePoses(bodies=tuple(bodies), pos=data.xpos[ids].copy(), quat=data.xquat[ids].copy(), carried=carried)
 
     def fk(self, q: np.ndarray) -> np.ndarray:
         """(2, 4, 4) tool poses at ``q`` (a scratch MjData; the simulation is untouched)."""

@@ -26,3 +26,21 @@ class RobotState:
     gripper: np.ndarray
     time: float = 0.0
     robot: str | None = None
+
+
+@dataclass(frozen=True)
+class ScenePoses:
+    """Measured world poses of the scene bodies the controller tracks (its moving obstacles).
+
+    Attributes:
+        bodies: (n,) scene body names.
+        pos: (n, 3) their world positions [m].
+        quat: (n, 4) their world orientations, wxyz.
+        carried: the bodies a hand holds (a free object the hand touches): they move
+            with the hand, so the plan leaves them out.
+    """
+
+    bodies: tuple[str, ...]
+    pos: np.ndarray
+    quat: np.ndarray
+    carried: frozenset[str] = frozenset()

@@ -18,16 +18,19 @@ from dele_wbc.controller import WholeBodyController  # noqa: E402
 class _Controller:
     config = "the config"
 
-    def plan(self, chunk, state):
-        return ("plan", chunk, state)
+    def plan(self, chunk, state, scene=None):
+        return ("plan", chunk, state, scene)
 
 
 def test_the_proxy_plans_with_the_controller_and_records_each_call():
     sink = []
     proxy = RecordingController(_Controller(), sink)
-    assert proxy.plan("c1", "s1") == ("plan", "c1", "s1")
-    proxy.plan("c2", "s2")
-    assert [(r.chunk, r.state, r.plan[0]) for r in sink] == [("c1", "s1", "plan"), ("c2", "s2", "plan")]
+    assert proxy.plan("c1", "s1") == ("plan", "c1", "s1", None)
+    proxy.plan("c2", "s2", "scene")
+    assert [(r.chunk, r.state, r.scene, r.plan[0]) for r in sink] == [
+        ("c1", "s1", None, "plan"),
+        ("c2", "s2", "scene", "plan"),
+    ]
     assert proxy.config == "the config"
 
 
@@ -38,9 +41,10 @@ def test_a_recorded_chunk_replays_to_the_plan_the_environment_made():
     recording = record_task("door", seed=0, max_chunks=3)
     assert recording.end == "max_chunks" and len(recording.chunks) == 3
     assert recording.config.gaze and recording.config.obstacles  # the environment's controller
+    assert all(call.scene is not None and "door_leaf" in call.scene.bodies for call in recording.chunks)
     controller = WholeBodyController(load_robot(), "mink", recording.config)
     for call in recording.chunks:
-        replayed = controller.plan(call.chunk, call.state)
+        replayed = controller.plan(call.chunk, call.state, call.scene)
         # the same inputs through the same code: equal up to the rounding of the one chain
         np.testing.assert_allclose(
             replayed.q, call.plan.q, rtol=0, atol=64 * np.finfo(float).eps * np.abs(call.plan.q).max()

@@ -86,7 +86,7 @@ def test_broadphase_keeps_every_pair_in_reach_near_a_wall(robot):
     for q in configurations(robot, 60, seed=4, spread=0.8):
         data = at(model, robot, q).data
         for reach in (pairs.guard_reach, pairs.detection):
-            got = pairs._scan(data, reach, jacobians=False)[0]
+            got = pairs.scan(data, reach)[0]
             ref = [mujoco.mj_geomDistance(model, data, a, b, reach, fromto) for a, b in pairs.pairs]
             np.testing.assert_array_equal(got, ref)
             in_range += int(np.sum(np.asarray(ref) < reach))
@@ -105,13 +105,16 @@ def test_no_pairs_in_range_gives_empty_rows(robot):
 
 
 def test_guard_allows():
-    """A pair may close down to margin - tolerance; one already closer may not get closer."""
+    """A pair may close down to margin - tolerance; one already closer may close by the
+    slack at most (the curvature of a step along it)."""
     model = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom size='0.1'/></worldbody></mujoco>")
-    guard = CollisionPairs(model, [], margin=0.02, detection=0.08, tolerance=1e-3)
+    guard = CollisionPairs(model, [], margin=0.02, detection=0.08, tolerance=1e-3, slack=1e-4)
     assert guard.allows(np.array([0.05]), np.array([0.0195]))
     assert not guard.allows(np.array([0.05]), np.array([0.0185]))
     assert guard.allows(np.array([0.01]), np.array([0.01]))
-    assert not guard.allows(np.array([0.01]), np.array([0.009]))
+    assert guard.allows(np.array([0.01]), np.array([0.00995]))
+    assert not guard.allows(np.array([0.01]), np.array([0.0098]))
+    assert not guard.allows(np.array([0.0192]), np.array([0.0185]))  # from above the floor: the floor holds
 
 
 SHAPES = """

@@ -49,6 +49,10 @@ class Backend(Protocol):
     def set_head_target(self, angles: np.ndarray) -> None:
         """Posture target (2,) of the head joints, used by the gaze."""
 
+    def set_scene(self, scene) -> None:
+        """Move the obstacles fixed to scene bodies where ``scene`` (``ScenePoses``, or None:
+        out of reach) measured them."""
+
     def step(self, targets: np.ndarray, dt: float) -> StepResult:
         """Solve one QP towards ``targets`` (2, 4, 4) and integrate the result over ``dt``."""
 

@@ -25,8 +25,12 @@ looser and keeps a wall (a huge bounding sphere) from passing every pair
 (:func:`broadphase`, compiled with numba). The same distances serve the step guard: the rows linearise each distance at
 one witness pair, which misses rotations that bring another corner closer (two
 boxes face to face), so :meth:`CollisionPairs.allows` checks a step against the
-true distances after it: no pair may end below ``min(its distance before, margin -
-tolerance)``.
+true distances after it: no pair may end below ``margin - tolerance``, and one
+already below it may not end more than ``slack`` below where it was (the rows hold
+it to first order; the slack is the curvature of a step along it). The guard's
+scan takes the distances only; a pair's Jacobian rows are computed once a step is
+accepted, and once per pair (a geom that no joint moves, a wall or a mocap body,
+has J = 0).
 """
 
 from __future__ import annotations
@@ -103,10 +107,10 @@ def broadphase(xpos, xmat, g1, g2, kind, size, rbound, unbounded, reach):  # pra
 
 
 @njit(cache=True)
-def keeps_apart(before, after, floor):  # pragma: no cover - compiled
-    """No pair ends below ``min(its distance before, floor)``."""
+def keeps_apart(before, after, floor, slack):  # pragma: no cover - compiled
+    """No pair ends below ``floor`` unless it started below it, and then by at most ``slack``."""
     for i in range(len(after)):
-        if after[i] < min(before[i], floor):
+        if after[i] < floor and (before[i] >= floor or after[i] < before[i] - slack):
             return False
     return True
 
@@ -122,6 +126,10 @@ class CollisionPairs:
         detection: distance below which a pair gets a row [m].
         gain, relaxation: mink's ``gain`` and ``bound_relaxation``.
         tolerance: how far a step may take a pair below the margin [m].
+        slack: how far a step may take a pair below its distance before, where that
+            is already under the margin less ``tolerance`` [m]: the curvature of a
+            step that the rows hold to first order (a link sliding along another),
+            not a corner turning in.
     """
 
     def __init__(
@@ -133,6 +141,7 @@ class CollisionPairs:
         gain: float = 0.85,
         relaxation: float = 0.0,
         tolerance: float = 1e-3,
+        slack: float = 1e-4,
     ):
         pairs = np.asarray(list(geom_pairs), dtype=int).reshape(-1, 2)
         self.model = model
@@ -147,7 +156,11 @@ class CollisionPairs:
         self.gain = gain
         self.relaxation = relaxation
         self.tolerance = tolerance
+        self.slack = slack
         self.guard_reach = margin + 0.01
+        moves = _bodies_with_dofs(model)
+        # a geom on a body no joint moves (the world, a mocap body) has J = 0: skip its mj_jac
+        self._moves = [(bool(moves[model.geom_bodyid[a]]), bool(moves[model.geom_bodyid[b]])) for a, b in self.pairs]
         self._fromto = np.empty(6)
         self._normal = np.empty(3)
         self._jac1 = np.empty((3, model.nv))
@@ -156,9 +169,10 @@ class CollisionPairs:
     def __len__(self) -> int:
         return len(self.pairs)
 
-    def _scan(self, data: mujoco.MjData, reach: float, jacobians: bool):
-        """Distances capped at ``reach``, the pairs below it and, with ``jacobians``,
-        their unsigned rows ``n^T (J_2(p_2) - J_1(p_1))``."""
+    def scan(self, data: mujoco.MjData, reach: float | None = None) -> tuple[np.ndarray, list[int], np.ndarray]:
+        """Distances capped at ``reach`` (the detection distance by default), the pairs
+        below it and their witness points ``(n, 6)`` (``mj_geomDistance``'s fromto)."""
+        reach = self.detection if reach is None else reach
         distance = np.full(len(self.pairs), reach)
         candidates = broadphase(
             data.geom_xpos,
@@ -171,7 +185,7 @@ class CollisionPairs:
             self._unbounded,
             reach,
         )
-        near, dists, rows = [], [], []
+        near, dists, witness = [], [], []
         model, fromto, pairs, geom_distance = self.model, self._fromto, self.pairs, mujoco.mj_geomDistance
         for i in candidates.tolist():
             g1, g2 = pairs[i]
@@ -180,49 +194,88 @@ class CollisionPairs:
                 continue
             near.append(i)
             dists.append(dist)
-            if jacobians:
-                rows.append(
-                    compute_contact_normal_jacobian(model, data, g1, g2, fromto, self._normal, self._jac1, self._jac2)
-                )
+            witness.append(fromto.copy())
         distance[near] = dists
-        return distance, near, rows
+        return distance, near, np.array(witness).reshape(-1, 6)
 
     def distances(self, data: mujoco.MjData) -> np.ndarray:
         """Per-pair distance [m] at ``data``'s kinematics, capped at ``margin + 0.01``."""
-        return self._scan(data, self.guard_reach, jacobians=False)[0]
+        return self.scan(data, self.guard_reach)[0]
 
-    def rows(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def rows(self, data: mujoco.MjData, scan=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """mink's rows ``G dq <= h`` of the pairs below the detection distance, and all distances.
 
-        ``data`` needs ``mj_kinematics`` and ``mj_comPos`` (for the Jacobians). Returns
+        ``data`` needs ``mj_kinematics`` and ``mj_comPos`` (for the Jacobians); ``scan``
+        is :meth:`scan`'s result at the same kinematics, when already taken. Returns
         ``(G (n, nv), h (n,), distance (K,))``; ``distance`` is capped at the detection
-        distance.
+        distance. Each row is mink's ``n^T (J_2(p_2) - J_1(p_1))``
+        (``compute_contact_normal_jacobian``), signed as the module docstring says.
         """
-        distance, near, rows = self._scan(data, self.detection, jacobians=True)
+        distance, near, witness = self.scan(data) if scan is None else scan
         if not near:
             return np.zeros((0, self.model.nv)), np.zeros(0), distance
+        model, normal, jac1, jac2 = self.model, self._normal, self._jac1, self._jac2
+        body = model.geom_bodyid
+        rows = np.empty((len(near), model.nv))
+        for r, (i, fromto) in enumerate(zip(near, witness, strict=True)):
+            g1, g2 = self.pairs[i]
+            moves1, moves2 = self._moves[i]
+            if moves1 and moves2:
+                rows[r] = compute_contact_normal_jacobian(model, data, g1, g2, fromto, normal, jac1, jac2)
+                continue
+            normal[:] = fromto[3:] - fromto[:3]
+            mujoco.mju_normalize3(normal)
+            if moves1:  # J_2 = 0
+                mujoco.mj_jac(model, data, jac1, None, fromto[:3], body[g1])
+                rows[r] = -(normal @ jac1)
+            elif moves2:  # J_1 = 0
+                mujoco.mj_jac(model, data, jac2, None, fromto[3:], body[g2])
+                rows[r] = normal @ jac2
+            else:
+                rows[r] = 0.0
         d = distance[near]
-        G = np.where(d >= 0, -1.0, 1.0)[:, None] * np.array(rows)
+        G = np.where(d >= 0, -1.0, 1.0)[:, None] * rows
         h = np.where(d > self.margin, self.gain * (d - self.margin), 0.0) + self.relaxation
         return G, h, distance
 
     def allows(self, before: np.ndarray, after: np.ndarray) -> bool:
-        """Whether a step from distances ``before`` to ``after`` keeps every pair safe."""
-        return bool(keeps_apart(before, after, self.margin - self.tolerance))
+        """Whether a step from distances ``before`` to ``after`` keeps every pair safe: none
+        ends below ``min(before, margin - tolerance) - slack``, and none that was not below
+        ``margin - tolerance`` ends below it."""
+        return bool(keeps_apart(before, after, self.margin - self.tolerance, self.slack))
 
 
-def _obstacles_by_groups(config: ControllerConfig) -> list[tuple[tuple[str, ...], tuple[str, ...]]]:
-    """The obstacles' names per robot-group set (an obstacle's own groups, else the config's)."""
-    by_groups: dict[tuple[str, ...], list[str]] = {}
+def _bodies_with_dofs(model: mujoco.MjModel) -> np.ndarray:
+    """Per body: whether a joint moves it (a dof on the path from the world to it)."""
+    moves = np.zeros(model.nbody, dtype=bool)
+    for b in range(1, model.nbody):  # a parent's id is below its child's
+        moves[b] = model.body_dofnum[b] > 0 or moves[model.body_parentid[b]]
+    return moves
+
+
+def _robot_geoms(robot: RobotModel, groups: tuple[str, ...], hands_touch: bool) -> tuple[str, ...]:
+    """The robot geoms of ``groups``, without the hands' when they may touch."""
+    names = robot.geom_names(groups)
+    if not hands_touch:
+        return names
+    hands = set(robot.hand_geoms("left")) | set(robot.hand_geoms("right"))
+    return tuple(n for n in names if n not in hands)
+
+
+def _obstacles_by_geoms(robot: RobotModel, config: ControllerConfig) -> list[tuple[tuple[str, ...], tuple[str, ...]]]:
+    """(robot geoms, obstacle names) per set of robot geoms kept from them: an obstacle's
+    own groups, else the config's, without the hands where they may touch it."""
+    by_geoms: dict[tuple[str, ...], list[str]] = {}
     for o in config.obstacles:
-        by_groups.setdefault(o.groups or tuple(config.obstacle_groups), []).append(o.name)
-    return [(groups, tuple(names)) for groups, names in by_groups.items()]
+        geoms = _robot_geoms(robot, o.groups or tuple(config.obstacle_groups), o.hands_touch)
+        by_geoms.setdefault(geoms, []).append(o.name)
+    return [(geoms, tuple(names)) for geoms, names in by_geoms.items() if geoms]
 
 
 def collision_limit(robot: RobotModel, config: ControllerConfig, model: mujoco.MjModel):
     """mink's collision limit over the self-collision and obstacle pairs, or None."""
     pairs = list(robot.collision_pairs) if config.collision_avoidance else []
-    pairs += [(robot.geom_names(groups), names) for groups, names in _obstacles_by_groups(config)]
+    pairs += _obstacles_by_geoms(robot, config)
     if not pairs:
         return None
     return mink.CollisionAvoidanceLimit(
@@ -236,19 +289,20 @@ def collision_limit(robot: RobotModel, config: ControllerConfig, model: mujoco.M
 def collision_pairs(robot: RobotModel, config: ControllerConfig, model: mujoco.MjModel) -> CollisionPairs | None:
     """The pairs of mink's collision limit (its pair rules, gain and relaxation), or None.
 
-    Every robot geom of an obstacle's groups (``config.obstacle_groups`` by default)
-    is paired with that obstacle,
-    including the pairs mink's rules drop: the obstacles are static geoms of the
-    world body, and the chassis hangs from the world by its planar joints, so
-    mink's parent-child rule left the chassis unconstrained against every wall.
+    Every robot geom of an obstacle's groups (``config.obstacle_groups`` by default;
+    the hands left out where ``hands_touch``) is paired with that obstacle,
+    including the pairs mink's rules drop: static obstacles are geoms of the world
+    body, moving ones of mocap bodies hanging from it, and the chassis hangs from
+    the world by its planar joints, so mink's parent-child rule left the chassis
+    unconstrained against every wall.
     """
     limit = collision_limit(robot, config, model)
     if limit is None:
         return None
     pairs = [tuple(int(g) for g in pair) for pair in limit.geom_id_pairs]
     known = set(pairs) | {(b, a) for a, b in pairs}
-    for groups, names in _obstacles_by_groups(config):
-        for name in robot.geom_names(groups):
+    for geoms, names in _obstacles_by_geoms(robot, config):
+        for name in geoms:
             for obstacle in names:
                 pair = (model.geom(name).id, model.geom(obstacle).id)
                 if pair not in known:

@@ -21,9 +21,10 @@ from ..actions import ActionChunk, ChunkAnchor
 from ..errors import ConfigError, ControllerError
 from ..plan import Plan
 from ..robot import RobotModel
-from ..state import RobotState
+from ..state import RobotState, ScenePoses
 from .backend import Backend
 from .config import BACKENDS, ControllerConfig
+from .obstacles import tracked_bodies
 
 
 def base_pose(robot: RobotModel, q: np.ndarray) -> np.ndarray:
@@ -105,18 +106,28 @@ class WholeBodyController:
 
     # ------------------------------------------------------------------ planning
 
-    def plan(self, chunk: ActionChunk, state: RobotState) -> Plan:
-        """Joint waypoints that realise ``chunk`` from ``state``."""
+    @property
+    def tracked_bodies(self) -> tuple[str, ...]:
+        """The scene bodies whose measured poses :meth:`plan` wants (its moving obstacles)."""
+        return tracked_bodies(self.config.obstacles)
+
+    def plan(self, chunk: ActionChunk, state: RobotState, scene: ScenePoses | None = None) -> Plan:
+        """Joint waypoints that realise ``chunk`` from ``state``, kept off the obstacles
+        (the moving ones where ``scene`` measured them, held there for the plan; none
+        of them without a scene)."""
         if not isinstance(chunk, ActionChunk):
             raise ControllerError(
                 f"chunk must be an ActionChunk (use ActionChunk.from_array), got {type(chunk).__name__}"
             )
         q_start = self._check_state(state)
         targets = chunk.to_targets(self.anchor(state))
-        return self.plan_targets(targets, q_start, chunk.gripper)
+        return self.plan_targets(targets, q_start, chunk.gripper, scene)
 
-    def plan_targets(self, targets: np.ndarray, q_start: np.ndarray, gripper: np.ndarray) -> Plan:
-        """Joint waypoints through world-frame EE ``targets`` (H, 2, 4, 4) from ``q_start``."""
+    def plan_targets(
+        self, targets: np.ndarray, q_start: np.ndarray, gripper: np.ndarray, scene: ScenePoses | None = None
+    ) -> Plan:
+        """Joint waypoints through world-frame EE ``targets`` (H, 2, 4, 4) from ``q_start``,
+        the moving obstacles where ``scene`` measured them."""
         cfg = self.config
         limits = self.robot.limits
         H = targets.shape[0]
@@ -131,6 +142,7 @@ class WholeBodyController:
         flags = np.zeros((H, 4), dtype=bool)
         tol_p, tol_r = cfg.position_tolerance, cfg.orientation_tolerance
         backend = self.backend
+        backend.set_scene(scene)
         # plan from inside the limits: a measured q may sit a hair outside them
         backend.reset(np.clip(q, limits.lower, limits.upper))
         if self.gaze is not None:

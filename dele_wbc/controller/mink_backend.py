@@ -52,7 +52,7 @@ from ..robot import RobotModel
 from .backend import StepResult
 from .collision import collision_pairs
 from .config import ControllerConfig
-from .obstacles import add_obstacles
+from .obstacles import add_obstacles, set_scene_poses
 from .qp_kernels import CONFIGURATION_GAIN, active_bounds, assemble_qp, site_pose_errors
 
 try:  # mink's compiled SE(3) operations, which its FrameTask uses when present
@@ -66,7 +66,7 @@ ACTIVE_TOLERANCE = 1e-6  # a bound this close to the step counts as active
 
 def controller_model(robot: RobotModel, obstacles: tuple = ()) -> mujoco.MjModel:
     """The robot's MJCF without finger joints, actuators and their equalities, plus
-    the static ``obstacles``."""
+    the ``obstacles`` (moving ones on mocap bodies, parked until a scene is set)."""
     spec = robot.build_mujoco_spec()
     add_obstacles(spec, obstacles)
     for eq in list(spec.equalities):
@@ -178,11 +178,18 @@ class MinkBackend:
         self._upper, self._lower, self._sense = np.empty(nv), np.full(nv, _NO_LOWER), np.zeros(nv, dtype=np.intc)
         self._no_rows, self._no_bounds = np.zeros((0, nv)), np.zeros(0)  # no collision rows
         self._rows = None  # collision rows at the current configuration, computed when needed
+        self._scan = None  # the guard's scan of the current configuration, when it took one
         self._warm_up()
 
     def set_head_target(self, angles: np.ndarray) -> None:
         """Posture target of the two head joints (the gaze)."""
         self._posture_target[self._head_qidx] = angles
+
+    def set_scene(self, scene) -> None:
+        """The moving obstacles where ``scene`` (a ``ScenePoses`` or None) measured them."""
+        set_scene_poses(self.model, self.data, scene)
+        self._forward()
+        self._rows = self._scan = None
 
     def _warm_up(self) -> None:
         """One solve at home towards home: numba compiles the kernels (about 2 s, once;
@@ -202,7 +209,7 @@ class MinkBackend:
         self.data.qpos[:] = 0.0
         self.data.qpos[self._qidx] = q
         self._forward()
-        self._rows = None
+        self._rows = self._scan = None
 
     @property
     def q(self) -> np.ndarray:
@@ -221,7 +228,8 @@ class MinkBackend:
 
     def _collision_rows(self):
         if self._rows is None:
-            self._rows = self.collision.rows(self.data)
+            self._rows = self.collision.rows(self.data, self._scan)
+            self._scan = None
         return self._rows
 
     def _objective(self, targets: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -297,17 +305,18 @@ class MinkBackend:
         self._forward()
         if self.collision is None:
             return StepResult(joint_limited=joint_limited, collision_limited=collision_limited, infeasible=False)
-        rows = self.collision.rows(self.data)
-        if not self.collision.allows(before, rows[2]):
+        held_rows = self._rows
+        self._rows = None  # the next step's rows come from this scan, once the step stands
+        self._scan = self.collision.scan(self.data)
+        if not self.collision.allows(before, self._scan[0]):
             collision_limited = True
             for fraction in BACKTRACK:
                 q[:] = q_before + fraction * dq
                 self._forward()
                 if fraction == 0.0:
-                    rows = self._rows
+                    self._rows, self._scan = held_rows, None
                     break
-                rows = self.collision.rows(self.data)
-                if self.collision.allows(before, rows[2]):
+                self._scan = self.collision.scan(self.data)
+                if self.collision.allows(before, self._scan[0]):
                     break
-        self._rows = rows
         return StepResult(joint_limited=joint_limited, collision_limited=collision_limited, infeasible=False)

@@ -134,6 +134,14 @@ class PlacoBackend:
         """Posture target of the two head joints (the gaze)."""
         self._posture["head"].set_joints({n: float(a) for n, a in zip(self.robot.groups["head"], angles, strict=False)})
 
+    def set_scene(self, scene) -> None:
+        """The moving obstacles where ``scene`` measured them (the guard's model; the next
+        ``reset`` measures from there)."""
+        if self.guard is not None:
+            from .obstacles import set_scene_poses
+
+            set_scene_poses(self.guard.model, self._mj_data, scene)
+
     def reset(self, q: np.ndarray) -> None:
         state_q = self.wrapper.state.q
         state_q[self._qidx] = q

@@ -85,7 +85,11 @@ class Task:
         robot_start: ``config -> (x, y, yaw)``, the chassis start [m, m, rad]; by
             default the config's :data:`START_FIELDS` (:func:`start_from_config`).
         resolve_ids: ``env -> ids`` resolved once per reset, as ``env.task_ids``.
-        obstacle_prefixes: static geoms handed to the controller as obstacles.
+        obstacle_prefixes: the scene's geoms handed to the controller as obstacles
+            (primitive shapes; static ones fixed, moving ones tracked at each plan).
+        hand_contacts: the prefixes of those the hands are meant to touch (the
+            parts they grasp, turn or push): every other robot geom keeps the margin
+            from them, the hands may touch them.
         extra_obstacles: ``model -> tuple[Obstacle, ...]``, further obstacles (a closed
             leaf for the body, say), after the static ones.
         overview_eye, overview_target, overview_fovy: the video camera [m, m, deg].
@@ -103,6 +107,7 @@ class Task:
     robot_start: Callable[[Any], tuple[float, float, float]] = start_from_config
     resolve_ids: Callable[[TaskEnv], Any] | None = None
     obstacle_prefixes: tuple[str, ...] = ()
+    hand_contacts: tuple[str, ...] = ()
     extra_obstacles: Callable[[mujoco.MjModel], tuple] | None = None
     overview_eye: tuple[float, float, float] = (-0.5, -1.4, 2.6)
     overview_target: tuple[float, float, float] = (1.1, 0.0, 0.6)

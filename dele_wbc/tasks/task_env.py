@@ -4,7 +4,7 @@ A task supplies only what is its own, in a :class:`~dele_wbc.tasks.task.Task`:
 its config (ranges and seeded sampling), its scene, the robot's start, its
 stage monitor and the state the monitor reads, its privileged info and
 observation extras. ``TaskEnv`` holds everything else: the robot, the whole-body controller (with the task's
-static geoms as obstacles), the :class:`~dele_wbc.chunk_pipeline.ChunkPipeline`,
+scene geoms as obstacles, moving parts tracked), the :class:`~dele_wbc.chunk_pipeline.ChunkPipeline`,
 the cameras and the observation.
 
 ``step(chunk)`` runs the chunk through the pipeline (validation, plan, TOPP-RA
@@ -138,7 +138,7 @@ class TaskEnv(gym.Env):
         self.backend = backend
         # gaze on: the head camera frames the working hand and what it grasps
         self.controller_config = controller_config or ControllerConfig(gaze=True)
-        self.controller = None  # built at reset, with the scene's static geoms as obstacles
+        self.controller = None  # built at reset, with the scene's geoms as obstacles
         self.action_rate = self.controller_config.action_rate
         self.action_spec = action_spec or ActionSpec()
         self.horizon = horizon
@@ -175,8 +175,10 @@ class TaskEnv(gym.Env):
         self.data = mujoco.MjData(self.model)
         self._renderer = SceneRenderer(self.model)
         self.sim = MujocoRobot(self.robot, self.model, self.data)
-        # the task's static geoms (this seed's) become the controller's obstacles
-        obstacles = self.controller_config.obstacles + obstacles_from_model(self.model, self.task.obstacle_prefixes)
+        # the task's scene geoms (this seed's) become the controller's obstacles
+        obstacles = self.controller_config.obstacles + obstacles_from_model(
+            self.model, self.task.obstacle_prefixes, self.task.hand_contacts
+        )
         if self.task.extra_obstacles is not None:
             obstacles += tuple(self.task.extra_obstacles(self.model))
         if self.controller is None or obstacles != self.controller.config.obstacles:

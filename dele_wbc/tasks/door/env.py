@@ -8,8 +8,10 @@ the robot-door contacts at every monitored step (thresholds: a
 overridden by ``monitor_overrides``), and the privileged info (``door``: the
 :class:`~.state.DoorState`, ``door_config``, ``contacts``: robot-door contacts)
 for experts and monitors only. The wall and the door frame are handed to the
-controller as static obstacles, so no chunk can drive the robot into them, and
-so is the closed leaf for the chassis, torso and head (only the hands open it).
+controller as static obstacles, the leaf and the lever as moving ones (tracked
+at each plan; the hands may touch them), so no chunk can drive a link into them;
+and the closed leaf is a static one for the chassis, torso and head (only the
+hands open it).
 
 Everything else (the chunk pipeline, observation, cameras, video, step records,
 faults and holds, the reward) is :class:`TaskEnv`'s; see its module docstring.
@@ -33,10 +35,21 @@ from .monitor_config import MonitorConfig
 from .scene import add_door
 from .state import door_ids, door_state
 
-__all__ = ["CLOSED_LEAF", "DOOR_TASK", "INSTRUCTION", "OBSTACLE_PREFIXES", "OVERVIEW_CAMERA", "DoorEnv"]
+__all__ = [
+    "CLOSED_LEAF",
+    "DOOR_TASK",
+    "HAND_CONTACTS",
+    "INSTRUCTION",
+    "OBSTACLE_PREFIXES",
+    "OVERVIEW_CAMERA",
+    "DoorEnv",
+]
 
 INSTRUCTION = "open the door"
-OBSTACLE_PREFIXES = ("door_frame", "door_wall")  # static, for the whole robot
+OBSTACLE_PREFIXES = ("door_frame", "door_wall", "door_leaf", "door_lever")
+"""The frame and the wall (static), the leaf and the lever (moving): the whole robot keeps off them."""
+HAND_CONTACTS = ("door_leaf", "door_lever")
+"""What the hands are meant to touch: the lever they turn, the leaf they push."""
 CLOSED_LEAF = ("door_leaf_panel", "door_leaf_closed", ("chassis", "torso", "head"))
 """The leaf where it is closed, as an obstacle for the body (geom, obstacle name, groups): the
 hands open the door; the base, torso and head never push on it (nor into the doorway)."""
@@ -84,6 +97,7 @@ DOOR_TASK = Task(
     privileged_info=_privileged_info,
     resolve_ids=_DoorIds,
     obstacle_prefixes=OBSTACLE_PREFIXES,
+    hand_contacts=HAND_CONTACTS,
     extra_obstacles=_extra_obstacles,
     overview_eye=(-0.5, -1.4, 2.6),  # high: sees the leaf swing
     overview_target=(1.1, 0.0, 0.6),

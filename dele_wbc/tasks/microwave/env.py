@@ -5,8 +5,9 @@ with :data:`MICROWAVE_TASK`: the robot's spec plus :func:`~.scene.add_microwave`
 the robot started at ``(robot_start_x, robot_start_y, robot_start_yaw)``, the
 five stages of :mod:`.monitor` fed with :func:`~.state.microwave_state` at
 every monitored step. The counter, the cabinet's shell and the control panel
-(static) are the controller's obstacles; the door, the turntable and the
-package move and are the task.
+(static), the door, the button, the turntable and the package (moving) are the
+controller's obstacles; the hands may touch the parts they work
+(``HAND_CONTACTS``).
 
 The appliance's electronics (:mod:`.appliance`) run at the monitor's rate: the
 task's ``monitor_state`` reads the button's travel and the catch, advances the
@@ -35,7 +36,7 @@ from ..task_env import TaskEnv
 from .appliance import ApplianceIds, MicrowaveElectronics, appliance_ids, apply_outputs
 from .config import MicrowaveConfig
 from .monitor import MicrowaveMonitorConfig, microwave_monitor
-from .scene import OBSTACLE_PREFIXES, add_microwave, button_params
+from .scene import HAND_CONTACTS, OBSTACLE_PREFIXES, add_microwave, button_params
 from .state import MicrowaveIds, MicrowaveState, microwave_ids, microwave_state
 
 __all__ = ["INSTRUCTION", "MICROWAVE_TASK", "MicrowaveEnv", "MicrowaveRuntime"]
@@ -91,6 +92,7 @@ MICROWAVE_TASK = Task(
     privileged_info=_privileged_info,
     resolve_ids=_resolve_ids,
     obstacle_prefixes=OBSTACLE_PREFIXES,
+    hand_contacts=HAND_CONTACTS,
     overview_eye=(-0.3, -1.3, 1.9),
     overview_target=(0.7, 0.0, 0.95),
     overview_fovy=55.0,

@@ -51,8 +51,10 @@ Package (``microwave_package``): a free box 150 x 30 x 120 mm standing on its
 (cardboard), condim 4 so a two-pad grasp resists twisting.
 
 Every element is named ``microwave_*``. The counter, the cabinet's outer
-shell and the panel are static boxes that the controller treats as obstacles
-(``OBSTACLE_PREFIXES``); the door, the turntable and the package move.
+shell and the panel are static boxes, the door, the button, the turntable and
+the package move; the controller keeps the robot off all of them
+(``OBSTACLE_PREFIXES``), the hands off all but those they work
+(``HAND_CONTACTS``).
 """
 
 from __future__ import annotations
@@ -76,6 +78,7 @@ __all__ = [
     "DOOR_WIDTH",
     "GRIP",
     "HINGE_RANGE",
+    "HAND_CONTACTS",
     "OBSTACLE_PREFIXES",
     "PACKAGE_HALF",
     "STATIC_PREFIXES",
@@ -130,11 +133,32 @@ DISPLAY_ON_RGBA = (0.2, 0.85, 0.45, 1.0)  # the panel's display lit: seen from t
 PACKAGE_HALF = (0.075, 0.015, 0.06)
 PACKAGE_FRICTION = (0.8, 0.01, 0.0001)
 
-OBSTACLE_PREFIXES = ("microwave_counter", "microwave_shell", "microwave_panel")
-"""Static geoms the controller keeps the robot away from. The panel's front
-slab (``microwave_fascia``) is not among them (the fingertips press the button
-on it); the cavity is open (the hand carries the package in)."""
-STATIC_PREFIXES = (*OBSTACLE_PREFIXES, "microwave_fascia")
+OBSTACLE_PREFIXES = (
+    "microwave_counter",
+    "microwave_shell",
+    "microwave_panel",
+    "microwave_fascia",
+    "microwave_door",
+    "microwave_grip",
+    "microwave_catch_strike",
+    "microwave_button",
+    "microwave_turntable",
+    "microwave_package",
+)
+"""Geoms the controller keeps the robot away from: the counter, the shell and the panel
+(static), the door with its grip, the button, the turntable and the package (moving)."""
+HAND_CONTACTS = (
+    "microwave_fascia",
+    "microwave_door",
+    "microwave_grip",
+    "microwave_catch_strike",
+    "microwave_button",
+    "microwave_turntable",
+    "microwave_package",
+)
+"""What the hands are meant to touch: the door and its grip, the button on the panel's front
+slab, the package they carry and the turntable they put it on; the arms keep off them."""
+STATIC_PREFIXES = ("microwave_counter", "microwave_shell", "microwave_panel", "microwave_fascia")
 """Every static geom of the appliance and the counter (for the strike rule)."""
 
 

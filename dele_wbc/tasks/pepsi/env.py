@@ -4,9 +4,10 @@
 :data:`PEPSI_TASK`: the robot's spec plus :func:`~.scene.add_fridge`, the robot
 started at ``(robot_start_x, robot_start_y, robot_start_yaw)``, the five stages
 of :mod:`.monitor` fed with :func:`~.state.pepsi_state` at every monitored step.
-The cabinet (``pepsi_fridge*``: walls, roof, floor and shelves; static) is
-handed to the controller as obstacles, so no chunk drives an arm through it;
-the door moves and is the task, not an obstacle.
+The cabinet (``pepsi_fridge*``: walls, roof, floor and shelves; static), the
+door with its handle and rail, and the cans (moving, tracked at each plan) are
+handed to the controller as obstacles, so no chunk drives a link into them; the
+hands may touch the door and the target can (``HAND_CONTACTS``).
 
 ``info`` adds the privileged state for experts and monitors (never for a
 learned policy): ``pepsi`` (:class:`~.state.PepsiState`) and ``pepsi_config``.
@@ -59,6 +60,14 @@ KEEPOUT_LEFT = 0.23
 """The keep-out's left face lies this far left (+y) of the hinge axis [m]."""
 
 
+OBSTACLE_PREFIXES = ("pepsi_fridge", "pepsi_door", "pepsi_handle", "pepsi_can")
+"""The fridge (static), its door with the handle and the rail, and the cans (moving): the
+whole robot keeps off them."""
+HAND_CONTACTS = ("pepsi_door", "pepsi_handle", "pepsi_can_target")
+"""What the hands are meant to touch: the door they pull and push, the can they take; the
+other cans keep the hands off too."""
+
+
 def door_keepout(model: mujoco.MjModel) -> tuple[Obstacle, ...]:
     """A box the chassis keeps out of: the part of the door's swing beside the robot.
 
@@ -91,7 +100,8 @@ PEPSI_TASK = Task(
     monitor_state=_monitor_state,
     privileged_info=_privileged_info,
     resolve_ids=_resolve_ids,
-    obstacle_prefixes=("pepsi_fridge",),
+    obstacle_prefixes=OBSTACLE_PREFIXES,
+    hand_contacts=HAND_CONTACTS,
     extra_obstacles=door_keepout,
     overview_eye=(-0.6, 1.3, 2.3),
     overview_target=(0.8, -0.25, 0.9),

@@ -15,9 +15,11 @@ always holds it, and the hands hand the door over. Phases:
    normal, fingers closing vertically; 2. approach: onto the grip; 3. grasp:
    close; 4. turn: rotate about the lever's pivot until the latch is released;
 5. push: swing the door about its hinge while holding the lever turned, to
-   ``release_door_angle``; 6. left_reach: the right hand holds the door there
-   while the left hand comes from its tuck to ``fingertip_standoff`` off the
-   leaf's face, ``push_radius`` from the hinge; 7. left_press: the left
+   ``release_door_angle``, while the left hand leaves its tuck for a point
+   ``left_staging`` farther off the leaf than its push point (from the turn on);
+   6. left_reach: the right hand holds the door there while the left hand
+   closes in to ``fingertip_standoff`` off the leaf's face, ``push_radius`` from
+   the hinge; 7. left_press: the left
    fingertips press on the leaf and take the door over (both hands follow it
    a little further open); 8. release: the right gripper opens; 9. retreat: the
    right hand backs off and returns to its start pose; 10. push_leaf: the left
@@ -73,8 +75,8 @@ class DoorExpertConfig:
 
     horizon: int = 60
     action_rate: float = 30.0
-    speed: float = 0.25  # hand speed [m/s]
-    angular_speed: float = 0.8  # hand rotation speed [rad/s]
+    speed: float = 0.32  # hand speed [m/s]
+    angular_speed: float = 1.0  # hand rotation speed [rad/s]
     pregrasp_distance: float = 0.12
     grasp_time: float = 0.8  # closed gripper dwell before turning [s]: the fingers' stroke and squeeze
     lever_goal: float = LEVER_RANGE[1]
@@ -85,6 +87,7 @@ class DoorExpertConfig:
     retreat_distance: float = 0.10  # back off the lever along -x [m]
     push_radius: float = 0.32  # left push point distance from the hinge [m]
     fingertip_standoff: float = 0.035  # tool site to the leaf face while pushing [m]
+    left_staging: float = 0.12  # the left hand waits this much farther off the leaf while the right turns and pushes [m]
     push_depth: float = 0.03  # how far the push target sits inside the face [m]: the closer's load
     open_angle: float = 0.95  # door angle to hold [rad] (45 deg = 0.785)
     lead_angle: float = 0.15  # door-following targets lead the door by this [rad]
@@ -265,6 +268,9 @@ class DoorExpert:
         """The left hand's goal: tucked until the handover, then on the leaf."""
         cfg = self.config
         phase = self.phase
+        if phase in ("turn", "push") and cfg.left_staging > 0:
+            # on its way while the right hand works: left_reach then only closes the staging gap
+            return self._push_pose(hinge, door.door_angle, cfg.fingertip_standoff + cfg.left_staging)
         if PHASES.index(phase) < PHASES.index("left_reach"):
             return base @ self._tuck
         if phase == "left_reach":

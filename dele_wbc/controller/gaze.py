@@ -1,60 +1,386 @@
 """Head gaze: the head joint angles that point the head camera at a point.
 
-The camera's optical axis is ``f(q_head) = -z`` of the robot's head camera
-frame (``RobotModel.camera("head")``). For a point ``p`` the gaze error is the component of the unit direction
-``u = (p - c) / |p - c|`` orthogonal to the axis, expressed in the camera's x and
-y axes: ``e = [x_cam . u, y_cam . u]``, zero when the camera looks at ``p``.
-A few Gauss-Newton steps on the two head joints, with a finite-difference
-Jacobian, solve ``e(q_head) = 0`` within the joint limits; the result becomes
-the head's posture target in the QP (the optional head gaze of docs/how_it_works.md).
+The camera's optical axis is ``-z`` of the robot's head camera frame
+(``RobotModel.camera("head")``), at ``c`` with orientation ``R = [x y z]``. For a
+point ``p`` the gaze error is the component of the unit direction ``u = (p - c) /
+|p - c|`` orthogonal to the axis, expressed in the camera's x and y axes::
+
+    e(h) = [x . u, y . u]
+
+zero when the camera looks at ``p`` (``h``: the two head joint angles).
+
+**The camera pose in closed form.** The chain of bodies from the world to the
+camera's body is read from the ``MjModel`` once (``body_pos``/``body_quat``,
+``jnt_axis``/``jnt_pos``/``qpos0``, ``cam_pos``/``cam_quat``) and evaluated as
+``mj_kinematics`` does: a body at ``(x, R)`` puts its child at ``(x + R p_b, R
+R_b)``; then each of the child's joints in order, with local axis ``a_l``, anchor
+``s_l`` and value ``q``: a slide adds ``(q - q_0) R a_l`` to ``x``; a hinge turns
+``R <- R Rot(a_l, q - q_0)`` about the world anchor ``s = x + R s_l``, which stays
+put (``x <- s - R s_l``). The camera is fixed to the last body: ``c = x + R
+p_cam``, ``R_cam = R R_c``. Joints of the chain outside the controlled set read 0.
+
+**The Jacobian, analytic.** A hinge at world anchor ``s`` with world axis ``a``
+turns everything after it: ``dR/dθ = [a]_x R`` and ``dc/dθ = a x (c - s)``, so::
+
+    dx/dθ = a x x,   dy/dθ = a x y,   du/dθ = -(I - u u^T) (dc/dθ) / |p - c|
+    de/dθ = [(a x x) . u + x . du/dθ,  (a x y) . u + y . du/dθ]
+
+**The solve.** ``iterations`` Gauss-Newton steps from the head's current angles
+clipped to their limits, ``h <- clip(h - J^+ e, lower, upper)``; ``J^+ e`` is the
+least-squares solution of least norm (NumPy's ``lstsq`` with ``rcond=None``: a
+singular value below ``2 eps s_max`` counts as zero). One chain evaluation per step;
+the result becomes the head's posture target in the QP (the optional head gaze of
+docs/how_it_works.md). The kernels are compiled with numba.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import mujoco
 import numpy as np
+from numba import njit
 
+from ..errors import ConfigError
 from ..robot import RobotModel
+
+__all__ = [
+    "CAMERA_ROLE",
+    "HeadChain",
+    "HeadGaze",
+    "camera_pose",
+    "error_jacobian",
+    "head_chain",
+    "least_squares_2x2",
+    "solve_head",
+]
 
 CAMERA_ROLE = "head"
 
+_SLIDE, _HINGE = int(mujoco.mjtJoint.mjJNT_SLIDE), int(mujoco.mjtJoint.mjJNT_HINGE)
+_EPS = float(np.finfo(np.float64).eps)
+
+
+@dataclass(frozen=True)
+class HeadChain:
+    """The bodies from the world to the head camera's body, root first.
+
+    Body ``b`` sits at ``body_pos[b], body_rot[b]`` (3, 3) in its parent and
+    carries the joints ``jnt_start[b] .. jnt_start[b + 1] - 1``: type (slide or hinge),
+    local axis and anchor, ``qpos0`` and ``source``, the controlled-joint index whose
+    value it reads (-1: none, it reads 0). ``head`` holds the chain-joint indices of
+    the two head joints; ``cam_pos, cam_rot``: the camera in the last body.
+    """
+
+    body_pos: np.ndarray
+    body_rot: np.ndarray
+    jnt_start: np.ndarray
+    jnt_type: np.ndarray
+    jnt_axis: np.ndarray
+    jnt_pos: np.ndarray
+    jnt_qpos0: np.ndarray
+    source: np.ndarray
+    head: np.ndarray
+    cam_pos: np.ndarray
+    cam_rot: np.ndarray
+
+
+def _quat_mat(quat: np.ndarray) -> np.ndarray:
+    out = np.empty(9)
+    mujoco.mju_quat2Mat(out, np.asarray(quat, dtype=float))
+    return out
+
+
+def head_chain(robot: RobotModel, model: mujoco.MjModel, role: str = CAMERA_ROLE) -> HeadChain:
+    """The chain of ``robot``'s ``role`` camera in ``model``; ConfigError where the
+    closed form does not apply (a ball or free joint, a mocap body, a camera that is
+    not fixed to its body, head joints outside the chain or not hinges)."""
+    camera = model.camera(robot.camera(role)).id
+    if model.cam_mode[camera] != mujoco.mjtCamLight.mjCAMLIGHT_FIXED:
+        raise ConfigError(f"camera {robot.camera(role)!r} is not fixed to its body: no closed-form pose")
+    bodies = []
+    b = int(model.cam_bodyid[camera])
+    while b > 0:
+        if model.body_mocapid[b] >= 0:
+            raise ConfigError(f"body {model.body(b).name!r} of the gaze chain is a mocap body")
+        bodies.append(b)
+        b = int(model.body_parentid[b])
+    bodies.reverse()
+    qidx = robot.mujoco_indices_joints_only(model)
+    controlled = {int(adr): i for i, adr in enumerate(qidx)}
+    head_adr = [int(a) for a in qidx[robot.group_index("head")]]
+    starts, types, axes, anchors, qpos0, source, head = [0], [], [], [], [], [], {}
+    for b in bodies:
+        for j in range(model.body_jntadr[b], model.body_jntadr[b] + model.body_jntnum[b]):
+            kind = int(model.jnt_type[j])
+            if kind not in (_SLIDE, _HINGE):
+                raise ConfigError(f"joint {model.joint(j).name!r} of the gaze chain is neither a hinge nor a slide")
+            adr = int(model.jnt_qposadr[j])
+            if adr in head_adr:
+                if kind != _HINGE:
+                    raise ConfigError(f"head joint {model.joint(j).name!r} is not a hinge")
+                head[head_adr.index(adr)] = len(types)
+            types.append(kind)
+            axes.append(model.jnt_axis[j])
+            anchors.append(model.jnt_pos[j])
+            qpos0.append(model.qpos0[adr])
+            source.append(controlled.get(adr, -1))
+        starts.append(len(types))
+    if sorted(head) != [0, 1]:
+        raise ConfigError(f"the head joints are not both on the chain of camera {robot.camera(role)!r}")
+    return HeadChain(
+        body_pos=np.array([model.body_pos[b] for b in bodies], dtype=float),
+        body_rot=np.array([_quat_mat(model.body_quat[b]).reshape(3, 3) for b in bodies]),
+        jnt_start=np.array(starts, dtype=np.int64),
+        jnt_type=np.array(types, dtype=np.int64),
+        jnt_axis=np.array(axes, dtype=float).reshape(-1, 3),
+        jnt_pos=np.array(anchors, dtype=float).reshape(-1, 3),
+        jnt_qpos0=np.array(qpos0, dtype=float),
+        source=np.array(source, dtype=np.int64),
+        head=np.array([head[0], head[1]], dtype=np.int64),
+        cam_pos=np.array(model.cam_pos[camera], dtype=float),
+        cam_rot=_quat_mat(model.cam_quat[camera]).reshape(3, 3),
+    )
+
+
+# The kernels write into buffers they are handed: on a chain of a dozen bodies an
+# array allocation costs more than the products it would hold.
+
+
+@njit(cache=True, inline="always")
+def _multiply(R, B, T):  # pragma: no cover - compiled
+    """``R <- R B`` for (3, 3) ``R, B``, through the scratch ``T``."""
+    for i in range(3):
+        for j in range(3):
+            T[i, j] = R[i, 0] * B[0, j] + R[i, 1] * B[1, j] + R[i, 2] * B[2, j]
+    R[:, :] = T
+
+
+@njit(cache=True, inline="always")
+def _add_rotated(R, v, scale, x):  # pragma: no cover - compiled
+    """``x <- x + scale R v``."""
+    for i in range(3):
+        x[i] += scale * (R[i, 0] * v[0] + R[i, 1] * v[1] + R[i, 2] * v[2])
+
+
+@njit(cache=True, inline="always")
+def _turn(R, axis, angle, T):  # pragma: no cover - compiled
+    """``R <- R Rot(axis, angle)`` (Rodrigues' formula, unit ``axis``), through ``T``."""
+    s, k = np.sin(angle), 1.0 - np.cos(angle)
+    x, y, z = axis[0], axis[1], axis[2]
+    T[0, 0] = 1.0 - k * (y * y + z * z)
+    T[0, 1] = k * x * y - s * z
+    T[0, 2] = k * x * z + s * y
+    T[1, 0] = k * x * y + s * z
+    T[1, 1] = 1.0 - k * (x * x + z * z)
+    T[1, 2] = k * y * z - s * x
+    T[2, 0] = k * x * z - s * y
+    T[2, 1] = k * y * z + s * x
+    T[2, 2] = 1.0 - k * (x * x + y * y)
+    for i in range(3):
+        r0, r1, r2 = R[i, 0], R[i, 1], R[i, 2]
+        for j in range(3):
+            R[i, j] = r0 * T[0, j] + r1 * T[1, j] + r2 * T[2, j]
+
+
+@njit(cache=True)
+def camera_pose(
+    values,
+    body_pos,
+    body_rot,
+    jnt_start,
+    jnt_type,
+    jnt_axis,
+    jnt_pos,
+    jnt_qpos0,
+    head,
+    cam_pos,
+    cam_rot,
+    c,
+    R,
+    axes,
+    anchors,
+    T,
+):  # pragma: no cover - compiled
+    """The camera's position ``c`` (3,) and orientation ``R`` (3, 3) at chain-joint
+    ``values``, the head joints' world axes and anchors into ``axes, anchors`` (2, 3);
+    ``T`` (3, 3): scratch."""
+    c[:] = 0.0
+    R[:, :] = 0.0
+    for i in range(3):
+        R[i, i] = 1.0
+    for b in range(body_pos.shape[0]):
+        _add_rotated(R, body_pos[b], 1.0, c)
+        _multiply(R, body_rot[b], T)
+        for j in range(jnt_start[b], jnt_start[b + 1]):
+            angle = values[j] - jnt_qpos0[j]
+            if jnt_type[j] == _HINGE:
+                for k in range(2):
+                    if head[k] == j:
+                        anchors[k] = c
+                        _add_rotated(R, jnt_pos[j], 1.0, anchors[k])
+                        axes[k] = 0.0
+                        _add_rotated(R, jnt_axis[j], 1.0, axes[k])
+                _add_rotated(R, jnt_pos[j], 1.0, c)  # the anchor, which stays put
+                _turn(R, jnt_axis[j], angle, T)
+                _add_rotated(R, jnt_pos[j], -1.0, c)
+            else:  # slide
+                _add_rotated(R, jnt_axis[j], angle, c)
+    _add_rotated(R, cam_pos, 1.0, c)
+    _multiply(R, cam_rot, T)
+
+
+@njit(cache=True, inline="always")
+def _cross_dot(a, b, c):  # pragma: no cover - compiled
+    """``(a x b) . c``."""
+    return (a[1] * b[2] - a[2] * b[1]) * c[0] + (a[2] * b[0] - a[0] * b[2]) * c[1] + (a[0] * b[1] - a[1] * b[0]) * c[2]
+
+
+@njit(cache=True)
+def error_jacobian(c, R, axes, anchors, point, e, J):  # pragma: no cover - compiled
+    """The gaze error into ``e`` (2,) and its Jacobian in the head angles into ``J``
+    (2, 2) (module docstring)."""
+    d0, d1, d2 = point[0] - c[0], point[1] - c[1], point[2] - c[2]
+    dist = max(np.sqrt(d0 * d0 + d1 * d1 + d2 * d2), 1e-9)
+    u = np.array([d0 / dist, d1 / dist, d2 / dist])
+    for row in range(2):
+        e[row] = R[0, row] * u[0] + R[1, row] * u[1] + R[2, row] * u[2]
+    lever = np.empty(3)
+    for k in range(2):
+        a = axes[k]
+        for i in range(3):
+            lever[i] = c[i] - anchors[k, i]
+        # dc = a x lever; du = -(dc - (u . dc) u) / dist, so axis . du = -(axis . dc - e_row (u . dc)) / dist
+        u_dc = _cross_dot(a, lever, u)
+        for row in range(2):
+            axis = R[:, row]
+            axis_dc = _cross_dot(a, lever, axis)
+            J[row, k] = _cross_dot(a, axis, u) - (axis_dc - e[row] * u_dc) / dist
+
+
+@njit(cache=True)
+def least_squares_2x2(J, e):  # pragma: no cover - compiled
+    """``J^+ e`` for a (2, 2) ``J``: the least-squares solution of least norm, singular
+    values below ``2 eps s_max`` counted as zero (NumPy's ``lstsq``, ``rcond=None``)."""
+    a, b, c, d = J[0, 0], J[0, 1], J[1, 0], J[1, 1]
+    det = a * d - b * c
+    frob = a * a + b * b + c * c + d * d
+    s1 = np.sqrt(0.5 * (frob + np.sqrt(max(frob * frob - 4.0 * det * det, 0.0))))
+    if s1 == 0.0:
+        return 0.0, 0.0
+    if abs(det) / s1 > 2.0 * _EPS * s1:  # s2 = |det| / s1 above the cutoff
+        return (d * e[0] - b * e[1]) / det, (a * e[1] - c * e[0]) / det
+    # rank one, J = s1 u v^T: J^+ e = v (u . e) / s1 = J^T e / s1^2
+    return (a * e[0] + c * e[1]) / (s1 * s1), (b * e[0] + d * e[1]) / (s1 * s1)
+
+
+@njit(cache=True)
+def solve_head(
+    q,
+    point,
+    lower,
+    upper,
+    iterations,
+    source,
+    body_pos,
+    body_rot,
+    jnt_start,
+    jnt_type,
+    jnt_axis,
+    jnt_pos,
+    jnt_qpos0,
+    head,
+    cam_pos,
+    cam_rot,
+):  # pragma: no cover - compiled
+    """The Gauss-Newton solve of the module docstring from controlled joints ``q``."""
+    values = np.zeros(source.shape[0])
+    for j in range(source.shape[0]):
+        if source[j] >= 0:
+            values[j] = q[source[j]]
+    h = np.empty(2)
+    for k in range(2):
+        h[k] = min(max(values[head[k]], lower[k]), upper[k])
+    c, R, T = np.empty(3), np.empty((3, 3)), np.empty((3, 3))
+    axes, anchors, e, J = np.empty((2, 3)), np.empty((2, 3)), np.empty(2), np.empty((2, 2))
+    for _ in range(iterations):
+        values[head[0]], values[head[1]] = h[0], h[1]
+        camera_pose(
+            values,
+            body_pos,
+            body_rot,
+            jnt_start,
+            jnt_type,
+            jnt_axis,
+            jnt_pos,
+            jnt_qpos0,
+            head,
+            cam_pos,
+            cam_rot,
+            c,
+            R,
+            axes,
+            anchors,
+            T,
+        )
+        error_jacobian(c, R, axes, anchors, point, e, J)
+        step = least_squares_2x2(J, e)
+        for k in range(2):
+            h[k] = min(max(h[k] - step[k], lower[k]), upper[k])
+    return h
+
 
 class HeadGaze:
-    """Solves head angles towards a world point on a scratch MjData of ``model``."""
+    """Solves head angles towards a world point, the camera chain read from ``model``."""
 
     def __init__(self, robot: RobotModel, model: mujoco.MjModel, iterations: int = 3):
-        self.model = model
-        self.data = mujoco.MjData(model)
-        self.qidx = robot.mujoco_indices_joints_only(model)
+        self.chain = head_chain(robot, model)
         self.head = robot.group_index("head")
-        self.lower = robot.limits.lower[self.head]
-        self.upper = robot.limits.upper[self.head]
-        self.camera = model.camera(robot.camera(CAMERA_ROLE)).id
-        self.iterations = iterations
+        self.lower = np.ascontiguousarray(robot.limits.lower[self.head], dtype=float)
+        self.upper = np.ascontiguousarray(robot.limits.upper[self.head], dtype=float)
+        self.iterations = int(iterations)
+        ch = self.chain
+        self._kinematics = (
+            ch.body_pos,
+            ch.body_rot,
+            ch.jnt_start,
+            ch.jnt_type,
+            ch.jnt_axis,
+            ch.jnt_pos,
+            ch.jnt_qpos0,
+            ch.head,
+            ch.cam_pos,
+            ch.cam_rot,
+        )
 
-    def _error(self, point: np.ndarray) -> np.ndarray:
-        mujoco.mj_kinematics(self.model, self.data)
-        mujoco.mj_camlight(self.model, self.data)
-        R = self.data.cam_xmat[self.camera].reshape(3, 3)
-        u = point - self.data.cam_xpos[self.camera]
-        u = u / max(np.linalg.norm(u), 1e-9)
-        return np.array([R[:, 0] @ u, R[:, 1] @ u])
+    def _values(self, q: np.ndarray) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        src = self.chain.source
+        return np.where(src >= 0, q[np.maximum(src, 0)], 0.0)
+
+    def camera_pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The camera's position (3,), orientation (3, 3), and the head joints' world
+        axes and anchors (2, 3) at controlled joints ``q``."""
+        c, R, T, axes, anchors = np.empty(3), np.empty((3, 3)), np.empty((3, 3)), np.empty((2, 3)), np.empty((2, 3))
+        camera_pose(self._values(q), *self._kinematics, c, R, axes, anchors, T)
+        return c, R, axes, anchors
+
+    def error(self, q: np.ndarray, point: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The gaze error ``e`` (2,) at ``q`` towards ``point`` and its Jacobian (2, 2)
+        in the head angles."""
+        c, R, axes, anchors = self.camera_pose(q)
+        e, J = np.empty(2), np.empty((2, 2))
+        error_jacobian(c, R, axes, anchors, np.asarray(point, dtype=float), e, J)
+        return e, J
 
     def angles(self, q: np.ndarray, point: np.ndarray) -> np.ndarray:
         """Head angles (2,) that look at ``point`` from configuration ``q``."""
-        qpos = self.data.qpos
-        qpos[:] = 0.0
-        qpos[self.qidx] = q
-        head_adr = self.qidx[self.head]
-        h = np.clip(np.asarray(q)[self.head], self.lower, self.upper)
-        eps = 1e-4
-        for _ in range(self.iterations):
-            qpos[head_adr] = h
-            e = self._error(point)
-            J = np.empty((2, 2))
-            for j in range(2):
-                qpos[head_adr] = h
-                qpos[head_adr[j]] += eps
-                J[:, j] = (self._error(point) - e) / eps
-            h = np.clip(h - np.linalg.lstsq(J, e, rcond=None)[0], self.lower, self.upper)
-        return h
+        return solve_head(
+            np.asarray(q, dtype=float),
+            np.asarray(point, dtype=float),
+            self.lower,
+            self.upper,
+            self.iterations,
+            self.chain.source,
+            *self._kinematics,
+        )

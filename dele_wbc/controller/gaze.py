@@ -184,6 +184,47 @@ def _turn(R, axis, angle, T):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def _walk(
+    values,
+    first,
+    last,
+    body_pos,
+    body_rot,
+    jnt_start,
+    jnt_type,
+    jnt_axis,
+    jnt_pos,
+    jnt_qpos0,
+    head,
+    c,
+    R,
+    axes,
+    anchors,
+    T,
+):  # pragma: no cover - compiled
+    """Carries the frame ``(c, R)`` through chain bodies ``first .. last - 1`` at chain-joint
+    ``values`` (module docstring), the head joints' world axes and anchors into ``axes,
+    anchors`` (2, 3) where it passes them; ``T`` (3, 3): scratch."""
+    for b in range(first, last):
+        _add_rotated(R, body_pos[b], 1.0, c)
+        _multiply(R, body_rot[b], T)
+        for j in range(jnt_start[b], jnt_start[b + 1]):
+            angle = values[j] - jnt_qpos0[j]
+            if jnt_type[j] == _HINGE:
+                for k in range(2):
+                    if head[k] == j:
+                        anchors[k] = c
+                        _add_rotated(R, jnt_pos[j], 1.0, anchors[k])
+                        axes[k] = 0.0
+                        _add_rotated(R, jnt_axis[j], 1.0, axes[k])
+                _add_rotated(R, jnt_pos[j], 1.0, c)  # the anchor, which stays put
+                _turn(R, jnt_axis[j], angle, T)
+                _add_rotated(R, jnt_pos[j], -1.0, c)
+            else:  # slide
+                _add_rotated(R, jnt_axis[j], angle, c)
+
+
+@njit(cache=True)
 def camera_pose(
     values,
     body_pos,
@@ -209,23 +250,24 @@ def camera_pose(
     R[:, :] = 0.0
     for i in range(3):
         R[i, i] = 1.0
-    for b in range(body_pos.shape[0]):
-        _add_rotated(R, body_pos[b], 1.0, c)
-        _multiply(R, body_rot[b], T)
-        for j in range(jnt_start[b], jnt_start[b + 1]):
-            angle = values[j] - jnt_qpos0[j]
-            if jnt_type[j] == _HINGE:
-                for k in range(2):
-                    if head[k] == j:
-                        anchors[k] = c
-                        _add_rotated(R, jnt_pos[j], 1.0, anchors[k])
-                        axes[k] = 0.0
-                        _add_rotated(R, jnt_axis[j], 1.0, axes[k])
-                _add_rotated(R, jnt_pos[j], 1.0, c)  # the anchor, which stays put
-                _turn(R, jnt_axis[j], angle, T)
-                _add_rotated(R, jnt_pos[j], -1.0, c)
-            else:  # slide
-                _add_rotated(R, jnt_axis[j], angle, c)
+    _walk(
+        values,
+        0,
+        body_pos.shape[0],
+        body_pos,
+        body_rot,
+        jnt_start,
+        jnt_type,
+        jnt_axis,
+        jnt_pos,
+        jnt_qpos0,
+        head,
+        c,
+        R,
+        axes,
+        anchors,
+        T,
+    )
     _add_rotated(R, cam_pos, 1.0, c)
     _multiply(R, cam_rot, T)
 
@@ -303,10 +345,38 @@ def solve_head(
         h[k] = min(max(values[head[k]], lower[k]), upper[k])
     c, R, T = np.empty(3), np.empty((3, 3)), np.empty((3, 3))
     axes, anchors, e, J = np.empty((2, 3)), np.empty((2, 3)), np.empty(2), np.empty((2, 2))
+    # the bodies above the first head joint's do not move with the head: their frame once
+    split = 0
+    while jnt_start[split + 1] <= min(head[0], head[1]):
+        split += 1
+    base_c, base_R = np.zeros(3), np.eye(3)
+    _walk(
+        values,
+        0,
+        split,
+        body_pos,
+        body_rot,
+        jnt_start,
+        jnt_type,
+        jnt_axis,
+        jnt_pos,
+        jnt_qpos0,
+        head,
+        base_c,
+        base_R,
+        axes,
+        anchors,
+        T,
+    )
+    nb = body_pos.shape[0]
     for _ in range(iterations):
         values[head[0]], values[head[1]] = h[0], h[1]
-        camera_pose(
+        c[:] = base_c
+        R[:, :] = base_R
+        _walk(
             values,
+            split,
+            nb,
             body_pos,
             body_rot,
             jnt_start,
@@ -315,14 +385,14 @@ def solve_head(
             jnt_pos,
             jnt_qpos0,
             head,
-            cam_pos,
-            cam_rot,
             c,
             R,
             axes,
             anchors,
             T,
         )
+        _add_rotated(R, cam_pos, 1.0, c)
+        _multiply(R, cam_rot, T)
         error_jacobian(c, R, axes, anchors, point, e, J)
         step = least_squares_2x2(J, e)
         for k in range(2):

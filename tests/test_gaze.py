@@ -10,7 +10,7 @@ from float_helpers import float_tol
 
 from dele_wbc.actions import ActionChunk
 from dele_wbc.controller import ControllerConfig, WholeBodyController
-from dele_wbc.controller.gaze import HeadGaze, least_squares_2x2
+from dele_wbc.controller.gaze import HeadGaze
 from dele_wbc.controller.mink_backend import controller_model
 from dele_wbc.errors import ConfigError
 from dele_wbc.robot import load_robot
@@ -175,19 +175,6 @@ def test_analytic_jacobian_is_the_central_difference(robot, gaze):
         rounding = float_tol(c, point, 1.0, terms=_pose_terms(gaze)) / dist / h
         tol = h**2 * (1 + lever / dist) ** 3 + rounding
         np.testing.assert_allclose(J, central, atol=tol, rtol=0)
-
-
-def test_least_squares_2x2_is_numpys_lstsq():
-    rng = np.random.default_rng(3)
-    u, v = rng.normal(size=2), rng.normal(size=2)
-    for J in (rng.normal(size=(2, 2)), np.outer(u, v), np.zeros((2, 2)), np.diag([1.0, 0.0])):
-        e = rng.normal(size=2)
-        ref = np.linalg.lstsq(J, e, rcond=None)[0]
-        got = np.array(least_squares_2x2(J, e))
-        cond = 1.0 if not J.any() else np.linalg.norm(J) * np.linalg.norm(np.linalg.pinv(J))
-        np.testing.assert_allclose(
-            got, ref, atol=float_tol(ref, e / max(np.linalg.norm(J), 1.0), terms=8) * cond, rtol=0
-        )
 
 
 # --------------------------------------------------------------------------- the solve

@@ -105,8 +105,8 @@ def test_no_pairs_in_range_gives_empty_rows(robot):
 
 
 def test_guard_allows():
-    """A pair may close down to margin - tolerance; one already closer may close by the
-    slack at most (the curvature of a step along it)."""
+    """A pair may close down to margin - tolerance; one that started the plan closer may
+    close by the slack at most, from where it started."""
     model = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom size='0.1'/></worldbody></mujoco>")
     guard = CollisionPairs(model, [], margin=0.02, detection=0.08, tolerance=1e-3, slack=1e-4)
     assert guard.allows(np.array([0.05]), np.array([0.0195]))

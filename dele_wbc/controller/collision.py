@@ -26,8 +26,9 @@ looser and keeps a wall (a huge bounding sphere) from passing every pair
 one witness pair, which misses rotations that bring another corner closer (two
 boxes face to face), so :meth:`CollisionPairs.allows` checks a step against the
 true distances after it: no pair may end below ``margin - tolerance``, and one
-already below it may not end more than ``slack`` below where it was (the rows hold
-it to first order; the slack is the curvature of a step along it). The guard's
+that started the plan below it may not end more than ``slack`` below where it
+started (the rows hold it to first order; the slack is the curvature of the steps
+along it, and it does not add up over a plan's steps). The guard's
 scan takes the distances only; a pair's Jacobian rows are computed once a step is
 accepted, and once per pair (a geom that no joint moves, a wall or a mocap body,
 has J = 0).
@@ -107,10 +108,10 @@ def broadphase(xpos, xmat, g1, g2, kind, size, rbound, unbounded, reach):  # pra
 
 
 @njit(cache=True)
-def keeps_apart(before, after, floor, slack):  # pragma: no cover - compiled
+def keeps_apart(start, after, floor, slack):  # pragma: no cover - compiled
     """No pair ends below ``floor`` unless it started below it, and then by at most ``slack``."""
     for i in range(len(after)):
-        if after[i] < floor and (before[i] >= floor or after[i] < before[i] - slack):
+        if after[i] < floor and (start[i] >= floor or after[i] < start[i] - slack):
             return False
     return True
 
@@ -126,10 +127,10 @@ class CollisionPairs:
         detection: distance below which a pair gets a row [m].
         gain, relaxation: mink's ``gain`` and ``bound_relaxation``.
         tolerance: how far a step may take a pair below the margin [m].
-        slack: how far a step may take a pair below its distance before, where that
-            is already under the margin less ``tolerance`` [m]: the curvature of a
-            step that the rows hold to first order (a link sliding along another),
-            not a corner turning in.
+        slack: how far a plan may take a pair below its distance at the plan's start,
+            where that is already under the margin less ``tolerance`` [m]: the
+            curvature of the steps that the rows hold to first order (a link sliding
+            along another), not a corner turning in.
     """
 
     def __init__(
@@ -141,7 +142,7 @@ class CollisionPairs:
         gain: float = 0.85,
         relaxation: float = 0.0,
         tolerance: float = 1e-3,
-        slack: float = 1e-4,
+        slack: float = 1e-3,
     ):
         pairs = np.asarray(list(geom_pairs), dtype=int).reshape(-1, 2)
         self.model = model
@@ -238,11 +239,11 @@ class CollisionPairs:
         h = np.where(d > self.margin, self.gain * (d - self.margin), 0.0) + self.relaxation
         return G, h, distance
 
-    def allows(self, before: np.ndarray, after: np.ndarray) -> bool:
-        """Whether a step from distances ``before`` to ``after`` keeps every pair safe: none
-        ends below ``min(before, margin - tolerance) - slack``, and none that was not below
-        ``margin - tolerance`` ends below it."""
-        return bool(keeps_apart(before, after, self.margin - self.tolerance, self.slack))
+    def allows(self, start: np.ndarray, after: np.ndarray) -> bool:
+        """Whether distances ``after`` keep every pair safe, for a plan whose pairs started at
+        distances ``start``: none ends below ``margin - tolerance`` unless it started
+        there, and then not more than ``slack`` below its start."""
+        return bool(keeps_apart(start, after, self.margin - self.tolerance, self.slack))
 
 
 def _bodies_with_dofs(model: mujoco.MjModel) -> np.ndarray:

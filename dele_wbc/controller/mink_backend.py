@@ -179,6 +179,7 @@ class MinkBackend:
         self._no_rows, self._no_bounds = np.zeros((0, nv)), np.zeros(0)  # no collision rows
         self._rows = None  # collision rows at the current configuration, computed when needed
         self._scan = None  # the guard's scan of the current configuration, when it took one
+        self._start = None
         self._warm_up()
 
     def set_head_target(self, angles: np.ndarray) -> None:
@@ -210,6 +211,7 @@ class MinkBackend:
         self.data.qpos[self._qidx] = q
         self._forward()
         self._rows = self._scan = None
+        self._start = None  # the pairs' distances here, where the guard's slack is measured from
 
     @property
     def q(self) -> np.ndarray:
@@ -293,6 +295,8 @@ class MinkBackend:
         q = self.data.qpos
         if self.collision is not None:
             G, h, before = self._collision_rows()  # rows at dt = 1, see the module docstring
+            if self._start is None:
+                self._start = before
         else:
             G, h = self._no_rows, self._no_bounds
         dq = self._solve(H, c, G, h, lb, ub)
@@ -308,7 +312,7 @@ class MinkBackend:
         held_rows = self._rows
         self._rows = None  # the next step's rows come from this scan, once the step stands
         self._scan = self.collision.scan(self.data)
-        if not self.collision.allows(before, self._scan[0]):
+        if not self.collision.allows(self._start, self._scan[0]):
             collision_limited = True
             for fraction in BACKTRACK:
                 q[:] = q_before + fraction * dq
@@ -317,6 +321,6 @@ class MinkBackend:
                     self._rows, self._scan = held_rows, None
                     break
                 self._scan = self.collision.scan(self.data)
-                if self.collision.allows(before, self._scan[0]):
+                if self.collision.allows(self._start, self._scan[0]):
                     break
         return StepResult(joint_limited=joint_limited, collision_limited=collision_limited, infeasible=False)

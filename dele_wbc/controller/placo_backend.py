@@ -143,12 +143,15 @@ class PlacoBackend:
             set_scene_poses(self.guard.model, self._mj_data, scene)
 
     def reset(self, q: np.ndarray) -> None:
+        self._set_q(q)
+        if self.guard is not None:
+            self._distances = self._measure(q)  # where the guard's slack is measured from
+
+    def _set_q(self, q: np.ndarray) -> None:
         state_q = self.wrapper.state.q
         state_q[self._qidx] = q
         self.wrapper.state.q = state_q
         self.wrapper.update_kinematics()
-        if self.guard is not None:
-            self._distances = self._measure(q)
 
     @property
     def q(self) -> np.ndarray:
@@ -175,12 +178,12 @@ class PlacoBackend:
         try:
             self.solver.solve(True)
         except RuntimeError:  # placo raises QPError (a RuntimeError) when infeasible
-            self.reset(q_before)
+            self._set_q(q_before)
             return StepResult(joint_limited=False, collision_limited=False, infeasible=True)
         self.wrapper.update_kinematics()
         q = self.q
         if not np.all(np.isfinite(q)):
-            self.reset(q_before)
+            self._set_q(q_before)
             return StepResult(joint_limited=False, collision_limited=False, infeasible=True)
         dq = q - q_before
         at_limit = (q <= self._lower + 1e-6) | (q >= self._upper - 1e-6)
@@ -192,17 +195,16 @@ class PlacoBackend:
                 collision_limited = True
                 for fraction in self._backtrack:
                     if fraction == 0.0:
-                        after = self._distances
-                        self.reset(q_before)
+                        self._set_q(q_before)
+                        after = self._measure(q_before)
                         break
                     after = self._measure(q_before + fraction * dq)
                     if self.guard.allows(self._distances, after):
-                        self.reset(q_before + fraction * dq)
+                        self._set_q(q_before + fraction * dq)
                         break
             # a pair within 1 mm of the margin counts as limited
             near = np.min(after, initial=np.inf) < self.config.collision_margin + 1e-3
             collision_limited |= bool(near)
-            self._distances = after
         return StepResult(
             joint_limited=bool(np.any(at_limit | at_speed)),
             collision_limited=collision_limited,

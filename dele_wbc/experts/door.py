@@ -87,7 +87,9 @@ class DoorExpertConfig:
     retreat_distance: float = 0.10  # back off the lever along -x [m]
     push_radius: float = 0.32  # left push point distance from the hinge [m]
     fingertip_standoff: float = 0.035  # tool site to the leaf face while pushing [m]
-    left_staging: float = 0.12  # the left hand waits this much farther off the leaf while the right turns and pushes [m]
+    left_staging: float = (
+        0.12  # the left hand waits this much farther off the leaf while the right turns and pushes [m]
+    )
     push_depth: float = 0.03  # how far the push target sits inside the face [m]: the closer's load
     open_angle: float = 0.95  # door angle to hold [rad] (45 deg = 0.785)
     lead_angle: float = 0.15  # door-following targets lead the door by this [rad]

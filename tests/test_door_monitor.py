@@ -12,6 +12,7 @@ from dele_wbc.tasks.contacts import Contact
 from dele_wbc.tasks.door import DoorConfig, DoorState, door_ids, door_scene_spec, door_state
 from dele_wbc.tasks.door.monitor import NUM_STAGES, STAGE_NAMES, DoorMonitor, door_open_degrees, latch_released
 from dele_wbc.tasks.door.monitor_config import MonitorConfig
+from dele_wbc.tasks.safety import SafetyConfig, SafetyReading
 from dele_wbc.tasks.stages import MonitorError
 
 DT = 0.002
@@ -303,22 +304,20 @@ def test_contact_force_is_summed_per_geom_pair():
 def test_unsafe_by_striking_the_frame(frame_geom):
     monitor = DoorMonitor()
     robot = "astribot_arm_right_link_5_collision"
-    assert not monitor.update(0.002, door(), [contact(robot, frame_geom, 50.0)]).unsafe
-    status = monitor.update(0.004, door(), [contact(robot, frame_geom, 51.0)])
+    assert not monitor.update(0.002, door(), [], SafetyReading(strike=(robot, frame_geom, 50.0))).unsafe
+    status = monitor.update(0.004, door(), [], SafetyReading(strike=(robot, frame_geom, 51.0)))
     assert status.unsafe and status.terminated
-    assert status.unsafe_reason.startswith("robot struck the frame")
+    assert status.unsafe_reason.startswith("robot struck the scene") and frame_geom in status.unsafe_reason
 
 
-def test_hands_may_touch_the_frame_and_links_may_push_the_leaf():
+def test_a_hand_may_touch_the_frame_below_the_slam_force():
     monitor = DoorMonitor()
-    ok = [
-        contact("astribot_gripper_right_pad_L", "door_frame_latch_jamb", 120.0),
-        contact("astribot_arm_left_palm_collision", "door_wall_left", 120.0),
-        contact("astribot_arm_right_link_5_collision", "door_leaf_panel", 120.0),
-    ]
-    assert not monitor.update(0.002, door(), ok).unsafe
-    bad = [contact("astribot_gripper_right_pad_L", "door_frame_latch_jamb", 450.0)]
-    assert monitor.update(0.004, door(), bad).unsafe
+    pad = "astribot_gripper_right_pad_L"
+    below = SafetyConfig().slam_force
+    assert not monitor.update(0.002, door(), [], SafetyReading(slam=(pad, "door_frame_latch_jamb", below))).unsafe
+    status = monitor.update(0.004, door(), [], SafetyReading(slam=(pad, "door_frame_latch_jamb", below + 1.0)))
+    assert status.unsafe and status.unsafe_reason.startswith("hand slammed into the scene")
+    assert pad in status.unsafe_reason
 
 
 def test_budget_truncation():

@@ -11,6 +11,7 @@ from dele_wbc.errors import ConfigError
 from dele_wbc.tasks.door import DoorConfig
 from dele_wbc.tasks.door.monitor_config import MonitorConfig
 from dele_wbc.tasks.params import override_config
+from dele_wbc.tasks.safety import SafetyConfig
 
 
 def test_config_validation_and_of_door():
@@ -24,8 +25,10 @@ def test_config_validation_and_of_door():
         MonitorConfig(moving_angle=1.0, open_angle=0.5)
     with pytest.raises(ConfigError):
         MonitorConfig(grasp_hold_s=True)
-    with pytest.raises(ConfigError):
-        MonitorConfig(strike_force=500.0)
+    with pytest.raises(ConfigError, match=r"MonitorConfig\.safety\.strike_force \(500\.0\) exceeds max_contact_force"):
+        MonitorConfig(safety=SafetyConfig(strike_force=500.0))
+    with pytest.raises(ConfigError, match=r"MonitorConfig\.safety = 50\.0 is not a SafetyConfig"):
+        MonitorConfig(safety=50.0)
     with pytest.raises(ConfigError, match=r"MonitorConfig\.grasp_force = 40\.0 is outside its range \[0\.0, 30\.0\] N"):
         MonitorConfig(grasp_force=40.0)
     cfg = override_config(MonitorConfig.of_door(DoorConfig(latch_travel=0.025)), budget_s=60)

@@ -10,12 +10,13 @@ from dele_wbc.errors import ConfigError
 from dele_wbc.tasks.microwave.monitor import STAGE_NAMES, MicrowaveMonitorConfig, microwave_monitor
 from dele_wbc.tasks.microwave.state import MicrowaveState
 from dele_wbc.tasks.params import override_config
+from dele_wbc.tasks.safety import SafetyReading
 
 REST = MicrowaveState(
     door_angle=0.0, door_velocity=0.0, plunger_travel=0.0, catch_engaged=True, button_travel=0.0,
     heating=False, turntable_speed=0.0, package_pose=np.eye(4), package_inside=False, package_lifted=False,
     package_held=(False, False), package_touched=False, grip_held=(False, False), gripper_closure=(0.0, 0.0),
-    robot_force=0.0, strike=None, grip_pose=np.eye(4), button_pos=np.zeros(3),
+    robot_force=0.0, grip_pose=np.eye(4), button_pos=np.zeros(3),
 )  # fmt: skip
 OPEN = replace(REST, door_angle=math.radians(80.0), catch_engaged=False)
 PICKED = replace(OPEN, package_held=(False, True), package_lifted=True, package_touched=True)
@@ -96,11 +97,17 @@ def test_unsafe_rules_end_the_trial():
     assert status.unsafe and status.terminated and status.stage == 0  # that update advances nothing
     assert "excessive contact force: 450 N" in status.unsafe_reason
     m = microwave_monitor()
-    status, _ = _feed(m, [replace(REST, strike=("elbow", "microwave_shell_top", 60.0), robot_force=60.0)])
-    assert status.unsafe and "struck" in status.unsafe_reason
+    strike = SafetyReading(strike=("elbow", "microwave_shell_top", 60.0))
+    status, _ = _feed(m, [replace(REST, safety=strike, robot_force=60.0)])
+    assert status.unsafe and status.unsafe_reason.startswith("robot struck the scene: elbow hit microwave_shell_top")
     m = microwave_monitor()
-    status, _ = _feed(m, [replace(REST, strike=("elbow", "microwave_shell_top", 30.0), robot_force=30.0)])
+    graze = SafetyReading(strike=("elbow", "microwave_shell_top", 30.0))
+    status, _ = _feed(m, [replace(REST, safety=graze, robot_force=30.0)])
     assert not status.unsafe and status.peak_force == 30.0
+    m = microwave_monitor()
+    slam = SafetyReading(slam=("pad", "microwave_door_panel", 250.0))  # a hand at 0.5 m/s into the door
+    status, _ = _feed(m, [replace(REST, safety=slam, robot_force=250.0)])
+    assert status.unsafe and status.unsafe_reason.startswith("hand slammed into the scene")
 
 
 def test_budget_and_overrides():

@@ -11,6 +11,7 @@ import pytest
 from dele_wbc.errors import ConfigError
 from dele_wbc.tasks.params import override_config
 from dele_wbc.tasks.pepsi import STAGE_NAMES, PepsiMonitorConfig, PepsiState, pepsi_monitor
+from dele_wbc.tasks.safety import SafetyReading
 
 DT = 0.01
 CANS = np.array([[0.95, -0.18, 1.0], [1.1, -0.26, 1.0], [0.98, -0.31, 1.0]])
@@ -28,7 +29,6 @@ def state(**kw) -> PepsiState:
         can_outside=False,
         gripper_closure=(0.0, 0.0),
         can_positions=CANS,
-        can_on_floor=False,
         fridge_force=0.0,
         handle_pose=np.eye(4),
     )
@@ -143,12 +143,12 @@ def test_hold_restarts_when_the_condition_breaks():
 
 def test_a_fallen_can_or_a_hard_push_ends_the_trial_unsafe():
     clock = Clock()
-    fallen = clock.run(DT, state(can_on_floor=True))
-    assert fallen.unsafe and fallen.terminated and fallen.unsafe_reason == "a can fell"
+    fallen = clock.run(DT, state(safety=SafetyReading(on_floor="pepsi_can_back")))
+    assert fallen.unsafe and fallen.terminated and fallen.unsafe_reason.startswith("object on the floor")
+    assert "pepsi_can_back" in fallen.unsafe_reason
     clock = Clock()
-    low = CANS.copy()
-    low[1, 2] = 0.3  # a distractor fell off the shelf
-    assert clock.run(DT, state(can_positions=low)).unsafe
+    lower_shelf = SafetyReading(drop=("pepsi_can_right", 0.4))  # a distractor fell to the shelf below
+    assert "object off its support: pepsi_can_right" in clock.run(DT, state(safety=lower_shelf)).unsafe_reason
     clock = Clock()
     status = clock.run(DT, state(fridge_force=450.0))
     assert status.unsafe and "450 N" in status.unsafe_reason and status.peak_force == 450.0

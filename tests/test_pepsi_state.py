@@ -50,7 +50,7 @@ def test_state_at_rest_closed_sealed_cans_inside(scene):
     assert s.seal_engaged and abs(s.door_angle) < 1e-3
     assert not s.can_outside and s.can_other_contact  # standing on the shelf
     assert s.handle_held == (False, False) and s.can_held == (False, False)
-    assert not s.can_on_floor and s.fridge_force == 0.0
+    assert s.safety.on_floor is None and s.fridge_force == 0.0
     assert s.gripper_open(0) and s.gripper_open(1)
     np.testing.assert_allclose(s.can_positions[0, 2], config.shelf_height + CAN_HALF_HEIGHT, atol=2e-3)
     lo, hi = interior_box(config)
@@ -68,7 +68,7 @@ def test_a_can_dropped_on_the_floor_is_seen_there(scene):
     for _ in range(100):
         mujoco.mj_step(model, data)
     s = pepsi_state(model, data, ids)
-    assert s.can_on_floor and s.can_outside and s.can_other_contact
+    assert s.safety.on_floor == "pepsi_can_target" and s.can_outside and s.can_other_contact
 
 
 def test_open_door_reads_its_angle_and_no_seal(scene):

@@ -5,9 +5,25 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-__all__ = ["add_floor", "add_look_at_camera", "configure_physics", "look_at"]
+__all__ = [
+    "FREE_OBJECT_SOLIMP",
+    "FREE_OBJECT_SOLREF",
+    "add_floor",
+    "add_look_at_camera",
+    "configure_physics",
+    "look_at",
+]
 
 FLOOR_RGBA = (0.55, 0.52, 0.48, 1.0)
+
+FREE_OBJECT_SOLREF = (0.005, 1.0)
+"""``solref`` of every free object's collision geoms (the cans, the package): a 5 ms
+time constant, critically damped, four times stiffer than MuJoCo's default 20 ms,
+so that an object squeezed at 30 N per pad or thrown against a wall sinks into it
+by millimetres, not centimetres, and does not creep out of a closed hand."""
+FREE_OBJECT_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+"""``solimp`` of every free object's collision geoms: impedance 0.95 at contact,
+0.99 from 1 mm of penetration (MuJoCo's default: 0.9 to 0.95 over 1 mm)."""
 
 
 def configure_physics(spec: mujoco.MjSpec) -> None:

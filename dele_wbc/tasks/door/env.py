@@ -27,6 +27,7 @@ from ...controller.obstacles import rest_pose_obstacle
 from ...robot import RobotModel
 from ..contacts import contacts_with, geoms_with_prefix
 from ..params import override_config
+from ..safety import safety_ids, safety_reading
 from ..task import Task
 from ..task_env import TaskEnv
 from .config import DoorConfig
@@ -55,6 +56,10 @@ CLOSED_LEAF = ("door_leaf_panel", "door_leaf_closed", ("chassis", "torso", "head
 hands open the door; the base, torso and head never push on it (nor into the doorway)."""
 
 
+PUSHABLE = ("door_leaf",)
+"""What a link other than a hand may push (the shared strike rule leaves it out): the leaf."""
+
+
 def _make_monitor(config: DoorConfig, overrides: Mapping[str, Any], robot: RobotModel):
     return door_stage_monitor(override_config(MonitorConfig.of_door(config), **overrides), HandRoles.of(robot))
 
@@ -65,6 +70,7 @@ class _DoorIds:
     def __init__(self, env: TaskEnv) -> None:
         self.door = door_ids(env.model)
         self.door_geoms = geoms_with_prefix(env.model, "door_")
+        self.safety = safety_ids(env.model, env.robot, pushable=PUSHABLE)
 
 
 def _contacts(env: TaskEnv):
@@ -72,7 +78,12 @@ def _contacts(env: TaskEnv):
 
 
 def _monitor_state(env: TaskEnv) -> DoorSnapshot:
-    return DoorSnapshot(door_state(env.model, env.data, env.task_ids.door), tuple(_contacts(env)))
+    ids = env.task_ids
+    return DoorSnapshot(
+        door_state(env.model, env.data, ids.door),
+        tuple(_contacts(env)),
+        safety_reading(env.model, env.data, ids.safety),
+    )
 
 
 def _privileged_info(env: TaskEnv) -> dict:

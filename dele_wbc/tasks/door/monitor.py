@@ -43,12 +43,12 @@ counts as a failure:
   (``bolt_position < LATCH_ENGAGEMENT``): a door latch opens through its lever
   only. The pocket is armed again when the bolt snaps back in after the door
   re-latches (the bevel pushes the bolt in on the way, legitimately);
-- a robot geom other than a hand touching the frame (``door_frame*``,
-  ``door_wall*``, ``door_keeper*``: the jambs, the head, the wall and the
-  keeper) with a pair force above ``strike_force``: "robot struck the frame".
-  The leaf is a single box (``door_leaf_panel``) and has no separate edge geom;
-  a forearm pushing the leaf is a legitimate push, bounded only by
-  ``max_contact_force``.
+- the rules every task shares (:mod:`~dele_wbc.tasks.safety`, thresholds
+  ``config.safety``): a link that is not a hand striking the scene (the frame,
+  the wall, the keeper, the lever) above ``strike_force``, a hand slammed into
+  it above ``slam_force``. The leaf is a single box (``door_leaf_panel``) and
+  has no separate edge geom; it is the task's pushable part: a forearm pushing
+  the leaf is a legitimate push, bounded only by ``max_contact_force``.
 
 An update that is unsafe advances no stage. The trial is ``truncated`` when
 ``budget_s`` of simulated time have passed since :meth:`DoorMonitor.reset`
@@ -66,13 +66,13 @@ from functools import lru_cache
 from ...robot import RobotModel, load_robot
 from ..contacts import Contact
 from ..grasp import PadLoad, held_between_pads
+from ..safety import SAFE, SafetyReading, unsafe_reason
 from ..stages import MonitorStatus, Stage, StageMonitor
 from .config import LATCH_ENGAGEMENT
 from .monitor_config import MonitorConfig
 from .state import LATCHED_MAX_DOOR_ANGLE, DoorState
 
 __all__ = [
-    "FRAME_PREFIXES",
     "NUM_STAGES",
     "STAGE_NAMES",
     "DoorMonitor",
@@ -95,8 +95,6 @@ SIDES = ("left", "right")
 
 DOOR_PREFIX = "door_"
 LEVER_PREFIX = "door_lever"
-FRAME_PREFIXES = ("door_frame", "door_wall", "door_keeper")
-"""Geom name prefixes of the static frame: jambs and head, wall, keeper."""
 
 
 def door_open_degrees(door: DoorState) -> float:
@@ -156,7 +154,6 @@ class _Geom:
     pad: str  # "L" / "R" for a finger pad, "" otherwise
     door: bool
     lever: bool
-    frame: bool
 
 
 @lru_cache(maxsize=8192)
@@ -176,17 +173,18 @@ def _classify(roles: HandRoles, name: str) -> _Geom:
         pad=pad,
         door=name.startswith(DOOR_PREFIX),
         lever=name.startswith(LEVER_PREFIX),
-        frame=name.startswith(FRAME_PREFIXES),
     )
 
 
 @dataclass(frozen=True)
 class DoorSnapshot:
-    """What the door's monitor reads at one instant: the door's state and the robot-door
-    contacts (either orientation; contacts not between a robot and a door geom are ignored)."""
+    """What the door's monitor reads at one instant: the door's state, the robot-door
+    contacts (either orientation; contacts not between a robot and a door geom are
+    ignored) and the shared rules' reading of the scene."""
 
     door: DoorState
     contacts: Sequence[Contact]
+    safety: SafetyReading = SAFE
 
 
 @dataclass(frozen=True)
@@ -252,20 +250,18 @@ class DoorTracker:
         return max(self.read(snap).pairs.values(), default=0.0)
 
     def unsafe(self, snap: DoorSnapshot) -> str | None:
-        """Why this instant is unsafe (a forced latch, excessive force, a strike), or None."""
+        """Why this instant is unsafe (a forced latch, excessive force, a shared rule), or None."""
         reason = self._latch_forced(snap.door)
         if reason is not None:
             return reason
-        cfg, classify = self.config, self.roles.classify
+        cfg = self.config
         for (a, b), force in self.read(snap).pairs.items():
             if force > cfg.max_contact_force:
                 return (
                     f"excessive contact force: {force:.0f} N between {a} and {b} "
                     f"(max_contact_force {cfg.max_contact_force:.0f} N)"
                 )
-            if classify(b).frame and classify(a).hand < 0 and force > cfg.strike_force:
-                return f"robot struck the frame: {a} hit {b} with {force:.0f} N (strike_force {cfg.strike_force:.0f} N)"
-        return None
+        return unsafe_reason(snap.safety, cfg.safety)
 
     def handle_contact(self, snap: DoorSnapshot) -> bool:
         return self.read(snap).hand_on_lever
@@ -359,8 +355,10 @@ class DoorMonitor:
         """The status after the last update (stage 0 right after a reset)."""
         return self.stages.status
 
-    def update(self, sim_time: float, door: DoorState, contacts: Sequence[Contact]) -> MonitorStatus:
-        """Advance the monitor to ``sim_time`` [s] with the state and contacts there.
+    def update(
+        self, sim_time: float, door: DoorState, contacts: Sequence[Contact], safety: SafetyReading = SAFE
+    ) -> MonitorStatus:
+        """Advance the monitor to ``sim_time`` [s] with the state, contacts and shared reading there.
 
         Args:
             sim_time: simulated time [s], non-decreasing over a trial.
@@ -368,11 +366,12 @@ class DoorMonitor:
             contacts: robot-door contacts (e.g. ``contacts_with(model, data,
                 robot_ids, door_ids)``); contacts of either orientation are
                 accepted and contacts not between a robot and a door geom are ignored.
+            safety: the shared rules' reading (:func:`~dele_wbc.tasks.safety.safety_reading`).
 
         Raises:
             MonitorError: time went backwards.
         """
-        return self.stages.update(sim_time, DoorSnapshot(door, tuple(contacts)))
+        return self.stages.update(sim_time, DoorSnapshot(door, tuple(contacts), safety))
 
     def update_snapshot(self, sim_time: float, snapshot: DoorSnapshot) -> MonitorStatus:
         """:meth:`update` with a :class:`DoorSnapshot` (the task environment's monitor state)."""

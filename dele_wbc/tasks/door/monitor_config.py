@@ -5,8 +5,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..._fields import InstanceOf, checked
 from ...errors import ConfigError
 from ..params import check_fields, param
+from ..safety import SafetyConfig, check_below_max_force
 from .config import LATCH_ENGAGEMENT, LEVER_RANGE, RANGES, DoorConfig
 
 __all__ = ["MonitorConfig"]
@@ -60,14 +62,12 @@ class MonitorConfig:
             that breaks a handle or trips the drives. It also stays above the
             one-step impact of a hand at servo speed (about 1 kg at 0.5 m/s
             stopped within 2 ms: 250 N).
-        strike_force: largest tolerated force between a robot geom other than a
-            hand and the frame, wall or keeper [N]. 50 N lets a link graze a
-            jamb while the robot follows the door, but catches an arm, the
-            torso or the chassis driven into the frame at even 0.1 m/s.
+        safety: the unsafe rules every task shares (:class:`~dele_wbc.tasks.safety.SafetyConfig`:
+            strikes of the links, slams of the hands).
 
     Raises:
         ConfigError: a threshold is not a number in its range, ``moving_angle`` is not
-            below ``open_angle``, or ``strike_force`` exceeds ``max_contact_force``.
+            below ``open_angle``, or a force of ``safety`` exceeds ``max_contact_force``.
     """
 
     touch_force: float = param(0.5, 0.0, 50.0, "N")
@@ -81,7 +81,7 @@ class MonitorConfig:
     open_hold_s: float = param(3.0, 0.0, 60.0, "s")
     budget_s: float = param(180.0, 1.0, 3600.0, "s")
     max_contact_force: float = param(400.0, 50.0, 5000.0, "N")
-    strike_force: float = param(50.0, 0.0, 5000.0, "N")
+    safety: SafetyConfig = checked(InstanceOf(SafetyConfig), SafetyConfig())
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -89,10 +89,7 @@ class MonitorConfig:
             raise ConfigError(
                 f"MonitorConfig.moving_angle ({self.moving_angle}) must be below open_angle ({self.open_angle})"
             )
-        if self.strike_force > self.max_contact_force:
-            raise ConfigError(
-                f"MonitorConfig.strike_force ({self.strike_force}) exceeds max_contact_force ({self.max_contact_force})"
-            )
+        check_below_max_force("MonitorConfig", self.safety, self.max_contact_force)
 
     @classmethod
     def of_door(cls, door: DoorConfig) -> MonitorConfig:

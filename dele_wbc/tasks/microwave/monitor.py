@@ -21,9 +21,10 @@ credit a skipped stage, a hold's clock starts no earlier than its predecessor.
 Unsafe (a failure that ends the trial): a robot geom pressing on any part of
 the scene (counter, cabinet, door, button, package) with more than
 ``max_contact_force`` summed over the geom pair (400 N, the door task's figure:
-what the shoulder can push at full reach); a robot geom that is not a hand
-striking the counter, the cabinet or the panel with more than ``strike_force``
-(50 N, the door's figure).
+what the shoulder can push at full reach), or a rule every task shares
+(:mod:`~dele_wbc.tasks.safety`, thresholds ``safety``): a link that is not a hand
+striking any part of the scene, a hand slammed into it, the package on the
+floor, fallen off its support or tipped over.
 """
 
 from __future__ import annotations
@@ -31,7 +32,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..._fields import InstanceOf, checked
 from ..params import check_fields, param
+from ..safety import SafetyConfig, check_below_max_force
+from ..safety import unsafe_reason as safety_reason
 from ..stages import Stage, StageMonitor
 from .state import MicrowaveState
 
@@ -48,7 +52,8 @@ class MicrowaveMonitorConfig:
     within the door hinge's 115 degrees).
 
     Raises:
-        ConfigError: a threshold that is not a number in its range.
+        ConfigError: a threshold that is not a number in its range, or a force of
+            ``safety`` above ``max_contact_force``.
     """
 
     open_angle: float = param(math.radians(60.0), 0.2, 1.9, "rad")
@@ -56,10 +61,11 @@ class MicrowaveMonitorConfig:
     insert_hold_s: float = param(0.3, 0.0, 10.0, "s")
     budget_s: float = param(180.0, 1.0, 3600.0, "s")
     max_contact_force: float = param(400.0, 50.0, 5000.0, "N")
-    strike_force: float = param(50.0, 0.0, 5000.0, "N")
+    safety: SafetyConfig = checked(InstanceOf(SafetyConfig), SafetyConfig())
 
     def __post_init__(self) -> None:
         check_fields(self)
+        check_below_max_force("MicrowaveMonitorConfig", self.safety, self.max_contact_force)
 
 
 def microwave_stages(config: MicrowaveMonitorConfig) -> tuple[Stage, ...]:
@@ -80,10 +86,7 @@ def unsafe_reason(state: MicrowaveState, config: MicrowaveMonitorConfig) -> str 
             f"excessive contact force: {state.robot_force:.0f} N between the robot and the scene "
             f"(max_contact_force {config.max_contact_force:.0f} N)"
         )
-    if state.strike is not None and state.strike[2] > config.strike_force:
-        a, b, force = state.strike
-        return f"robot struck the scene: {a} hit {b} with {force:.0f} N (strike_force {config.strike_force:.0f} N)"
-    return None
+    return safety_reason(state.safety, config.safety)
 
 
 def microwave_monitor(config: MicrowaveMonitorConfig | None = None) -> StageMonitor[MicrowaveState]:

@@ -48,7 +48,8 @@ switched) show heating to a camera.
 
 Package (``microwave_package``): a free box 150 x 30 x 120 mm standing on its
 150 x 30 face on the counter at the pose drawn per seed, friction 0.8
-(cardboard), condim 4 so a two-pad grasp resists twisting.
+(cardboard), condim 4 so a two-pad grasp resists twisting, its contacts as
+stiff as every free object's (``FREE_OBJECT_SOLREF``, ``FREE_OBJECT_SOLIMP``).
 
 Every element is named ``microwave_*``. The counter, the cabinet's outer
 shell and the panel are static boxes, the door, the button, the turntable and
@@ -68,7 +69,7 @@ from ..articulated.catch import CatchParams, add_catch
 from ..articulated.push_button import PushButtonParams, add_push_button
 from ..articulated.recessed_grip import RecessedGripParams, add_recessed_grip
 from ..lighting import add_room_light
-from ..physics import add_floor, configure_physics
+from ..physics import FREE_OBJECT_SOLIMP, FREE_OBJECT_SOLREF, add_floor, configure_physics
 from .config import MicrowaveConfig
 
 __all__ = [
@@ -381,6 +382,8 @@ def add_microwave(spec: mujoco.MjSpec, config: MicrowaveConfig) -> None:
         rgba=[*c.package_rgb, 1.0],
         friction=list(PACKAGE_FRICTION),
         condim=4,
+        solref=FREE_OBJECT_SOLREF,
+        solimp=FREE_OBJECT_SOLIMP,
     )
     pkg.add_geom(
         name="microwave_package_label",

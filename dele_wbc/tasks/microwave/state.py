@@ -34,8 +34,9 @@ from ...robot import RobotModel
 from ..articulated.catch import CatchParams, catch_engaged
 from ..contacts import active_contacts, equal_by_value, geoms_with_prefix
 from ..grasp import PadLoad, held_between_pads
+from ..safety import SAFE, SafetyIds, SafetyReading, safety_ids, safety_reading
 from .config import MicrowaveConfig
-from .scene import CAVITY, PACKAGE_HALF, STATIC_PREFIXES, catch_params
+from .scene import CAVITY, PACKAGE_HALF, catch_params
 
 __all__ = [
     "GRASP_FORCE",
@@ -80,7 +81,6 @@ class MicrowaveIds:
     button_body: int
     grip_geoms: frozenset[int]
     microwave_geoms: frozenset[int]
-    static_geoms: frozenset[int]
     counter_geom: int
     pads: tuple[tuple[int, int], tuple[int, int]]
     hand_geoms: tuple[frozenset[int], frozenset[int]]
@@ -89,6 +89,7 @@ class MicrowaveIds:
     strike_radius: float
     counter_height: float
     catch: CatchParams
+    safety: SafetyIds
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,10 +112,9 @@ class MicrowaveState:
         grip_held: ``(left, right)``: the door's grip lip held between that gripper's pads.
         gripper_closure: ``(left, right)`` finger closure [m], 0 open.
         robot_force: largest robot-scene contact force, summed per geom pair [N].
-        strike: ``(robot geom, scene geom, force)`` of the largest contact of a
-            robot geom that is not a hand with the counter, cabinet or panel; None if none.
         grip_pose: 4x4 world pose of ``microwave_grip_site`` (x into the door, y across the lip).
         button_pos: world position of the button cap's face centre [m].
+        safety: the shared unsafe rules' reading (:func:`~dele_wbc.tasks.safety.safety_reading`).
     """
 
     door_angle: float
@@ -132,9 +132,9 @@ class MicrowaveState:
     grip_held: tuple[bool, bool]
     gripper_closure: tuple[float, float]
     robot_force: float
-    strike: tuple[str, str, float] | None
     grip_pose: np.ndarray
     button_pos: np.ndarray
+    safety: SafetyReading = SAFE
 
     __eq__ = equal_by_value  # arrays compare by value (gymnasium's determinism check)
 
@@ -156,7 +156,6 @@ def microwave_ids(model: mujoco.MjModel, robot: RobotModel, config: MicrowaveCon
     hinge = find(J, "microwave_door_hinge")
     strike = find(G, "microwave_catch_strike")
     gripper = [model.jnt_qposadr[find(J, j)] for j in robot.gripper_joints]
-    static = frozenset(g for p in STATIC_PREFIXES for g in geoms_with_prefix(model, p))
     return MicrowaveIds(
         hinge_qpos=int(model.jnt_qposadr[hinge]),
         hinge_dof=int(model.jnt_dofadr[hinge]),
@@ -170,7 +169,6 @@ def microwave_ids(model: mujoco.MjModel, robot: RobotModel, config: MicrowaveCon
         button_body=find(B, "microwave_button"),
         grip_geoms=frozenset({find(G, "microwave_grip_lip")}),
         microwave_geoms=geoms_with_prefix(model, "microwave_"),
-        static_geoms=static,
         counter_geom=find(G, "microwave_counter"),
         pads=tuple(tuple(find(G, g) for g in robot.pad_geoms(s)) for s in SIDES),
         hand_geoms=tuple(frozenset(find(G, g) for g in robot.hand_geoms(s)) for s in SIDES),
@@ -180,6 +178,7 @@ def microwave_ids(model: mujoco.MjModel, robot: RobotModel, config: MicrowaveCon
         strike_radius=float(np.hypot(*model.geom_pos[strike][:2])),
         counter_height=float(config.counter_height),
         catch=catch_params(config),
+        safety=safety_ids(model, robot),
     )
 
 
@@ -201,8 +200,6 @@ def microwave_state(model: mujoco.MjModel, data: mujoco.MjData, ids: MicrowaveId
     loads = {(s, k, p): PadLoad() for s in range(2) for k in ("package", "grip") for p in range(2)}
     touched = on_counter = False
     pair_force: dict[tuple[int, int], float] = {}
-    strike: tuple[str, str, float] | None = None
-    hands = ids.hand_geoms[0] | ids.hand_geoms[1]
     for g1, g2, force, normal in active_contacts(model, data):  # normal from g1 into g2
         if pkg in (g1, g2):
             g, sign = (g2, -1.0) if g1 == pkg else (g1, 1.0)  # normal from g into the package
@@ -216,9 +213,6 @@ def microwave_state(model: mujoco.MjModel, data: mujoco.MjData, ids: MicrowaveId
             if r in ids.robot_geoms and o in ids.microwave_geoms:
                 key = (r, o)
                 pair_force[key] = pair_force.get(key, 0.0) + force
-    for (r, o), force in pair_force.items():
-        if o in ids.static_geoms and r not in hands and (strike is None or force > strike[2]):
-            strike = (model.geom(r).name, model.geom(o).name, force)
 
     def held(kind: str, s: int) -> bool:
         return held_between_pads(loads[(s, kind, 0)], loads[(s, kind, 1)], GRASP_FORCE, GRASP_MAX_ANGLE)
@@ -249,9 +243,9 @@ def microwave_state(model: mujoco.MjModel, data: mujoco.MjData, ids: MicrowaveId
         grip_held=(held("grip", 0), held("grip", 1)),
         gripper_closure=(float(data.qpos[ids.gripper_qpos[0]]), float(data.qpos[ids.gripper_qpos[1]])),
         robot_force=max(pair_force.values(), default=0.0),
-        strike=strike,
         grip_pose=grip,
         button_pos=np.array(data.xpos[ids.button_body]),
+        safety=safety_reading(model, data, ids.safety),
     )
 
 

@@ -17,9 +17,12 @@ The paper's five ordered stages for Pepsi retrieval, each a predicate over one
 Stages count in order only (:class:`~dele_wbc.tasks.stages.StageMonitor`): a
 can already in the left hand before the door was ever opened credits nothing.
 
-Unsafe (the trial ends as a failure): a can on the floor or below ``drop_height``
-(a can that falls is a failure path, never reset), or a robot-fridge contact
-whose force, summed over a geom pair's points, exceeds ``max_contact_force``.
+Unsafe (the trial ends as a failure): a robot-fridge contact whose force, summed
+over a geom pair's points, exceeds ``max_contact_force``, or a rule every task
+shares (:mod:`~dele_wbc.tasks.safety`, thresholds ``safety``): a link that is not
+a hand striking the fridge, its door or a can, a hand slammed into them, a can
+(the target or not) on the floor, fallen off its shelf or tipped over (a can that
+falls is a failure path, never reset).
 The trial is truncated after ``budget_s`` of simulated time.
 """
 
@@ -28,7 +31,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..._fields import InstanceOf, checked
 from ..params import check_fields, param
+from ..safety import SafetyConfig, check_below_max_force, unsafe_reason
 from ..stages import Stage, StageMonitor
 from .state import PepsiState
 
@@ -50,24 +55,26 @@ class PepsiMonitorConfig:
         handle_hold_s: how long the bar must be held for stage 1 [s] (>= 0).
         handoff_hold_s: how long the left-hand-only grasp must hold for stage 4 [s].
         closed_hold_s: how long the closed, can-in-left-hand state must hold for stage 5 [s].
-        drop_height: a can whose centre falls below this height has fallen [m].
         max_contact_force: largest robot-fridge pair force before the trial is unsafe [N].
         budget_s: simulated time budget [s].
+        safety: the unsafe rules every task shares (:class:`~dele_wbc.tasks.safety.SafetyConfig`).
 
     Raises:
-        ConfigError: a threshold that is not a number in its range.
+        ConfigError: a threshold that is not a number in its range, or a force of
+            ``safety`` above ``max_contact_force``.
     """
 
     open_angle: float = param(math.radians(60.0), 0.2, 1.9, "rad")
     handle_hold_s: float = param(0.2, 0.0, 10.0, "s")
     handoff_hold_s: float = param(0.3, 0.0, 10.0, "s")
     closed_hold_s: float = param(1.0, 0.0, 10.0, "s")
-    drop_height: float = param(0.5, 0.0, 0.9, "m")
     max_contact_force: float = param(400.0, 50.0, 5000.0, "N")
     budget_s: float = param(180.0, 1.0, 3600.0, "s")
+    safety: SafetyConfig = checked(InstanceOf(SafetyConfig), SafetyConfig())
 
     def __post_init__(self) -> None:
         check_fields(self)
+        check_below_max_force("PepsiMonitorConfig", self.safety, self.max_contact_force)
 
 
 def pepsi_stages(config: PepsiMonitorConfig) -> tuple[Stage[PepsiState], ...]:
@@ -84,14 +91,12 @@ def pepsi_stages(config: PepsiMonitorConfig) -> tuple[Stage[PepsiState], ...]:
 
 
 def pepsi_unsafe(config: PepsiMonitorConfig):
-    """The unsafe rule: ``state -> reason | None`` (see the module docstring)."""
+    """The unsafe rules: ``state -> reason | None`` (see the module docstring)."""
 
     def unsafe(s: PepsiState) -> str | None:
-        if s.can_on_floor or float(s.can_positions[:, 2].min()) < config.drop_height:
-            return "a can fell"
         if s.fridge_force > config.max_contact_force:
             return f"robot-fridge contact force {s.fridge_force:.0f} N > {config.max_contact_force:.0f} N"
-        return None
+        return unsafe_reason(s.safety, config.safety)
 
     return unsafe
 

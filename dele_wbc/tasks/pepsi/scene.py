@@ -45,7 +45,7 @@ Layout, seen from above (world frame: the robot starts near the origin facing
 - Cans (``pepsi_can_target``, ``pepsi_can_back``, ``pepsi_can_right``): free
   bodies (cylinders 66 x 122 mm, ``can_mass``) standing on the can shelf,
   held there by gravity and friction only. The target is blue (Pepsi), the
-  others red and green. Their contacts are stiff enough (``CAN_SOLREF``) that a
+  others red and green. Their contacts are stiff enough (the free objects' ``FREE_OBJECT_SOLREF``) that a
   can held at 30 N per pad sinks into a pad well under a millimetre.
 
 Every element is named ``pepsi_*``.
@@ -61,7 +61,7 @@ import numpy as np
 from ..articulated.pull_handle import PullHandleParams, add_pull_handle
 from ..articulated.seal import SealParams, add_seal
 from ..lighting import add_room_light
-from ..physics import add_floor, configure_physics
+from ..physics import FREE_OBJECT_SOLIMP, FREE_OBJECT_SOLREF, add_floor, configure_physics
 from .config import CAN_HALF_HEIGHT, CAN_RADIUS, PepsiConfig
 
 __all__ = [
@@ -103,8 +103,6 @@ HINGE_ARMATURE = 0.05
 STOP_SOLREF = (0.005, 1.0)
 CAN_NAMES = ("pepsi_can_target", "pepsi_can_back", "pepsi_can_right")
 CAN_FRICTION = (0.8, 0.01, 0.0001)
-CAN_SOLREF = (0.005, 1.0)
-CAN_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
 SHELF_FRICTION = (0.6, 0.005, 0.0001)
 SHELF_RGBA = (0.85, 0.92, 0.95, 0.6)
 
@@ -236,8 +234,8 @@ def add_fridge(spec: mujoco.MjSpec, config: PepsiConfig) -> None:
             rgba=(*colours[name], 1.0),
             condim=4,
             friction=CAN_FRICTION,
-            solref=CAN_SOLREF,
-            solimp=CAN_SOLIMP,
+            solref=FREE_OBJECT_SOLREF,
+            solimp=FREE_OBJECT_SOLIMP,
         )
 
     # A spot light behind and above the robot, aimed at the fridge.

@@ -37,6 +37,7 @@ from ...robot import RobotModel
 from ..articulated.seal import seal_engaged
 from ..contacts import active_contacts, equal_by_value
 from ..grasp import PadLoad, held_between_pads
+from ..safety import SAFE, SafetyIds, SafetyReading, safety_ids, safety_reading
 from .config import CAN_HALF_HEIGHT, CAN_RADIUS, PepsiConfig
 from .scene import CAN_NAMES, interior_box
 
@@ -78,12 +79,12 @@ class PepsiIds:
     fridge_geoms: frozenset[int]
     can_bodies: tuple[int, ...]
     can_geoms: tuple[int, ...]
-    floor_geoms: frozenset[int]
     pads: tuple[tuple[int, int], tuple[int, int]]
     hand_geoms: tuple[frozenset[int], frozenset[int]]
     robot_geoms: frozenset[int]
     gripper_qpos: tuple[int, int]
     interior: tuple[np.ndarray, np.ndarray]
+    safety: SafetyIds
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,9 +102,9 @@ class PepsiState:
         can_outside: the target can lies wholly outside the cabinet's interior.
         gripper_closure: ``(left, right)`` finger closure [m], 0 open.
         can_positions: (3, 3) world centres of the target, back and right cans [m].
-        can_on_floor: some can touches the floor.
         fridge_force: largest robot-fridge contact force, summed per geom pair [N].
         handle_pose: 4x4 world pose of ``pepsi_handle_site`` (x up the bar, z out of the door).
+        safety: the shared unsafe rules' reading (:func:`~dele_wbc.tasks.safety.safety_reading`).
     """
 
     door_angle: float
@@ -116,9 +117,9 @@ class PepsiState:
     can_outside: bool
     gripper_closure: tuple[float, float]
     can_positions: np.ndarray
-    can_on_floor: bool
     fridge_force: float
     handle_pose: np.ndarray
+    safety: SafetyReading = SAFE
 
     __eq__ = equal_by_value
 
@@ -151,7 +152,6 @@ def pepsi_ids(model: mujoco.MjModel, robot: RobotModel, config: PepsiConfig) -> 
     gripper = [model.jnt_qposadr[find(mujoco.mjtObj.mjOBJ_JOINT, j)] for j in robot.gripper_joints]
     pads = tuple(tuple(find(mujoco.mjtObj.mjOBJ_GEOM, g) for g in robot.pad_geoms(s)) for s in SIDES)
     hands = tuple(frozenset(find(mujoco.mjtObj.mjOBJ_GEOM, g) for g in robot.hand_geoms(s)) for s in SIDES)
-    floor = frozenset(g for g in range(model.ngeom) if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE)
     return PepsiIds(
         hinge_qpos=int(model.jnt_qposadr[hinge]),
         hinge_dof=int(model.jnt_dofadr[hinge]),
@@ -160,12 +160,12 @@ def pepsi_ids(model: mujoco.MjModel, robot: RobotModel, config: PepsiConfig) -> 
         fridge_geoms=geoms("pepsi_fridge") | geoms("pepsi_door") | geoms("pepsi_handle"),
         can_bodies=tuple(find(mujoco.mjtObj.mjOBJ_BODY, n) for n in CAN_NAMES),
         can_geoms=tuple(find(mujoco.mjtObj.mjOBJ_GEOM, f"{n}_body") for n in CAN_NAMES),
-        floor_geoms=floor,
         pads=pads,
         hand_geoms=hands,
         robot_geoms=robot.geom_ids(model),
         gripper_qpos=(int(gripper[0]), int(gripper[1])),
         interior=interior_box(config),
+        safety=safety_ids(model, robot),
     )
 
 
@@ -184,12 +184,8 @@ def pepsi_state(model: mujoco.MjModel, data: mujoco.MjData, ids: PepsiIds) -> Pe
     loads = {(s, k, p): PadLoad() for s in range(2) for k in ("handle", "can") for p in range(2)}
     can_touch = [False, False]
     other = False
-    on_floor = False
     pair_force: dict[tuple[int, int], float] = {}
-    cans = set(ids.can_geoms)
     for g1, g2, force, normal in active_contacts(model, data):  # normal from g1 into g2
-        if (g1 in cans and g2 in ids.floor_geoms) or (g2 in cans and g1 in ids.floor_geoms):
-            on_floor = True
         if target in (g1, g2):
             g, sign = (g2, -1.0) if g1 == target else (g1, 1.0)  # g: the other geom; normal from g into the can
             in_hand = [g in ids.hand_geoms[s] for s in range(2)]
@@ -225,9 +221,9 @@ def pepsi_state(model: mujoco.MjModel, data: mujoco.MjData, ids: PepsiIds) -> Pe
         can_outside=can_outside(positions[0], axis, ids.interior),
         gripper_closure=(float(data.qpos[ids.gripper_qpos[0]]), float(data.qpos[ids.gripper_qpos[1]])),
         can_positions=positions,
-        can_on_floor=on_floor,
         fridge_force=max(pair_force.values(), default=0.0),
         handle_pose=pose,
+        safety=safety_reading(model, data, ids.safety),
     )
 
 

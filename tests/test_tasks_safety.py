@@ -1,0 +1,291 @@
+"""Tests of the unsafe rules every task shares, on each task's own scene and monitor:
+a link struck into the scene, a hand slammed into it, a free object tipped, fallen off
+its support or on the floor end the trial with a reason naming the rule and the geoms;
+the pushable leaf, a hand's light touch and objects standing where they were put do not."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from dele_wbc.errors import ConfigError
+from dele_wbc.tasks import make_env
+from dele_wbc.tasks.params import override_config, ranges_of
+from dele_wbc.tasks.safety import (
+    SAFE,
+    SafetyConfig,
+    SafetyReading,
+    check_below_max_force,
+    safety_reading,
+    unsafe_reason,
+)
+
+TASKS = ("door", "pepsi", "microwave")
+CONFIG = SafetyConfig()
+
+
+@pytest.fixture(scope="module")
+def envs(robot):
+    made = {t: make_env(t, seed=0, robot=robot, image_size=None) for t in TASKS}
+    yield made
+    for env in made.values():
+        env.close()
+
+
+@pytest.fixture
+def env(envs, request):
+    """A task's environment freshly reset, its model's geom poses restored afterwards."""
+    env = envs[request.param]
+    env.reset(seed=0)
+    model = env.model
+    saved, aabb, flags = model.geom_pos.copy(), model.bvh_aabb.copy(), model.opt.disableflags
+    # a geom moved at run time leaves its body's precomputed bounding volumes: no midphase,
+    # and press() widens the body's root volume for the broadphase
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_MIDPHASE
+    yield env
+    model.geom_pos[:], model.bvh_aabb[:], model.opt.disableflags = saved, aabb, flags
+
+
+def ids_of(env):
+    return env.task_ids.ids.safety if env.task.name == "microwave" else env.task_ids.safety
+
+
+def geom(model, name: str) -> int:
+    return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
+
+
+def pair_force(model, data, a: int, b: int) -> float:
+    wrench, total = np.zeros(6), 0.0
+    for i in range(data.ncon):
+        c = data.contact[i]
+        if {int(c.geom[0]), int(c.geom[1])} == {a, b} and c.efc_address >= 0:
+            mujoco.mj_contactForce(model, data, i, wrench)
+            total += abs(wrench[0])
+    return total
+
+
+def push(env, robot_geom: str, scene_geom: str, until: float, speed: float = 0.05):
+    """Drive ``robot_geom`` out of its link straight at ``scene_geom`` at ``speed`` [m/s]
+    (the robot holding its pose on its servos: a link pushed into the scene), stepping
+    physics and feeding the task's monitor at every step, until their pair force first
+    exceeds ``until`` [N] or the monitor ends the trial. Only that geom moves, so no other
+    robot geom touches anything; it starts 1 mm short of the part.
+
+    Returns the pair force then and the monitor's status.
+    """
+    model, data = env.model, env.data
+    r, s = geom(model, robot_geom), geom(model, scene_geom)
+    mujoco.mj_forward(model, data)
+    fromto = np.zeros(6)
+    gap = mujoco.mj_geomDistance(model, data, r, s, 2.0, fromto)
+    assert gap > 0.0, f"{robot_geom} already touches {scene_geom}"
+    towards = (fromto[3:] - fromto[:3]) / gap  # from the robot geom's nearest point to the part's
+    body = model.geom_bodyid[r]
+    start = model.geom_pos[r].copy()
+    model.bvh_aabb[model.body_bvhadr[body], 3:] = 10.0
+    offset = gap - 0.001
+    env.monitor.reset(float(data.time))
+    for _ in range(2000):
+        offset += speed * model.opt.timestep
+        model.geom_pos[r] = start + data.xmat[body].reshape(3, 3).T @ (towards * offset)
+        mujoco.mj_step(model, data)
+        status = env.monitor.update(float(data.time), env.task.monitor_state(env))
+        force = pair_force(model, data, r, s)
+        if status.terminated or force > until:
+            return force, status
+    raise AssertionError(f"{robot_geom} driven at {scene_geom} never pressed with {until} N")
+
+
+def verdict(env) -> str | None:
+    """The task monitor's unsafe reason at the current physics state."""
+    env.monitor.reset(float(env.data.time))
+    return env.monitor.update(float(env.data.time), env.task.monitor_state(env)).unsafe_reason
+
+
+STRIKES = {  # a forearm into the latch jamb, the fridge's door, the counter
+    "door": ("astribot_arm_right_link_5_collision", "door_frame_latch_jamb"),
+    "pepsi": ("astribot_arm_right_link_5_collision", "pepsi_door_panel"),
+    "microwave": ("astribot_arm_right_link_5_collision", "microwave_counter"),
+}
+SLAMS = {
+    "door": ("astribot_arm_left_palm_collision", "door_leaf_panel"),
+    "pepsi": ("astribot_arm_right_palm_collision", "pepsi_door_panel"),
+    "microwave": ("astribot_arm_right_palm_collision", "microwave_counter"),
+}
+
+
+@pytest.mark.parametrize("env", TASKS, indirect=True)
+def test_the_scene_at_rest_breaks_no_rule(env):
+    reading = safety_reading(env.model, env.data, ids_of(env))
+    assert reading.strike is None and reading.slam is None and reading.on_floor is None
+    assert unsafe_reason(reading, CONFIG) is None and verdict(env) is None
+
+
+@pytest.mark.parametrize("env", TASKS, indirect=True)
+def test_a_link_struck_into_the_scene_ends_the_trial(env):
+    link, part = STRIKES[env.task.name]
+    force, status = push(env, link, part, until=400.0)
+    assert status.unsafe and status.terminated
+    assert status.unsafe_reason.startswith(f"robot struck the scene: {link} hit {part} with ")
+    assert status.unsafe_reason.endswith("(strike_force 50 N)")
+    assert CONFIG.strike_force < force < 400.0
+
+
+@pytest.mark.parametrize("env", TASKS, indirect=True)
+def test_a_link_grazing_the_scene_does_not(env):
+    link, part = STRIKES[env.task.name]
+    force, status = push(env, link, part, until=0.5 * CONFIG.strike_force, speed=0.01)
+    assert force > 0.5 * CONFIG.strike_force and not status.unsafe
+
+
+@pytest.mark.parametrize("env", ["door"], indirect=True)
+def test_a_forearm_may_push_the_doors_leaf(env):
+    link = "astribot_arm_left_link_5_collision"
+    force, status = push(env, link, "door_leaf_panel", until=2.0 * CONFIG.strike_force)
+    assert force > 2.0 * CONFIG.strike_force and not status.unsafe
+    assert safety_reading(env.model, env.data, ids_of(env)).strike is None
+
+
+@pytest.mark.parametrize("env", TASKS, indirect=True)
+def test_a_hand_slammed_into_the_scene_ends_the_trial(env):
+    hand, part = SLAMS[env.task.name]
+    _, status = push(env, hand, part, until=400.0, speed=0.2)
+    assert status.unsafe and status.terminated
+    assert status.unsafe_reason.startswith(f"hand slammed into the scene: {hand} hit {part} with ")
+    assert status.unsafe_reason.endswith("(slam_force 200 N)")
+
+
+@pytest.mark.parametrize("env", TASKS, indirect=True)
+def test_a_hand_pressing_as_the_experts_do_is_safe(env):
+    hand, part = SLAMS[env.task.name]
+    force, status = push(env, hand, part, until=60.0, speed=0.05)
+    assert force > 60.0 and not status.unsafe
+    reading = safety_reading(env.model, env.data, ids_of(env))
+    assert reading.slam[:2] == (hand, part) and reading.strike is None
+
+
+def place(env, body: str, pos, quat=(1.0, 0.0, 0.0, 0.0), settle: int = 50) -> None:
+    """Put a free body at ``pos`` [m] with ``quat``, at rest, and let physics run ``settle`` steps."""
+    model, data = env.model, env.data
+    joint = model.body(body).jntadr[0]
+    adr, dof = model.jnt_qposadr[joint], model.jnt_dofadr[joint]
+    data.qpos[adr : adr + 3] = pos
+    data.qpos[adr + 3 : adr + 7] = quat
+    data.qvel[dof : dof + 6] = 0.0
+    for _ in range(settle):
+        mujoco.mj_step(model, data)
+
+
+SIDEWAYS = (math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0, 0.0)  # 90 degrees about x
+
+
+@pytest.mark.parametrize("env", ["pepsi"], indirect=True)
+def test_a_can_on_its_side_on_the_shelf_ends_the_trial(env):
+    from dele_wbc.tasks.pepsi.config import CAN_RADIUS
+
+    x, y, _ = env.data.xpos[env.model.body("pepsi_can_back").id]
+    place(env, "pepsi_can_back", (x, y, env.config.shelf_height + CAN_RADIUS + 0.002), SIDEWAYS)
+    reason = verdict(env)
+    assert reason is not None and reason.startswith("object tipped over: pepsi_can_back stands 9")
+    assert "deg from upright (tip_angle 45 deg)" in reason
+
+
+@pytest.mark.parametrize("env", ["pepsi"], indirect=True)
+def test_a_can_fallen_to_the_lower_shelf_ends_the_trial(env):
+    from dele_wbc.tasks.pepsi.config import CAN_HALF_HEIGHT
+    from dele_wbc.tasks.pepsi.scene import SHELF_PITCH
+
+    x, y, _ = env.data.xpos[env.model.body("pepsi_can_right").id]
+    place(env, "pepsi_can_right", (x, y, env.config.shelf_height - SHELF_PITCH + CAN_HALF_HEIGHT + 0.002))
+    reason = verdict(env)
+    assert reason is not None and reason.startswith("object off its support: pepsi_can_right lies 40")
+
+
+@pytest.mark.parametrize("env", ["pepsi"], indirect=True)
+def test_a_can_on_the_floor_ends_the_trial(env):
+    from dele_wbc.tasks.pepsi.config import CAN_HALF_HEIGHT
+
+    place(env, "pepsi_can_target", (0.5, -0.8, CAN_HALF_HEIGHT + 0.002))
+    assert verdict(env) == "object on the floor: pepsi_can_target fell to the floor"
+
+
+@pytest.mark.parametrize("env", ["microwave"], indirect=True)
+def test_the_package_dropped_on_the_floor_ends_the_trial(env):
+    from dele_wbc.tasks.microwave.scene import PACKAGE_HALF
+
+    place(env, "microwave_package", (0.3, -0.9, PACKAGE_HALF[2] + 0.05), settle=200)
+    assert verdict(env) == "object on the floor: microwave_package fell to the floor"
+
+
+@pytest.mark.parametrize("env", ["microwave"], indirect=True)
+def test_the_package_knocked_flat_on_the_counter_ends_the_trial(env):
+    from dele_wbc.tasks.microwave.scene import PACKAGE_HALF
+
+    x, y, _ = env.data.xpos[env.model.body("microwave_package").id]
+    place(env, "microwave_package", (x, y, env.config.counter_height + PACKAGE_HALF[1] + 0.002), SIDEWAYS)
+    reason = verdict(env)
+    assert reason is not None and reason.startswith("object tipped over: microwave_package stands 9")
+
+
+@pytest.mark.parametrize("env", ["microwave"], indirect=True)
+def test_the_package_set_down_upright_is_safe(env):
+    from dele_wbc.tasks.microwave.scene import PACKAGE_HALF
+
+    x, y, _ = env.data.xpos[env.model.body("microwave_package").id]
+    place(env, "microwave_package", (x, y + 0.02, env.config.counter_height + PACKAGE_HALF[2] + 0.01), settle=200)
+    reading = safety_reading(env.model, env.data, ids_of(env))
+    assert reading.tilt[1] < math.radians(2.0) and abs(reading.drop[1]) < 0.005
+    assert verdict(env) is None
+
+
+def test_every_free_object_of_the_scenes_is_read(envs):
+    names = {t: [o.name for o in ids_of(envs[t]).objects] for t in TASKS}
+    assert names == {
+        "door": [],
+        "pepsi": ["pepsi_can_target", "pepsi_can_back", "pepsi_can_right"],
+        "microwave": ["microwave_package"],
+    }
+
+
+def test_objects_held_or_touched_are_left_to_the_hand():
+    # the rules read objects left to themselves only: a reading carries no tilt of a held can
+    assert unsafe_reason(SafetyReading(tilt=None, drop=None), CONFIG) is None
+    assert unsafe_reason(SAFE, CONFIG) is None
+
+
+def test_each_rule_names_itself_and_the_order_puts_the_object_first():
+    both = SafetyReading(strike=("link", "wall", 80.0), tilt=("can", math.radians(80.0)))
+    assert unsafe_reason(both, CONFIG).startswith("object tipped over: can stands 80 deg")
+    assert unsafe_reason(SafetyReading(strike=("link", "wall", 50.0)), CONFIG) is None  # at the threshold
+    assert unsafe_reason(SafetyReading(slam=("pad", "wall", 200.0)), CONFIG) is None
+    assert unsafe_reason(SafetyReading(drop=("can", 0.05)), CONFIG) is None
+    assert unsafe_reason(SafetyReading(tilt=("can", math.radians(45.0))), CONFIG) is None
+
+
+def test_thresholds_override_and_are_checked():
+    assert list(ranges_of(SafetyConfig)) == ["strike_force", "slam_force", "tip_angle", "drop_distance"]
+    loose = override_config(CONFIG, slam_force=300.0)
+    assert unsafe_reason(SafetyReading(slam=("pad", "wall", 250.0)), loose) is None
+    with pytest.raises(ConfigError, match=r"SafetyConfig\.tip_angle = -1\.0 is outside its range"):
+        SafetyConfig(tip_angle=-1.0)
+    with pytest.raises(ConfigError, match="unknown SafetyConfig field 'slam'"):
+        override_config(CONFIG, slam=1.0)
+    with pytest.raises(ConfigError, match=r"X\.safety\.slam_force \(500\.0\) exceeds max_contact_force \(400\.0\)"):
+        check_below_max_force("X", SafetyConfig(slam_force=500.0), 400.0)
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_every_monitor_takes_the_shared_thresholds(robot, task):
+    strict = SafetyConfig(strike_force=10.0)
+    env = make_env(task, seed=0, robot=robot, image_size=None, monitor_overrides={"safety": strict})
+    try:
+        env.reset(seed=0)
+        env.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_MIDPHASE
+        link, part = STRIKES[task]
+        _, status = push(env, link, part, until=400.0)
+        assert status.unsafe_reason.endswith("(strike_force 10 N)")
+    finally:
+        env.close()

@@ -17,6 +17,7 @@ from dele_wbc.tasks.microwave.scene import (
     TURNTABLE_TOP,
     microwave_scene_spec,
 )
+from dele_wbc.tasks.physics import FREE_OBJECT_SOLIMP, FREE_OBJECT_SOLREF, configure_physics
 
 
 def _scene(**overrides):
@@ -95,3 +96,45 @@ def test_turntable_turns_at_its_speed_when_driven():
     speed = data.qvel[model.joint("microwave_turntable_hinge").dofadr[0]]
     assert speed == pytest.approx(TURNTABLE_SPEED, rel=0.05)
     assert data.qvel[v + 5] == pytest.approx(TURNTABLE_SPEED, rel=0.1)  # the package turns with it
+
+
+def _deepest_sink(package: mujoco.MjModel, solref, solimp, speed: float = 2.5) -> float:
+    """How deep [m] the package (its box, mass and friction from ``package``'s model, the given
+    contact parameters) sinks into a 30 mm wall of MuJoCo's default contact, thrown at it
+    face first at ``speed`` [m/s], without gravity."""
+    box = package.geom("microwave_package_box")
+    spec = mujoco.MjSpec()
+    configure_physics(spec)
+    spec.option.gravity = [0.0, 0.0, 0.0]
+    spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.015, 0.5, 0.5], pos=[0.2, 0.0, 0.0])
+    body = spec.worldbody.add_body()
+    body.add_freejoint()
+    body.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=list(PACKAGE_HALF),
+        mass=float(package.body_mass[box.bodyid[0]]),
+        friction=list(box.friction),
+        condim=4,
+        solref=list(solref),
+        solimp=list(solimp),
+    )
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    data.qvel[0] = speed
+    deepest = 0.0
+    for _ in range(250):
+        mujoco.mj_step(model, data)
+        deepest = max([deepest, *(-data.contact[i].dist for i in range(data.ncon))])
+    return deepest
+
+
+def test_package_contacts_are_as_stiff_as_every_free_objects():
+    _, model, _ = _scene()
+    box = model.geom("microwave_package_box")
+    np.testing.assert_array_equal(box.solref, FREE_OBJECT_SOLREF)
+    np.testing.assert_array_equal(box.solimp, FREE_OBJECT_SOLIMP)
+    default = mujoco.MjSpec().worldbody.add_geom()
+    soft = _deepest_sink(model, default.solref, default.solimp)
+    stiff = _deepest_sink(model, box.solref, box.solimp)
+    assert soft > 0.012  # MuJoCo's default contact: well over a centimetre into the wall
+    assert stiff < 0.6 * soft and stiff < 0.009

@@ -10,7 +10,7 @@ from dele_wbc.errors import ConfigError
 from dele_wbc.tasks.microwave.monitor import STAGE_NAMES, MicrowaveMonitorConfig, microwave_monitor
 from dele_wbc.tasks.microwave.state import MicrowaveState
 from dele_wbc.tasks.params import override_config
-from dele_wbc.tasks.safety import SafetyReading
+from dele_wbc.tasks.safety import SafetyConfig, SafetyReading
 
 REST = MicrowaveState(
     door_angle=0.0, door_velocity=0.0, plunger_travel=0.0, catch_engaged=True, button_travel=0.0,
@@ -120,3 +120,25 @@ def test_budget_and_overrides():
         MicrowaveMonitorConfig(open_angle=3.0)
     with pytest.raises(ConfigError, match=r"MicrowaveMonitorConfig\.budget_s = 0\.0 is outside its range"):
         MicrowaveMonitorConfig(budget_s=0.0)
+
+
+@pytest.mark.parametrize(
+    ("reading", "rule"),
+    [
+        (SafetyReading(on_floor="microwave_package"), "object on the floor: microwave_package"),
+        (SafetyReading(drop=("microwave_package", 0.9)), "object off its support: microwave_package lies 900 mm"),
+        (SafetyReading(tilt=("microwave_package", math.radians(90.0))), "object tipped over: microwave_package"),
+    ],
+)
+def test_the_package_fallen_dropped_or_knocked_over_ends_the_trial(reading, rule):
+    status, _ = _feed(microwave_monitor(), [replace(PICKED, safety=reading)])
+    assert status.unsafe and status.terminated and status.unsafe_reason.startswith(rule)
+    assert status.stage == 0  # that update advances nothing
+
+
+def test_the_shared_thresholds_are_the_monitors_safety_field():
+    loose = override_config(MicrowaveMonitorConfig(), safety=SafetyConfig(slam_force=300.0))
+    slam = SafetyReading(slam=("pad", "microwave_door_glass", 250.0))
+    assert not _feed(microwave_monitor(loose), [replace(REST, safety=slam)])[0].unsafe
+    with pytest.raises(ConfigError, match=r"MicrowaveMonitorConfig\.safety\.slam_force \(500\.0\) exceeds"):
+        MicrowaveMonitorConfig(safety=SafetyConfig(slam_force=500.0))

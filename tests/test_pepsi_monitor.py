@@ -11,7 +11,7 @@ import pytest
 from dele_wbc.errors import ConfigError
 from dele_wbc.tasks.params import override_config
 from dele_wbc.tasks.pepsi import STAGE_NAMES, PepsiMonitorConfig, PepsiState, pepsi_monitor
-from dele_wbc.tasks.safety import SafetyReading
+from dele_wbc.tasks.safety import SafetyConfig, SafetyReading
 
 DT = 0.01
 CANS = np.array([[0.95, -0.18, 1.0], [1.1, -0.26, 1.0], [0.98, -0.31, 1.0]])
@@ -162,3 +162,27 @@ def test_budget_truncates_and_overrides_are_checked():
         PepsiMonitorConfig(open_angle=3.0)
     with pytest.raises(ConfigError, match="unknown PepsiMonitorConfig field 'nope'"):
         override_config(PepsiMonitorConfig(), nope=1)
+
+
+@pytest.mark.parametrize(
+    ("reading", "rule"),
+    [
+        (SafetyReading(tilt=("pepsi_can_back", math.radians(90.0))), "object tipped over: pepsi_can_back stands 90"),
+        (
+            SafetyReading(strike=("astribot_arm_right_link_3_collision", "pepsi_door_rail_bar", 92.0)),
+            "robot struck the scene: astribot_arm_right_link_3_collision hit pepsi_door_rail_bar with 92 N",
+        ),
+        (
+            SafetyReading(slam=("astribot_gripper_right_pad_L", "pepsi_door_panel", 639.0)),
+            "hand slammed into the scene: astribot_gripper_right_pad_L hit pepsi_door_panel with 639 N",
+        ),
+    ],
+)
+def test_a_knocked_over_can_a_strike_or_a_slam_ends_the_trial(reading, rule):
+    status = Clock().run(DT, state(safety=reading))
+    assert status.unsafe and status.terminated and status.unsafe_reason.startswith(rule)
+
+
+def test_the_shared_thresholds_are_checked_against_the_fridge_force():
+    with pytest.raises(ConfigError, match=r"PepsiMonitorConfig\.safety\.strike_force \(450\.0\) exceeds"):
+        PepsiMonitorConfig(safety=SafetyConfig(strike_force=450.0))

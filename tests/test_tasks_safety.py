@@ -194,6 +194,18 @@ def test_a_can_on_its_side_on_the_shelf_ends_the_trial(env):
 
 
 @pytest.mark.parametrize("env", ["pepsi"], indirect=True)
+def test_a_can_tilted_and_lowered_in_a_hand_is_left_to_the_hand(env):
+    model, data = env.model, env.data
+    pad = data.geom_xpos[geom(model, "astribot_gripper_right_pad_L")].copy()  # far below the shelf's can
+    tilted = (math.cos(math.pi / 6), math.sin(math.pi / 6), 0.0, 0.0)  # 60 degrees about x
+    place(env, "pepsi_can_target", pad, tilted, settle=0)
+    mujoco.mj_forward(model, data)
+    reading = safety_reading(model, data, ids_of(env))
+    assert reading.tilt[0] != "pepsi_can_target" and reading.tilt[1] < math.radians(1.0)
+    assert reading.drop[0] != "pepsi_can_target" and reading.drop[1] < 0.001
+
+
+@pytest.mark.parametrize("env", ["pepsi"], indirect=True)
 def test_a_can_fallen_to_the_lower_shelf_ends_the_trial(env):
     from dele_wbc.tasks.pepsi.config import CAN_HALF_HEIGHT
     from dele_wbc.tasks.pepsi.scene import SHELF_PITCH
@@ -250,9 +262,7 @@ def test_every_free_object_of_the_scenes_is_read(envs):
     }
 
 
-def test_objects_held_or_touched_are_left_to_the_hand():
-    # the rules read objects left to themselves only: a reading carries no tilt of a held can
-    assert unsafe_reason(SafetyReading(tilt=None, drop=None), CONFIG) is None
+def test_a_reading_of_nothing_is_safe():
     assert unsafe_reason(SAFE, CONFIG) is None
 
 

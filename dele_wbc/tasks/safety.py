@@ -22,8 +22,9 @@ rule (the figures and their reasons: ``docs/decisions.md``, "Unsafe rules"):
 An object a hand holds or touches may be tilted and carried below its start:
 rules 4 and 5 read only objects left to themselves. :func:`safety_reading` digests
 the contacts and the objects' poses once (physics only, no thresholds);
-:func:`unsafe_reason` applies a :class:`SafetyConfig` to it, in the order above
-after the floor (3, 4, 5, 1, 2: an object's fate names the cause a trial ended by).
+:func:`unsafe_reason` applies a :class:`SafetyConfig` to it, the objects' rules
+(3, 4, 5) before the forces' (1, 2), so that a can knocked over is named as such
+even while the link that knocked it is still pressing on it.
 """
 
 from __future__ import annotations
@@ -62,10 +63,17 @@ class SafetyConfig:
     :func:`~dele_wbc.tasks.params.override_config`.
 
     Attributes:
-        strike_force: largest pair force of a link that is not a hand on the scene [N].
-        slam_force: largest pair force of a hand on the scene [N].
-        tip_angle: largest tilt of a free object left to itself [rad].
-        drop_distance: how far a free object left to itself may lie below its start [m].
+        strike_force: largest pair force of a link that is not a hand on the scene [N]
+            (50 N: a link may graze a jamb while the robot follows the door; an arm, the
+            torso or the chassis driven into the frame at 0.1 m/s exceeds it).
+        slam_force: largest pair force of a hand on the scene [N] (200 N: above the
+            pushes and grasps of the experts, and far above a pad's 30 N squeeze; below
+            a hand driven into a door at half a metre per second).
+        tip_angle: largest tilt of a free object left to itself [rad] (45 degrees: past
+            the tipping angle of the cans and the package, so beyond it an object is
+            falling or lying against something).
+        drop_distance: how far a free object left to itself may lie below its start [m]
+            (5 cm: far more than an object settles, less than any shelf's pitch).
 
     Raises:
         ConfigError: a threshold is not a number in its range.

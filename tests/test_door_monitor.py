@@ -426,3 +426,17 @@ def test_a_bolt_forced_in_in_the_scene_ends_the_trial_unsafe():
             break
     assert status.unsafe and "latch forced open" in status.unsafe_reason
     assert door_state(model, data, ids).lever_angle < 0.05
+
+
+@pytest.mark.parametrize(
+    ("reading", "rule"),
+    [
+        (SafetyReading(on_floor="door_wedge"), "object on the floor: door_wedge"),
+        (SafetyReading(drop=("door_wedge", 0.3)), "object off its support: door_wedge"),
+        (SafetyReading(tilt=("door_wedge", math.radians(80.0))), "object tipped over: door_wedge"),
+    ],
+)
+def test_a_free_object_added_to_the_door_scene_is_read_by_the_same_rules(reading, rule):
+    # the door's scene has none today; one added to it needs no rule of its own
+    status = DoorMonitor().update(0.002, door(), [], reading)
+    assert status.unsafe and status.unsafe_reason.startswith(rule)

@@ -12,7 +12,7 @@ from dele_wbc.tasks.contacts import Contact
 from dele_wbc.tasks.door import DoorConfig, DoorState, door_ids, door_scene_spec, door_state
 from dele_wbc.tasks.door.monitor import NUM_STAGES, STAGE_NAMES, DoorMonitor, door_open_degrees, latch_released
 from dele_wbc.tasks.door.monitor_config import MonitorConfig
-from dele_wbc.tasks.safety import SafetyConfig, SafetyReading
+from dele_wbc.tasks.safety import HandContact, SafetyConfig, SafetyReading
 from dele_wbc.tasks.stages import MonitorError
 
 DT = 0.002
@@ -310,14 +310,43 @@ def test_unsafe_by_striking_the_frame(frame_geom):
     assert status.unsafe_reason.startswith("robot struck the scene") and frame_geom in status.unsafe_reason
 
 
-def test_a_hand_may_touch_the_frame_below_the_slam_force():
+def test_a_hand_arriving_on_the_frame_above_the_slam_force_ends_the_trial():
     monitor = DoorMonitor()
     pad = "astribot_gripper_right_pad_L"
     below = SafetyConfig().slam_force
-    assert not monitor.update(0.002, door(), [], SafetyReading(slam=(pad, "door_frame_latch_jamb", below))).unsafe
-    status = monitor.update(0.004, door(), [], SafetyReading(slam=(pad, "door_frame_latch_jamb", below + 1.0)))
+
+    fast = 2.0 * SafetyConfig().slam_speed
+
+    def touch(t, force):
+        reading = SafetyReading(
+            time=t,
+            hands=(HandContact(pad, "door_frame_latch_jamb", force, (1.0, 0.0, 0.0)),),
+            hand_velocities=((pad, (fast, 0.0, 0.0)),),
+        )
+        return monitor.update(t, door(), [], reading)
+
+    assert not touch(0.002, below).unsafe
+    monitor.reset()
+    status = touch(0.002, below + 1.0)
     assert status.unsafe and status.unsafe_reason.startswith("hand slammed into the scene")
     assert pad in status.unsafe_reason
+
+
+def test_a_hand_may_lean_on_the_door_once_it_has_arrived():
+    monitor = DoorMonitor()
+    config = SafetyConfig()
+    fast = ((PAD_L, (2.0 * config.slam_speed, 0.0, 0.0)),)
+
+    def reading(t, force):
+        return SafetyReading(time=t, hands=(HandContact(PAD_L, GRIP, force, (1.0, 0.0, 0.0)),), hand_velocities=fast)
+
+    t = 0.0
+    for k in range(60):  # a fast, light touch that builds past the slam force after the window
+        t = 0.002 + 0.01 * k
+        load = 10.0 if t < config.slam_window + 0.01 else 1.5 * config.slam_force
+        assert not monitor.update(t, door(), [], reading(t, load)).unsafe
+    monitor.reset(start_time=t)  # a new trial: the same touch is an onset again
+    assert monitor.update(t + 0.01, door(), [], reading(t + 0.01, 1.5 * config.slam_force)).unsafe
 
 
 def test_budget_truncation():

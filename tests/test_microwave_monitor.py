@@ -10,7 +10,7 @@ from dele_wbc.errors import ConfigError
 from dele_wbc.tasks.microwave.monitor import STAGE_NAMES, MicrowaveMonitorConfig, microwave_monitor
 from dele_wbc.tasks.microwave.state import MicrowaveState
 from dele_wbc.tasks.params import override_config
-from dele_wbc.tasks.safety import SafetyConfig, SafetyReading
+from dele_wbc.tasks.safety import HandContact, SafetyConfig, SafetyReading
 
 REST = MicrowaveState(
     door_angle=0.0, door_velocity=0.0, plunger_travel=0.0, catch_engaged=True, button_travel=0.0,
@@ -105,9 +105,31 @@ def test_unsafe_rules_end_the_trial():
     status, _ = _feed(m, [replace(REST, safety=graze, robot_force=30.0)])
     assert not status.unsafe and status.peak_force == 30.0
     m = microwave_monitor()
-    slam = SafetyReading(slam=("pad", "microwave_door_panel", 250.0))  # a hand at 0.5 m/s into the door
+    slam = fast_touch(0.0, "microwave_door_glass", 250.0)  # a hand arriving on the door at speed
     status, _ = _feed(m, [replace(REST, safety=slam, robot_force=250.0)])
     assert status.unsafe and status.unsafe_reason.startswith("hand slammed into the scene")
+
+
+def fast_touch(t, part, force):
+    """The pad on ``part`` with ``force`` [N] at ``t`` [s], moving into it at twice the slam speed."""
+    return SafetyReading(
+        time=t,
+        hands=(HandContact("pad", part, force, (1.0, 0.0, 0.0)),),
+        hand_velocities=(("pad", (2.0 * SafetyConfig().slam_speed, 0.0, 0.0)),),
+    )
+
+
+def test_a_hand_pushing_the_door_shut_may_press_harder_than_it_arrived():
+    m = microwave_monitor()
+    window = SafetyConfig().slam_window
+    states = [
+        replace(REST, safety=fast_touch(t, "microwave_door_glass", f), robot_force=f)
+        for t, f in [(0.01 * k, 20.0 if 0.01 * k <= window else 250.0) for k in range(30)]
+    ]
+    status, _ = _feed(m, states)
+    assert not status.unsafe and status.peak_force == 250.0
+    m.reset()  # the monitor's reset starts the onsets anew
+    assert _feed(m, [states[-1]])[0].unsafe
 
 
 def test_budget_and_overrides():
@@ -138,7 +160,7 @@ def test_the_package_fallen_dropped_or_knocked_over_ends_the_trial(reading, rule
 
 def test_the_shared_thresholds_are_the_monitors_safety_field():
     loose = override_config(MicrowaveMonitorConfig(), safety=SafetyConfig(slam_force=300.0))
-    slam = SafetyReading(slam=("pad", "microwave_door_glass", 250.0))
+    slam = fast_touch(0.0, "microwave_door_glass", 250.0)
     assert not _feed(microwave_monitor(loose), [replace(REST, safety=slam)])[0].unsafe
     with pytest.raises(ConfigError, match=r"MicrowaveMonitorConfig\.safety\.slam_force \(500\.0\) exceeds"):
         MicrowaveMonitorConfig(safety=SafetyConfig(slam_force=500.0))

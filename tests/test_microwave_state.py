@@ -47,7 +47,7 @@ def test_at_rest(scene):
     assert s.catch_engaged and s.door_angle == 0.0
     assert not s.package_inside and not s.package_lifted and not s.package_touched
     assert s.package_held == (False, False) and s.grip_held == (False, False)
-    assert s.safety.strike is None and s.safety.slam is None and s.robot_force == 0.0
+    assert s.safety.strike is None and s.safety.hands == () and s.robot_force == 0.0
     assert ids.strike_radius == pytest.approx(0.35, abs=0.01)
     # the grasp site on the lip, the door's front face 45 mm in front of the cabinet
     assert s.grip_pose[0, 3] == pytest.approx(CONFIG.microwave_x - 0.001 - 0.045 + 0.002)

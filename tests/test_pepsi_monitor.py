@@ -11,7 +11,7 @@ import pytest
 from dele_wbc.errors import ConfigError
 from dele_wbc.tasks.params import override_config
 from dele_wbc.tasks.pepsi import STAGE_NAMES, PepsiMonitorConfig, PepsiState, pepsi_monitor
-from dele_wbc.tasks.safety import SafetyConfig, SafetyReading
+from dele_wbc.tasks.safety import HandContact, SafetyConfig, SafetyReading
 
 DT = 0.01
 CANS = np.array([[0.95, -0.18, 1.0], [1.1, -0.26, 1.0], [0.98, -0.31, 1.0]])
@@ -173,8 +173,11 @@ def test_budget_truncates_and_overrides_are_checked():
             "robot struck the scene: astribot_arm_right_link_3_collision hit pepsi_door_rail_bar with 92 N",
         ),
         (
-            SafetyReading(slam=("astribot_gripper_right_pad_L", "pepsi_door_panel", 639.0)),
-            "hand slammed into the scene: astribot_gripper_right_pad_L hit pepsi_door_panel with 639 N",
+            SafetyReading(
+                hands=(HandContact("astribot_gripper_right_pad_L", "pepsi_door_panel", 639.0, (1.0, 0.0, 0.0)),),
+                hand_velocities=(("astribot_gripper_right_pad_L", (0.5, 0.0, 0.0)),),
+            ),
+            "hand slammed into the scene: astribot_gripper_right_pad_L hit pepsi_door_panel at 0.50 m/s, 639 N",
         ),
     ],
 )

@@ -16,9 +16,13 @@ from dele_wbc.tasks import make_env
 from dele_wbc.tasks.params import override_config, ranges_of
 from dele_wbc.tasks.safety import (
     SAFE,
+    ContactOnsets,
+    HandContact,
     SafetyConfig,
     SafetyReading,
+    SafetyRules,
     check_below_max_force,
+    hand_impact,
     safety_reading,
     unsafe_reason,
 )
@@ -120,7 +124,7 @@ SLAMS = {
 @pytest.mark.parametrize("env", TASKS, indirect=True)
 def test_the_scene_at_rest_breaks_no_rule(env):
     reading = safety_reading(env.model, env.data, ids_of(env))
-    assert reading.strike is None and reading.slam is None and reading.on_floor is None
+    assert reading.strike is None and reading.hands == () and reading.on_floor is None
     assert unsafe_reason(reading, CONFIG) is None and verdict(env) is None
 
 
@@ -270,15 +274,25 @@ def test_each_rule_names_itself_and_the_order_puts_the_object_first():
     both = SafetyReading(strike=("link", "wall", 80.0), tilt=("can", math.radians(80.0)))
     assert unsafe_reason(both, CONFIG).startswith("object tipped over: can stands 80 deg")
     assert unsafe_reason(SafetyReading(strike=("link", "wall", 50.0)), CONFIG) is None  # at the threshold
-    assert unsafe_reason(SafetyReading(slam=("pad", "wall", 200.0)), CONFIG) is None
+    assert unsafe_reason(arriving(0.0, "pad", "wall", CONFIG.slam_force, 2.0 * CONFIG.slam_speed), CONFIG) is None
+    assert unsafe_reason(arriving(0.0, "pad", "wall", 2.0 * CONFIG.slam_force, CONFIG.slam_speed), CONFIG) is None
     assert unsafe_reason(SafetyReading(drop=("can", 0.05)), CONFIG) is None
     assert unsafe_reason(SafetyReading(tilt=("can", math.radians(45.0))), CONFIG) is None
 
 
 def test_thresholds_override_and_are_checked():
-    assert list(ranges_of(SafetyConfig)) == ["strike_force", "slam_force", "tip_angle", "drop_distance"]
-    loose = override_config(CONFIG, slam_force=300.0)
-    assert unsafe_reason(SafetyReading(slam=("pad", "wall", 250.0)), loose) is None
+    assert list(ranges_of(SafetyConfig)) == [
+        "strike_force",
+        "slam_speed",
+        "slam_force",
+        "slam_window",
+        "tip_angle",
+        "drop_distance",
+    ]
+    slam = arriving(0.0, "pad", "wall", 1.5 * CONFIG.slam_force, 2.0 * CONFIG.slam_speed)
+    assert unsafe_reason(slam, CONFIG) is not None
+    assert unsafe_reason(slam, override_config(CONFIG, slam_force=2.0 * CONFIG.slam_force)) is None
+    assert unsafe_reason(slam, override_config(CONFIG, slam_speed=3.0 * CONFIG.slam_speed)) is None
     with pytest.raises(ConfigError, match=r"SafetyConfig\.tip_angle = -1\.0 is outside its range"):
         SafetyConfig(tip_angle=-1.0)
     with pytest.raises(ConfigError, match="unknown SafetyConfig field 'slam'"):
@@ -299,3 +313,75 @@ def test_every_monitor_takes_the_shared_thresholds(robot, task):
         assert status.unsafe_reason.endswith("(strike_force 10 N)")
     finally:
         env.close()
+
+
+X = (1.0, 0.0, 0.0)
+
+
+def arriving(t: float, hand: str, part: str, force: float, speed: float) -> SafetyReading:
+    """A reading at ``t`` [s] of ``hand`` pressing on ``part`` along +x with ``force`` [N],
+    the hand moving into it at ``speed`` [m/s]."""
+    return SafetyReading(
+        time=t, hands=(HandContact(hand, part, force, X),), hand_velocities=((hand, (speed, 0.0, 0.0)),)
+    )
+
+
+def moving(t: float, hand: str, speed: float) -> SafetyReading:
+    """A reading at ``t`` [s] of ``hand`` touching nothing, moving along +x at ``speed``."""
+    return SafetyReading(time=t, hand_velocities=((hand, (speed, 0.0, 0.0)),))
+
+
+def test_an_onset_is_the_first_reading_of_a_run_of_contact_and_its_speed_the_arrivals():
+    onsets, fast = ContactOnsets(), 2.0 * CONFIG.slam_speed
+    onsets.update(moving(0.00, "pad", fast))
+    onsets.update(arriving(0.01, "pad", "lever", 5.0, 0.0))  # stopped at once: the reading before counts
+    assert onsets.since == {("pad", "lever"): 0.01} and onsets.speed == {("pad", "lever"): fast}
+    lean = SafetyReading(
+        time=0.02,
+        hands=(HandContact("pad", "lever", 50.0, X), HandContact("palm", "leaf", 1.0, (0.0, 1.0, 0.0))),
+        hand_velocities=(("pad", (0.0, 0.0, 0.0)), ("palm", (fast, 0.0, 0.0))),  # the palm slides along the leaf
+    )
+    onsets.update(lean)
+    assert onsets.since == {("pad", "lever"): 0.01, ("palm", "leaf"): 0.02}
+    assert onsets.speed == {("pad", "lever"): fast, ("palm", "leaf"): 0.0}
+    onsets.update(moving(0.03, "pad", -fast))  # the pad lets go of the lever, backing off
+    onsets.update(arriving(0.04, "pad", "lever", 5.0, 0.0))  # and touches it again, gently
+    assert onsets.since == {("pad", "lever"): 0.04} and onsets.speed == {("pad", "lever"): 0.0}
+    onsets.reset()
+    assert onsets.since == {} and onsets.speed == {}
+
+
+def test_a_slam_is_a_fast_arrival_with_a_force_above_the_threshold_within_the_window():
+    fast, over = 2.0 * CONFIG.slam_speed, CONFIG.slam_force + 1.0
+    rules = SafetyRules(CONFIG)
+    assert rules(moving(1.0 - 0.01, "pad", fast)) is None
+    assert rules(arriving(1.0, "pad", "leaf", 0.5 * CONFIG.slam_force, 0.0)) is None  # the touch itself is light
+    at_end = arriving(1.0 + CONFIG.slam_window - 1e-4, "pad", "leaf", over, 0.0)  # the impact's peak
+    assert rules(at_end) is not None
+    contact, speed, age = hand_impact(at_end, CONFIG, rules.onsets)
+    assert contact.pair == ("pad", "leaf") and speed == fast and abs(age - (CONFIG.slam_window - 1e-4)) < 1e-9
+    reason = unsafe_reason(at_end, CONFIG, rules.onsets)
+    assert reason.startswith(f"hand slammed into the scene: pad hit leaf at {fast:.2f} m/s, {over:.0f} N ")
+    assert reason.endswith(
+        f"(slam_speed {CONFIG.slam_speed:.2f} m/s, slam_force {CONFIG.slam_force:.0f} N "
+        f"within {1e3 * CONFIG.slam_window:.0f} ms)"
+    )
+    later = arriving(1.0 + CONFIG.slam_window + 1e-3, "pad", "leaf", 10.0 * over, 0.0)  # leaning on it afterwards
+    assert hand_impact(later, CONFIG, rules.onsets) is None and unsafe_reason(later, CONFIG, rules.onsets) is None
+    # a reading with no history: every contact has just begun, at its hand's speed in it
+    assert unsafe_reason(arriving(5.0, "pad", "leaf", over, fast), CONFIG).startswith("hand slammed")
+    assert unsafe_reason(arriving(5.0, "pad", "leaf", over, 0.5 * CONFIG.slam_speed), CONFIG) is None
+
+
+def test_the_rules_remember_onsets_across_a_trial_and_forget_them_at_a_reset():
+    rules, over, fast = SafetyRules(CONFIG), 1.5 * CONFIG.slam_force, 2.0 * CONFIG.slam_speed
+    slow = 0.25 * CONFIG.slam_speed
+    steps = np.arange(1, 40) * 0.01
+    closing = [arriving(t, "pad", "lever", 10.0 if t <= CONFIG.slam_window + 0.005 else over, slow) for t in steps]
+    assert all(rules(r) is None for r in closing)  # a grip that closes slowly, then pulls hard
+    assert rules(moving(0.40, "pad", fast)) is None  # lets go, and comes back fast
+    assert rules(arriving(0.41, "pad", "lever", over, 0.0)).startswith("hand slammed into the scene: pad hit lever")
+    rules.reset()
+    assert rules(arriving(0.42, "pad", "lever", over, fast)).startswith("hand slammed")
+    rules.reset()
+    assert rules(arriving(0.43, "pad", "lever", over, 0.0)) is None  # no reading before: arrived at rest

@@ -8,8 +8,18 @@ rule (the figures and their reasons: ``docs/decisions.md``, "Unsafe rules"):
    over the pair's contact points, above ``strike_force``. The floor is not the
    scene's geometry (the chassis stands on it); a task names the parts a link may
    push (``pushable``, the door's leaf), bounded by its own ``max_contact_force``;
-2. **slam**: a hand presses on a geom of the scene (pushable or not, a free object
-   included) with a pair force above ``slam_force``;
+2. **slam**: a hand arrives on a geom of the scene (pushable or not, a free
+   object included) at speed and hard: at the pair's contact onset the hand was
+   heading into the part faster than ``slam_speed``, and within ``slam_window`` of
+   that onset the pair's force exceeds ``slam_force``. The onset is the first
+   reading of the pair's current run of readings in contact (a reading without the
+   pair ends the run; its next touch is a new onset); the approach speed is the
+   largest of the hand geom's velocity along the contact normal (from the hand into
+   the part) at the onset reading and at the reading before it, so that an impact
+   the onset reading catches half over still counts at the speed it came in with.
+   A hand that closes on a part slowly and then squeezes or leans on it, as hard as
+   the task's ``max_contact_force`` allows, does not slam; nor does one that brushes
+   a part fast and lightly;
 3. **on the floor**: a free object of the scene (a body with a free joint that is
    not the robot's) touches a floor plane;
 4. **off its support**: a free object that no robot geom touches lies with its
@@ -21,17 +31,21 @@ rule (the figures and their reasons: ``docs/decisions.md``, "Unsafe rules"):
 
 An object a hand holds or touches may be tilted and carried below its start:
 rules 4 and 5 read only objects left to themselves. :func:`safety_reading` digests
-the contacts and the objects' poses once (physics only, no thresholds);
-:func:`unsafe_reason` applies a :class:`SafetyConfig` to it, the objects' rules
-(3, 4, 5) before the forces' (1, 2), so that a can knocked over is named as such
-even while the link that knocked it is still pressing on it.
+the contacts and the objects' poses once (physics only, no thresholds and no
+memory); :class:`ContactOnsets` remembers, across a trial's readings, when each
+hand-scene pair touched and how fast; :func:`unsafe_reason` applies a :class:`SafetyConfig` to
+a reading and those onsets, the objects' rules (3, 4, 5) before the forces' (1, 2),
+so that a can knocked over is named as such even while the link that knocked it
+is still pressing on it. :class:`SafetyRules` is the three together, the unsafe
+hook of one monitor: call it with every reading of a trial, in time order, and
+:meth:`SafetyRules.reset` at the start of the next.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -43,44 +57,58 @@ from .params import check_fields, param
 
 __all__ = [
     "SAFE",
+    "ContactOnsets",
     "FreeObject",
+    "HandContact",
     "SafetyConfig",
     "SafetyIds",
     "SafetyReading",
+    "SafetyRules",
     "check_below_max_force",
     "safety_ids",
     "safety_reading",
+    "hand_impact",
     "unsafe_reason",
 ]
 
 SIDES = ("left", "right")
+
+TIME_EPS = 1e-9
+"""Slack [s] on the slam window, for floating-point sums of time steps."""
+
+Pair = tuple[str, str]
+"""``(hand geom, scene geom)``, by name."""
 
 
 @dataclass(frozen=True)
 class SafetyConfig:
     """Thresholds of the unsafe rules (module docstring), each a
     :func:`~dele_wbc.tasks.params.param`; override with
-    :func:`~dele_wbc.tasks.params.override_config`.
+    :func:`~dele_wbc.tasks.params.override_config`. Their values and the reasons for
+    them: ``docs/decisions.md``, "Unsafe rules".
 
     Attributes:
-        strike_force: largest pair force of a link that is not a hand on the scene [N]
-            (50 N: a link may graze a jamb while the robot follows the door; an arm, the
-            torso or the chassis driven into the frame at 0.1 m/s exceeds it).
-        slam_force: largest pair force of a hand on the scene [N] (200 N: above the
-            pushes and grasps of the experts, and far above a pad's 30 N squeeze; below
-            a hand driven into a door at half a metre per second).
-        tip_angle: largest tilt of a free object left to itself [rad] (45 degrees: past
-            the tipping angle of the cans and the package, so beyond it an object is
-            falling or lying against something).
-        drop_distance: how far a free object left to itself may lie below its start [m]
-            (5 cm: far more than an object settles, less than any shelf's pitch).
+        strike_force: largest pair force of a link that is not a hand on the scene [N].
+        slam_speed: the approach speed of a hand onto the scene above which its
+            arrival may be an impact [m/s].
+        slam_force: largest pair force of a hand arriving faster than ``slam_speed``
+            within ``slam_window`` of the pair's contact onset [N].
+        slam_window: how long after a hand-scene pair's contact onset the slam rule
+            reads its force [s]: the time an impact takes to reach its peak.
+        tip_angle: largest tilt of a free object left to itself [rad]: past the
+            tipping angle of the cans and the package, so that an object beyond it
+            is falling or lying against something.
+        drop_distance: how far a free object left to itself may lie below its start
+            [m]: more than an object settles, less than any shelf's pitch.
 
     Raises:
         ConfigError: a threshold is not a number in its range.
     """
 
     strike_force: float = param(50.0, 0.0, 5000.0, "N")
+    slam_speed: float = param(0.2, 0.0, 10.0, "m/s")
     slam_force: float = param(200.0, 0.0, 5000.0, "N")
+    slam_window: float = param(0.05, 0.0, 1.0, "s")
     tip_angle: float = param(math.radians(45.0), 0.0, math.pi, "rad")
     drop_distance: float = param(0.05, 0.0, 2.0, "m")
 
@@ -155,21 +183,47 @@ def safety_ids(model: mujoco.MjModel, robot: RobotModel, pushable: Sequence[str]
 
 
 @dataclass(frozen=True)
+class HandContact:
+    """A hand geom in contact with a geom of the scene at one reading.
+
+    Attributes:
+        hand, part: the two geoms' names.
+        force: normal force summed over the pair's contact points [N].
+        normal: unit normal from the hand into the part, the force-weighted mean
+            over the pair's points (the first point's where they carry no force).
+    """
+
+    hand: str
+    part: str
+    force: float
+    normal: tuple[float, float, float]
+
+    @property
+    def pair(self) -> Pair:
+        return (self.hand, self.part)
+
+
+@dataclass(frozen=True)
 class SafetyReading:
     """What the rules read at one instant; each entry the worst case, None if none.
 
     Attributes:
+        time: simulated time of the reading [s].
         strike: ``(robot geom, scene geom, pair force [N])`` of the strongest contact
             of a link that is not a hand on the scene (pushable parts left out).
-        slam: the same for a hand on the scene.
+        hands: every hand-scene pair in contact, in the order MuJoCo lists the contacts.
+        hand_velocities: ``(hand geom, world linear velocity of its centre [m/s])`` of
+            every hand geom.
         on_floor: the name of a free object touching the floor.
         drop: ``(object, depth [m])``: the free object left to itself lying
             deepest below its start.
         tilt: ``(object, angle [rad])``: the most tilted free object left to itself.
     """
 
+    time: float = 0.0
     strike: tuple[str, str, float] | None = None
-    slam: tuple[str, str, float] | None = None
+    hands: tuple[HandContact, ...] = ()
+    hand_velocities: tuple[tuple[str, tuple[float, float, float]], ...] = ()
     on_floor: str | None = None
     drop: tuple[str, float] | None = None
     tilt: tuple[str, float] | None = None
@@ -182,24 +236,33 @@ SAFE = SafetyReading()
 def safety_reading(model: mujoco.MjModel, data: mujoco.MjData, ids: SafetyIds) -> SafetyReading:
     """The rules' reading of ``data`` as the last ``mj_forward``/``mj_step`` left it."""
     body_of = {g: o.body for o in ids.objects for g in o.geoms}
-    pairs: dict[tuple[int, int], float] = {}
+    pairs: dict[tuple[int, int], list] = {}  # (robot geom, scene geom) -> [force, force-weighted normal]
     touched: set[int] = set()
     on_floor: str | None = None
-    for g1, g2, force, _ in active_contacts(model, data):
-        for r, o in ((g1, g2), (g2, g1)):
+    for g1, g2, force, normal in active_contacts(model, data):  # normal from g1 into g2
+        for r, o, sign in ((g1, g2, 1.0), (g2, g1, -1.0)):
             if r in ids.robot and o in ids.scene:
-                pairs[(r, o)] = pairs.get((r, o), 0.0) + force
+                entry = pairs.setdefault((r, o), [0.0, np.zeros(3), sign * normal])
+                entry[0] += force
+                entry[1] += force * sign * normal
                 if o in body_of:
                     touched.add(body_of[o])
             elif r in body_of and o in ids.floor and on_floor is None:
                 on_floor = model.body(body_of[r]).name
-    strike = slam = None
-    for (r, o), force in pairs.items():
+    strike = None
+    hands = []
+    for (r, o), (force, weighted, first) in pairs.items():
         if r in ids.hands:
-            if slam is None or force > slam[2]:
-                slam = (_name(model, r), _name(model, o), force)
+            norm = float(np.linalg.norm(weighted))
+            n = weighted / norm if norm > 0.0 else first
+            hands.append(HandContact(_name(model, r), _name(model, o), force, (float(n[0]), float(n[1]), float(n[2]))))
         elif o not in ids.pushable and (strike is None or force > strike[2]):
             strike = (_name(model, r), _name(model, o), force)
+    velocity = np.zeros(6)
+    hand_velocities = []
+    for g in sorted(ids.hands):
+        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_GEOM, g, velocity, 0)  # [angular, linear], world
+        hand_velocities.append((_name(model, g), (float(velocity[3]), float(velocity[4]), float(velocity[5]))))
     drop = tilt = None
     for obj in ids.objects:
         if obj.body in touched:
@@ -210,11 +273,79 @@ def safety_reading(model: mujoco.MjModel, data: mujoco.MjData, ids: SafetyIds) -
             drop = (obj.name, depth)
         if tilt is None or angle > tilt[1]:
             tilt = (obj.name, angle)
-    return SafetyReading(strike, slam, on_floor, drop, tilt)
+    return SafetyReading(float(data.time), strike, tuple(hands), tuple(hand_velocities), on_floor, drop, tilt)
 
 
-def unsafe_reason(reading: SafetyReading, config: SafetyConfig) -> str | None:
-    """Why ``reading`` breaks a rule (naming the rule, the geoms or the object), or None."""
+def _along(velocity: tuple[float, float, float] | None, normal: tuple[float, float, float]) -> float:
+    return 0.0 if velocity is None else float(np.dot(velocity, normal))
+
+
+@dataclass
+class ContactOnsets:
+    """When and how fast each hand-scene pair in contact arrived, kept across a trial's readings.
+
+    After :meth:`update` with readings ``r_1 .. r_n`` (in time order), for every pair
+    ``p`` in contact in ``r_n``: ``since[p]`` is the time of the earliest ``r_k`` such
+    that ``p`` is in contact in every reading ``r_k .. r_n`` (its onset), and
+    ``speed[p]`` the hand's approach speed then: the largest of ``v . n`` over the
+    hand geom's velocity ``v`` in ``r_k`` and in ``r_(k-1)``, with ``n`` the pair's
+    normal in ``r_k`` (0 if both are negative). Pairs not in contact in ``r_n`` have
+    no entry: a pair that separates and touches again starts anew.
+    """
+
+    since: dict[Pair, float] = field(default_factory=dict)
+    speed: dict[Pair, float] = field(default_factory=dict)
+    _velocities: dict[str, tuple[float, float, float]] = field(default_factory=dict, repr=False)
+
+    def reset(self) -> None:
+        """Forget every pair and velocity (the start of a trial)."""
+        self.since, self.speed, self._velocities = {}, {}, {}
+
+    def update(self, reading: SafetyReading) -> None:
+        """Take in the next reading of the trial."""
+        now = dict(reading.hand_velocities)
+        since, speed = {}, {}
+        for c in reading.hands:
+            p = c.pair
+            if p in self.since:
+                since[p], speed[p] = self.since[p], self.speed[p]
+            else:
+                since[p] = reading.time
+                speed[p] = max(0.0, _along(now.get(c.hand), c.normal), _along(self._velocities.get(c.hand), c.normal))
+        self.since, self.speed, self._velocities = since, speed, now
+
+
+def hand_impact(
+    reading: SafetyReading, config: SafetyConfig, onsets: ContactOnsets | None = None
+) -> tuple[HandContact, float, float] | None:
+    """``(contact, approach speed [m/s], time since onset [s])`` of the strongest
+    hand-scene pair of ``reading`` that arrived faster than ``config.slam_speed`` no
+    longer than ``config.slam_window`` ago, or None.
+
+    Args:
+        onsets: the trial's onsets, updated with ``reading``; None: a reading with no
+            history, every pair touching first at ``reading.time`` with the approach
+            speed of its hand's velocity in ``reading``.
+    """
+    if onsets is None:
+        onsets = ContactOnsets()
+        onsets.update(reading)
+    worst = None
+    for c in reading.hands:
+        p = c.pair
+        age, speed = reading.time - onsets.since[p], onsets.speed[p]
+        if speed > config.slam_speed and age <= config.slam_window + TIME_EPS:
+            if worst is None or c.force > worst[0].force:
+                worst = (c, speed, age)
+    return worst
+
+
+def unsafe_reason(reading: SafetyReading, config: SafetyConfig, onsets: ContactOnsets | None = None) -> str | None:
+    """Why ``reading`` breaks a rule (naming the rule, the geoms or the object), or None.
+
+    Args:
+        onsets: the trial's hand-scene onsets, as for :func:`hand_impact`.
+    """
     if reading.on_floor is not None:
         return f"object on the floor: {reading.on_floor} fell to the floor"
     if reading.drop is not None and reading.drop[1] > config.drop_distance:
@@ -232,10 +363,38 @@ def unsafe_reason(reading: SafetyReading, config: SafetyConfig) -> str | None:
     if reading.strike is not None and reading.strike[2] > config.strike_force:
         a, b, force = reading.strike
         return f"robot struck the scene: {a} hit {b} with {force:.0f} N (strike_force {config.strike_force:.0f} N)"
-    if reading.slam is not None and reading.slam[2] > config.slam_force:
-        a, b, force = reading.slam
-        return f"hand slammed into the scene: {a} hit {b} with {force:.0f} N (slam_force {config.slam_force:.0f} N)"
+    impact = hand_impact(reading, config, onsets)
+    if impact is not None and impact[0].force > config.slam_force:
+        c, speed, age = impact
+        return (
+            f"hand slammed into the scene: {c.hand} hit {c.part} at {speed:.2f} m/s, {c.force:.0f} N "
+            f"{1e3 * age:.0f} ms after touching it (slam_speed {config.slam_speed:.2f} m/s, "
+            f"slam_force {config.slam_force:.0f} N within {1e3 * config.slam_window:.0f} ms)"
+        )
     return None
+
+
+class SafetyRules:
+    """The unsafe rules of one monitor: ``rules(reading) -> reason | None``.
+
+    Call it with every reading of a trial in time order (it keeps the hand-scene
+    pairs' :class:`ContactOnsets`) and :meth:`reset` at the start of each trial.
+
+    Args:
+        config: the thresholds.
+    """
+
+    def __init__(self, config: SafetyConfig) -> None:
+        self.config = config
+        self.onsets = ContactOnsets()
+
+    def reset(self) -> None:
+        """Start a trial: no pair has touched yet."""
+        self.onsets.reset()
+
+    def __call__(self, reading: SafetyReading) -> str | None:
+        self.onsets.update(reading)
+        return unsafe_reason(reading, self.config, self.onsets)
 
 
 def _name(model: mujoco.MjModel, g: int) -> str:

@@ -66,7 +66,7 @@ from functools import lru_cache
 from ...robot import RobotModel, load_robot
 from ..contacts import Contact
 from ..grasp import PadLoad, held_between_pads
-from ..safety import SAFE, SafetyReading, unsafe_reason
+from ..safety import SAFE, SafetyReading, SafetyRules
 from ..stages import MonitorStatus, Stage, StageMonitor
 from .config import LATCH_ENGAGEMENT
 from .monitor_config import MonitorConfig
@@ -207,9 +207,11 @@ class DoorTracker:
     def __init__(self, config: MonitorConfig, roles: HandRoles) -> None:
         self.config = config
         self.roles = roles
+        self.safety = SafetyRules(config.safety)
         self.reset()
 
     def reset(self) -> None:
+        self.safety.reset()
         self._snapshot: DoorSnapshot | None = None
         self._reading: _Reading | None = None
         self.released_while_grasped = False
@@ -261,7 +263,7 @@ class DoorTracker:
                     f"excessive contact force: {force:.0f} N between {a} and {b} "
                     f"(max_contact_force {cfg.max_contact_force:.0f} N)"
                 )
-        return unsafe_reason(snap.safety, cfg.safety)
+        return self.safety(snap.safety)
 
     def handle_contact(self, snap: DoorSnapshot) -> bool:
         return self.read(snap).hand_on_lever

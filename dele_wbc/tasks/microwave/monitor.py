@@ -34,8 +34,7 @@ from dataclasses import dataclass
 
 from ..._fields import InstanceOf, checked
 from ..params import check_fields, param
-from ..safety import SafetyConfig, check_below_max_force
-from ..safety import unsafe_reason as safety_reason
+from ..safety import SafetyConfig, SafetyRules, check_below_max_force
 from ..stages import Stage, StageMonitor
 from .state import MicrowaveState
 
@@ -79,22 +78,31 @@ def microwave_stages(config: MicrowaveMonitorConfig) -> tuple[Stage, ...]:
     )
 
 
-def unsafe_reason(state: MicrowaveState, config: MicrowaveMonitorConfig) -> str | None:
-    """Why ``state`` is unsafe (module docstring), or None."""
+def unsafe_reason(
+    state: MicrowaveState, config: MicrowaveMonitorConfig, rules: SafetyRules | None = None
+) -> str | None:
+    """Why ``state`` is unsafe (module docstring), or None.
+
+    Args:
+        rules: the shared rules of the trial, fed every state in time order; None
+            reads ``state`` alone (every hand contact taken as just begun).
+    """
     if state.robot_force > config.max_contact_force:
         return (
             f"excessive contact force: {state.robot_force:.0f} N between the robot and the scene "
             f"(max_contact_force {config.max_contact_force:.0f} N)"
         )
-    return safety_reason(state.safety, config.safety)
+    return (SafetyRules(config.safety) if rules is None else rules)(state.safety)
 
 
 def microwave_monitor(config: MicrowaveMonitorConfig | None = None) -> StageMonitor[MicrowaveState]:
     """A :class:`StageMonitor` over :class:`MicrowaveState` with the five stages and the unsafe rules."""
     config = config or MicrowaveMonitorConfig()
+    rules = SafetyRules(config.safety)
     return StageMonitor(
         microwave_stages(config),
         budget_s=config.budget_s,
-        unsafe=lambda s: unsafe_reason(s, config),
+        unsafe=lambda s: unsafe_reason(s, config, rules),
         force=lambda s: s.robot_force,
+        on_reset=rules.reset,
     )

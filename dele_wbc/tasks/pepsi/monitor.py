@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 from ..._fields import InstanceOf, checked
 from ..params import check_fields, param
-from ..safety import SafetyConfig, check_below_max_force, unsafe_reason
+from ..safety import SafetyConfig, SafetyRules, check_below_max_force
 from ..stages import Stage, StageMonitor
 from .state import PepsiState
 
@@ -90,13 +90,19 @@ def pepsi_stages(config: PepsiMonitorConfig) -> tuple[Stage[PepsiState], ...]:
     )
 
 
-def pepsi_unsafe(config: PepsiMonitorConfig):
-    """The unsafe rules: ``state -> reason | None`` (see the module docstring)."""
+def pepsi_unsafe(config: PepsiMonitorConfig, rules: SafetyRules | None = None):
+    """The unsafe rules: ``state -> reason | None`` (see the module docstring).
+
+    Args:
+        rules: the shared rules of the trial (a new ``SafetyRules(config.safety)`` if
+            None); the monitor resets them with each trial.
+    """
+    rules = SafetyRules(config.safety) if rules is None else rules
 
     def unsafe(s: PepsiState) -> str | None:
         if s.fridge_force > config.max_contact_force:
             return f"robot-fridge contact force {s.fridge_force:.0f} N > {config.max_contact_force:.0f} N"
-        return unsafe_reason(s.safety, config.safety)
+        return rules(s.safety)
 
     return unsafe
 
@@ -104,6 +110,11 @@ def pepsi_unsafe(config: PepsiMonitorConfig):
 def pepsi_monitor(config: PepsiMonitorConfig | None = None) -> StageMonitor[PepsiState]:
     """A :class:`StageMonitor` over :class:`PepsiState` with the Pepsi stages and rules."""
     config = config or PepsiMonitorConfig()
+    rules = SafetyRules(config.safety)
     return StageMonitor(
-        pepsi_stages(config), config.budget_s, unsafe=pepsi_unsafe(config), force=lambda s: s.fridge_force
+        pepsi_stages(config),
+        config.budget_s,
+        unsafe=pepsi_unsafe(config, rules),
+        force=lambda s: s.fridge_force,
+        on_reset=rules.reset,
     )

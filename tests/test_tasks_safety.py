@@ -71,12 +71,13 @@ def pair_force(model, data, a: int, b: int) -> float:
     return total
 
 
-def push(env, robot_geom: str, scene_geom: str, until: float, speed: float = 0.05):
+def push(env, robot_geom: str, scene_geom: str, until: float, speed: float = 0.05, travel: float = 0.1):
     """Drive ``robot_geom`` out of its link straight at ``scene_geom`` at ``speed`` [m/s]
     (the robot holding its pose on its servos: a link pushed into the scene), stepping
     physics and feeding the task's monitor at every step, until their pair force first
     exceeds ``until`` [N] or the monitor ends the trial. Only that geom moves, so no other
-    robot geom touches anything; it starts 1 mm short of the part.
+    robot geom touches anything; it starts 1 mm short of the part and moves at most
+    ``travel`` [m] past it.
 
     Returns the pair force then and the monitor's status.
     """
@@ -92,7 +93,7 @@ def push(env, robot_geom: str, scene_geom: str, until: float, speed: float = 0.0
     model.bvh_aabb[model.body_bvhadr[body], 3:] = 10.0
     offset = gap - 0.001
     env.monitor.reset(float(data.time))
-    for _ in range(2000):
+    for _ in range(int(travel / (speed * model.opt.timestep))):
         offset += speed * model.opt.timestep
         model.geom_pos[r] = start + data.xmat[body].reshape(3, 3).T @ (towards * offset)
         mujoco.mj_step(model, data)
@@ -153,22 +154,87 @@ def test_a_forearm_may_push_the_doors_leaf(env):
     assert safety_reading(env.model, env.data, ids_of(env)).strike is None
 
 
-@pytest.mark.parametrize("env", TASKS, indirect=True)
-def test_a_hand_slammed_into_the_scene_ends_the_trial(env):
-    hand, part = SLAMS[env.task.name]
-    _, status = push(env, hand, part, until=400.0, speed=0.2)
-    assert status.unsafe and status.terminated
-    assert status.unsafe_reason.startswith(f"hand slammed into the scene: {hand} hit {part} with ")
-    assert status.unsafe_reason.endswith("(slam_force 200 N)")
+PRESSES = {  # a palm closing on the leaf it pushes, the fridge's door, the counter
+    "door": ("astribot_arm_left_palm_collision", "door_leaf_panel"),
+    "pepsi": ("astribot_arm_right_palm_collision", "pepsi_door_panel"),
+    "microwave": ("astribot_arm_right_palm_collision", "microwave_counter"),
+}
 
 
 @pytest.mark.parametrize("env", TASKS, indirect=True)
-def test_a_hand_pressing_as_the_experts_do_is_safe(env):
-    hand, part = SLAMS[env.task.name]
+def test_a_hand_closing_slowly_and_pressing_is_safe(env):
+    hand, part = PRESSES[env.task.name]
     force, status = push(env, hand, part, until=60.0, speed=0.05)
-    assert force > 60.0 and not status.unsafe
+    assert force > 60.0 and not status.unsafe, status.unsafe_reason
     reading = safety_reading(env.model, env.data, ids_of(env))
-    assert reading.slam[:2] == (hand, part) and reading.strike is None
+    assert (hand, part) in [c.pair for c in reading.hands] and reading.strike is None
+
+
+SLAM_SPEED = 0.6  # the hand's commanded speed [m/s]
+SLAM_DEPTH = 0.1  # how far past the part's face the hand is driven [m]
+
+
+def drive_hand(env, expert, side: str, part: str, run_up: float, speed: float):
+    """The task's expert brings its first hand in front of the part it grasps; then that
+    hand backs off ``run_up`` [m] and is driven through chunks at ``speed`` [m/s] straight
+    at ``part``, ``SLAM_DEPTH`` past its face, the other hand holding still. Returns the
+    last ``info``."""
+    from dele_wbc.actions import chunk_from_poses
+    from dele_wbc.controller import chassis_pose
+    from dele_wbc.experts.motion import path_towards
+
+    obs, info = env.reset(seed=0)
+    expert.reset(0)
+    lead = "left" if env.task.name == "microwave" else "phase"
+    while getattr(expert, lead) != "approach":
+        obs, _, _, _, info = env.step(expert.act(obs, info))
+    model, data, s = env.model, env.data, ("left", "right").index(side)
+    fromto = np.zeros(6)
+    palm, target = geom(model, f"astribot_arm_{side}_palm_collision"), geom(model, part)
+    gap = mujoco.mj_geomDistance(model, data, palm, target, 3.0, fromto)
+    towards = (fromto[3:] - fromto[:3]) / gap
+    horizon, rate = expert.config.horizon, expert.config.action_rate
+    open_hands = np.zeros((horizon, 2), dtype=np.int8)
+
+    def chunk(path):
+        ee = np.asarray(obs["ee_poses"])
+        poses = np.repeat(ee[None], horizon + 1, axis=0)
+        poses[1:, s] = path(ee[s])
+        return chunk_from_poses(poses, chassis_pose(np.asarray(obs["q"])[:3]), open_hands)
+
+    back = np.asarray(obs["ee_poses"])[s].copy()
+    back[:3, 3] -= run_up * towards
+    for _ in range(8):
+        obs, _, _, _, info = env.step(chunk(lambda ee: path_towards(ee, back, horizon, rate, 0.25, 0.8)))
+    start, total = np.asarray(obs["ee_poses"])[s][:3, 3].copy(), gap + run_up + SLAM_DEPTH
+
+    def line(ee):
+        left = max(total - float((ee[:3, 3] - start) @ towards), 0.0)
+        out = np.repeat(ee[None], horizon, axis=0)
+        out[:, :3, 3] += np.minimum(speed * np.arange(1, horizon + 1) / rate, left)[:, None] * towards
+        return out
+
+    for _ in range(int(total / speed / (env.n_exec / rate)) + 4):
+        obs, _, terminated, truncated, info = env.step(chunk(line))
+        if terminated or truncated:
+            break
+    return info
+
+
+@pytest.mark.slow
+def test_a_hand_driven_into_the_fridge_door_at_speed_slams(robot):
+    from dele_wbc.eval import Factory
+    from dele_wbc.tasks import expert_path
+
+    # the 400 N rule out of the way, so that the slam rule is the one that ends it
+    env = make_env("pepsi", seed=0, robot=robot, image_size=None, monitor_overrides={"max_contact_force": 5000.0})
+    try:
+        info = drive_hand(env, Factory(expert_path("pepsi")).build(), "right", "pepsi_door_panel", 0.2, SLAM_SPEED)
+    finally:
+        env.close()
+    assert info["unsafe"], "the hand's arrival was not flagged"
+    assert info["unsafe_reason"].startswith("hand slammed into the scene: astribot_gripper_right_pad_")
+    assert " hit pepsi_door_panel at " in info["unsafe_reason"]
 
 
 def place(env, body: str, pos, quat=(1.0, 0.0, 0.0, 0.0), settle: int = 50) -> None:

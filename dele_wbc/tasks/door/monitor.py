@@ -45,10 +45,12 @@ counts as a failure:
   re-latches (the bevel pushes the bolt in on the way, legitimately);
 - the rules every task shares (:mod:`~dele_wbc.tasks.safety`, thresholds
   ``config.safety``): a link that is not a hand striking the scene (the frame,
-  the wall, the keeper, the lever) above ``strike_force``, a hand slammed into
-  it above ``slam_force``. The leaf is a single box (``door_leaf_panel``) and
-  has no separate edge geom; it is the task's pushable part: a forearm pushing
-  the leaf is a legitimate push, bounded only by ``max_contact_force``.
+  the wall, the keeper, the lever) above ``strike_force``, a hand slamming into
+  it (arriving faster than ``slam_speed``, then pressing harder than
+  ``slam_force`` within ``slam_window``). The leaf is a single box
+  (``door_leaf_panel``) and has no separate edge geom; it is the task's pushable
+  part: a forearm pushing the leaf is a legitimate push, bounded only by
+  ``max_contact_force``.
 
 An update that is unsafe advances no stage. The trial is ``truncated`` when
 ``budget_s`` of simulated time have passed since :meth:`DoorMonitor.reset`

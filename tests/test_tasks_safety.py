@@ -206,6 +206,8 @@ def drive_hand(env, expert, side: str, part: str, run_up: float, speed: float):
     back[:3, 3] -= run_up * towards
     for _ in range(8):
         obs, _, _, _, info = env.step(chunk(lambda ee: path_towards(ee, back, horizon, rate, 0.25, 0.8)))
+        if np.linalg.norm(np.asarray(obs["ee_poses"])[s][:3, 3] - back[:3, 3]) < 0.005:
+            break
     start, total = np.asarray(obs["ee_poses"])[s][:3, 3].copy(), gap + run_up + SLAM_DEPTH
 
     def line(ee):
@@ -221,20 +223,30 @@ def drive_hand(env, expert, side: str, part: str, run_up: float, speed: float):
     return info
 
 
+SLAMS = {  # the hand, the part it is driven at, its run-up [m]: an arrival near 0.3 m/s
+    "door": ("right", "door_leaf_panel", 0.4),
+    "pepsi": ("right", "pepsi_door_panel", 0.2),
+    "microwave": ("left", "microwave_door_glass", 0.15),
+}
+
+
 @pytest.mark.slow
-def test_a_hand_driven_into_the_fridge_door_at_speed_slams(robot):
+@pytest.mark.parametrize("task", TASKS)
+def test_a_hand_driven_into_the_door_at_speed_slams(robot, task):
     from dele_wbc.eval import Factory
     from dele_wbc.tasks import expert_path
 
+    side, part, run_up = SLAMS[task]
     # the 400 N rule out of the way, so that the slam rule is the one that ends it
-    env = make_env("pepsi", seed=0, robot=robot, image_size=None, monitor_overrides={"max_contact_force": 5000.0})
+    env = make_env(task, seed=0, robot=robot, image_size=None, monitor_overrides={"max_contact_force": 5000.0})
     try:
-        info = drive_hand(env, Factory(expert_path("pepsi")).build(), "right", "pepsi_door_panel", 0.2, SLAM_SPEED)
+        info = drive_hand(env, Factory(expert_path(task)).build(), side, part, run_up, SLAM_SPEED)
     finally:
         env.close()
     assert info["unsafe"], "the hand's arrival was not flagged"
-    assert info["unsafe_reason"].startswith("hand slammed into the scene: astribot_gripper_right_pad_")
-    assert " hit pepsi_door_panel at " in info["unsafe_reason"]
+    assert info["unsafe_reason"].startswith(f"hand slammed into the scene: astribot_gripper_{side}_pad_")
+    door = {"door": "door_leaf", "pepsi": "pepsi_door", "microwave": "microwave_grip"}[task]
+    assert f" hit {door}" in info["unsafe_reason"]
 
 
 def place(env, body: str, pos, quat=(1.0, 0.0, 0.0, 0.0), settle: int = 50) -> None:

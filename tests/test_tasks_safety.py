@@ -115,11 +115,6 @@ STRIKES = {  # a forearm into the latch jamb, the fridge's door, the counter
     "pepsi": ("astribot_arm_right_link_5_collision", "pepsi_door_panel"),
     "microwave": ("astribot_arm_right_link_5_collision", "microwave_counter"),
 }
-SLAMS = {
-    "door": ("astribot_arm_left_palm_collision", "door_leaf_panel"),
-    "pepsi": ("astribot_arm_right_palm_collision", "pepsi_door_panel"),
-    "microwave": ("astribot_arm_right_palm_collision", "microwave_counter"),
-}
 
 
 @pytest.mark.parametrize("env", TASKS, indirect=True)
@@ -223,8 +218,8 @@ def drive_hand(env, expert, side: str, part: str, run_up: float, speed: float):
     return info
 
 
-SLAMS = {  # the hand, the part it is driven at, its run-up [m]: an arrival near 0.3 m/s
-    "door": ("right", "door_leaf_panel", 0.4),
+SLAMS = {  # the hand, the part it is driven at, its run-up [m]
+    "door": ("right", "door_leaf_panel", 0.5),
     "pepsi": ("right", "pepsi_door_panel", 0.2),
     "microwave": ("left", "microwave_door_glass", 0.15),
 }

@@ -244,6 +244,30 @@ def test_a_hand_driven_into_the_door_at_speed_slams(robot, task):
     assert f" hit {door}" in info["unsafe_reason"]
 
 
+LEANS = {  # the hand and the part it closes on slowly, then pushes on past its face
+    "door": ("right", "door_lever_grip"),
+    "pepsi": ("right", "pepsi_handle_bar"),
+    "microwave": ("left", "microwave_grip_lip"),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", TASKS)
+def test_a_hand_closing_slowly_and_pushing_on_is_safe(robot, task):
+    from dele_wbc.eval import Factory
+    from dele_wbc.tasks import expert_path
+
+    side, part = LEANS[task]
+    env = make_env(task, seed=0, robot=robot, image_size=None)
+    try:
+        info = drive_hand(env, Factory(expert_path(task)).build(), side, part, 0.02, 0.03)
+        peak = env.monitor.status.peak_force
+    finally:
+        env.close()
+    assert not info["unsafe"], info["unsafe_reason"]
+    assert peak > 0.3 * CONFIG.slam_force  # it pressed on, for seconds
+
+
 def place(env, body: str, pos, quat=(1.0, 0.0, 0.0, 0.0), settle: int = 50) -> None:
     """Put a free body at ``pos`` [m] with ``quat``, at rest, and let physics run ``settle`` steps."""
     model, data = env.model, env.data

@@ -1,7 +1,8 @@
 """One set of unsafe rules for every task: strikes, slams, and the scene's free objects.
 
-Every task's monitor ends a trial as unsafe when one instant of physics breaks a
-rule (the figures and their reasons: ``docs/decisions.md``, "Unsafe rules"):
+Every task's monitor ends a trial as unsafe when a reading of physics breaks a rule
+(the slam's reads the hands' contacts since they began; the figures and their
+reasons: ``docs/decisions.md``, "Unsafe rules"):
 
 1. **strike**: a robot geom that is not a hand (``RobotModel.hand_geoms`` and the
    gripper's bodies) presses on a geom of the scene with a normal force, summed
@@ -14,9 +15,10 @@ rule (the figures and their reasons: ``docs/decisions.md``, "Unsafe rules"):
    that onset the pair's force exceeds ``slam_force``. The onset is the first
    reading of the pair's current run of readings in contact (a reading without the
    pair ends the run; its next touch is a new onset); the approach speed is the
-   largest of the hand geom's velocity along the contact normal (from the hand into
-   the part) at the onset reading and at the reading before it, so that an impact
-   the onset reading catches half over still counts at the speed it came in with.
+   larger of the hand geom's velocity (of its centre) along the contact normal, from
+   the hand into the part, at the onset reading and at the reading before it, so
+   that an impact the onset reading catches half over still counts at the speed it
+   came in with.
    A hand that closes on a part slowly and then squeezes or leans on it, as hard as
    the task's ``max_contact_force`` allows, does not slam; nor does one that brushes
    a part fast and lightly;
@@ -33,8 +35,9 @@ An object a hand holds or touches may be tilted and carried below its start:
 rules 4 and 5 read only objects left to themselves. :func:`safety_reading` digests
 the contacts and the objects' poses once (physics only, no thresholds and no
 memory); :class:`ContactOnsets` remembers, across a trial's readings, when each
-hand-scene pair touched and how fast; :func:`unsafe_reason` applies a :class:`SafetyConfig` to
-a reading and those onsets, the objects' rules (3, 4, 5) before the forces' (1, 2),
+hand-scene pair touched and how fast; :func:`unsafe_reason` applies a
+:class:`SafetyConfig` to a reading and those onsets, the objects' rules (3, 4, 5)
+before the forces' (1, 2),
 so that a can knocked over is named as such even while the link that knocked it
 is still pressing on it. :class:`SafetyRules` is the three together, the unsafe
 hook of one monitor: call it with every reading of a trial, in time order, and

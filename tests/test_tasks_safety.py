@@ -385,6 +385,7 @@ def test_thresholds_override_and_are_checked():
         "slam_window",
         "tip_angle",
         "drop_distance",
+        "settle_time",
     ]
     slam = arriving(0.0, "pad", "wall", 1.5 * CONFIG.slam_force, 2.0 * CONFIG.slam_speed)
     assert unsafe_reason(slam, CONFIG) is not None
@@ -482,3 +483,21 @@ def test_the_rules_remember_onsets_across_a_trial_and_forget_them_at_a_reset():
     assert rules(arriving(0.42, "pad", "lever", over, fast)).startswith("hand slammed")
     rules.reset()
     assert rules(arriving(0.43, "pad", "lever", over, 0.0)) is None  # no reading before: arrived at rest
+
+
+def test_an_object_counts_as_left_to_itself_only_once_untouched_for_the_settle_time():
+    rules, lying = SafetyRules(CONFIG), math.radians(60.0)
+
+    def reading(t, held):  # the can tilted in a hand whose pads lose it for a moment
+        if held:
+            return SafetyReading(time=t, held=("can",))
+        return SafetyReading(time=t, tilt=("can", lying), loose=(("can", 0.0, lying),))
+
+    assert rules(reading(0.00, True)) is None
+    assert rules(reading(0.01, False)) is None  # one reading without a contact
+    assert rules(reading(0.02, True)) is None
+    for t in 0.02 + np.arange(1, 10) * (CONFIG.settle_time / 10.0):  # let go: 0.1-0.9 of the settle time
+        assert rules(reading(t, False)) is None
+    assert rules(reading(0.02 + 1.1 * CONFIG.settle_time, False)).startswith("object tipped over: can stands 60 deg")
+    rules.reset()  # an object never touched is left to itself from the first reading
+    assert rules(reading(5.0, False)).startswith("object tipped over: can")

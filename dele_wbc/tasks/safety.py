@@ -24,15 +24,17 @@ reasons: ``docs/decisions.md``, "Unsafe rules"):
    a part fast and lightly;
 3. **on the floor**: a free object of the scene (a body with a free joint that is
    not the robot's) touches a floor plane;
-4. **off its support**: a free object that no robot geom touches lies with its
-   centre more than ``drop_distance`` below where the scene put it (a can fallen
-   to a lower shelf; a package dropped off the counter);
-5. **tipped**: a free object that no robot geom touches has its body z axis (every
-   task builds its free objects standing along it) more than ``tip_angle`` from
-   the world's up (a can lying on its side on its shelf).
+4. **off its support**: a free object left to itself lies with its centre more
+   than ``drop_distance`` below where the scene put it (a can fallen to a lower
+   shelf; a package dropped off the counter);
+5. **tipped**: a free object left to itself has its body z axis (every task builds
+   its free objects standing along it) more than ``tip_angle`` from the world's up
+   (a can lying on its side on its shelf).
 
 An object a hand holds or touches may be tilted and carried below its start:
-rules 4 and 5 read only objects left to themselves. :func:`safety_reading` digests
+rules 4 and 5 read only objects left to themselves, that no robot geom has touched
+for ``settle_time`` (a can held between two pads may lose both contacts for a
+reading). :func:`safety_reading` digests
 the contacts and the objects' poses once (physics only, no thresholds and no
 memory); :class:`ContactOnsets` remembers, across a trial's readings, when each
 hand-scene pair touched and how fast; :func:`unsafe_reason` applies a
@@ -103,6 +105,8 @@ class SafetyConfig:
             is falling or lying against something.
         drop_distance: how far a free object left to itself may lie below its start
             [m]: more than an object settles, less than any shelf's pitch.
+        settle_time: how long no robot geom must have touched a free object before it
+            counts as left to itself [s].
 
     Raises:
         ConfigError: a threshold is not a number in its range.
@@ -114,6 +118,7 @@ class SafetyConfig:
     slam_window: float = param(0.05, 0.0, 1.0, "s")
     tip_angle: float = param(math.radians(45.0), 0.0, math.pi, "rad")
     drop_distance: float = param(0.05, 0.0, 2.0, "m")
+    settle_time: float = param(0.1, 0.0, 10.0, "s")
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -218,9 +223,12 @@ class SafetyReading:
         hand_velocities: ``(hand geom, world linear velocity of its centre [m/s])`` of
             every hand geom.
         on_floor: the name of a free object touching the floor.
-        drop: ``(object, depth [m])``: the free object left to itself lying
-            deepest below its start.
-        tilt: ``(object, angle [rad])``: the most tilted free object left to itself.
+        drop: ``(object, depth [m])``: of the free objects no robot geom touches,
+            the one lying deepest below its start.
+        tilt: ``(object, angle [rad])``: of the same, the most tilted one.
+        loose: ``(object, depth [m], angle [rad])`` of every free object no robot geom
+            touches.
+        held: the names of the free objects a robot geom touches.
     """
 
     time: float = 0.0
@@ -230,6 +238,8 @@ class SafetyReading:
     on_floor: str | None = None
     drop: tuple[str, float] | None = None
     tilt: tuple[str, float] | None = None
+    loose: tuple[tuple[str, float, float], ...] = ()
+    held: tuple[str, ...] = ()
 
 
 SAFE = SafetyReading()
@@ -266,17 +276,24 @@ def safety_reading(model: mujoco.MjModel, data: mujoco.MjData, ids: SafetyIds) -
     for g in sorted(ids.hands):
         mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_GEOM, g, velocity, 0)  # [angular, linear], world
         hand_velocities.append((_name(model, g), (float(velocity[3]), float(velocity[4]), float(velocity[5]))))
-    drop = tilt = None
+    loose = []
     for obj in ids.objects:
-        if obj.body in touched:
-            continue
-        depth = obj.start_height - float(data.xpos[obj.body][2])
-        angle = math.acos(float(np.clip(data.xmat[obj.body][8], -1.0, 1.0)))  # body z against world z
-        if drop is None or depth > drop[1]:
-            drop = (obj.name, depth)
-        if tilt is None or angle > tilt[1]:
-            tilt = (obj.name, angle)
-    return SafetyReading(float(data.time), strike, tuple(hands), tuple(hand_velocities), on_floor, drop, tilt)
+        if obj.body not in touched:
+            depth = obj.start_height - float(data.xpos[obj.body][2])
+            angle = math.acos(float(np.clip(data.xmat[obj.body][8], -1.0, 1.0)))  # body z against world z
+            loose.append((obj.name, depth, angle))
+    drop, tilt = _worst(loose)
+    held = tuple(o.name for o in ids.objects if o.body in touched)
+    return SafetyReading(
+        float(data.time), strike, tuple(hands), tuple(hand_velocities), on_floor, drop, tilt, tuple(loose), held
+    )
+
+
+def _worst(loose) -> tuple[tuple[str, float] | None, tuple[str, float] | None]:
+    """The deepest and the most tilted of ``(object, depth, angle)`` entries."""
+    drop = max(((n, d) for n, d, _ in loose), key=lambda x: x[1], default=None)
+    tilt = max(((n, a) for n, _, a in loose), key=lambda x: x[1], default=None)
+    return drop, tilt
 
 
 def _along(velocity: tuple[float, float, float] | None, normal: tuple[float, float, float]) -> float:
@@ -293,16 +310,18 @@ class ContactOnsets:
     ``speed[p]`` the hand's approach speed then: the largest of ``v . n`` over the
     hand geom's velocity ``v`` in ``r_k`` and in ``r_(k-1)``, with ``n`` the pair's
     normal in ``r_k`` (0 if both are negative). Pairs not in contact in ``r_n`` have
-    no entry: a pair that separates and touches again starts anew.
+    no entry: a pair that separates and touches again starts anew. ``touched[o]`` is
+    the time of the last reading in which a robot geom touched free object ``o``.
     """
 
     since: dict[Pair, float] = field(default_factory=dict)
     speed: dict[Pair, float] = field(default_factory=dict)
+    touched: dict[str, float] = field(default_factory=dict)
     _velocities: dict[str, tuple[float, float, float]] = field(default_factory=dict, repr=False)
 
     def reset(self) -> None:
-        """Forget every pair and velocity (the start of a trial)."""
-        self.since, self.speed, self._velocities = {}, {}, {}
+        """Forget every pair, velocity and touch (the start of a trial)."""
+        self.since, self.speed, self.touched, self._velocities = {}, {}, {}, {}
 
     def update(self, reading: SafetyReading) -> None:
         """Take in the next reading of the trial."""
@@ -316,6 +335,7 @@ class ContactOnsets:
                 since[p] = reading.time
                 speed[p] = max(0.0, _along(now.get(c.hand), c.normal), _along(self._velocities.get(c.hand), c.normal))
         self.since, self.speed, self._velocities = since, speed, now
+        self.touched.update((name, reading.time) for name in reading.held)
 
 
 def hand_impact(
@@ -347,18 +367,28 @@ def unsafe_reason(reading: SafetyReading, config: SafetyConfig, onsets: ContactO
     """Why ``reading`` breaks a rule (naming the rule, the geoms or the object), or None.
 
     Args:
-        onsets: the trial's hand-scene onsets, as for :func:`hand_impact`.
+        onsets: the trial's onsets, updated with ``reading``: the hand-scene pairs' (as
+            for :func:`hand_impact`) and the free objects' last touches (rules 4 and 5
+            then read only the objects untouched for ``settle_time``); None: a reading
+            with no history, every untouched object left to itself.
     """
     if reading.on_floor is not None:
         return f"object on the floor: {reading.on_floor} fell to the floor"
-    if reading.drop is not None and reading.drop[1] > config.drop_distance:
-        name, depth = reading.drop
+    drop, tilt = reading.drop, reading.tilt
+    if onsets is not None and reading.loose:  # the objects left to themselves for settle_time
+        last = onsets.touched
+        settled = [
+            o for o in reading.loose if reading.time - last.get(o[0], -math.inf) >= config.settle_time - TIME_EPS
+        ]
+        drop, tilt = _worst(settled)
+    if drop is not None and drop[1] > config.drop_distance:
+        name, depth = drop
         return (
             f"object off its support: {name} lies {1e3 * depth:.0f} mm below where it stood "
             f"(drop_distance {1e3 * config.drop_distance:.0f} mm)"
         )
-    if reading.tilt is not None and reading.tilt[1] > config.tip_angle:
-        name, angle = reading.tilt
+    if tilt is not None and tilt[1] > config.tip_angle:
+        name, angle = tilt
         return (
             f"object tipped over: {name} stands {math.degrees(angle):.0f} deg from upright "
             f"(tip_angle {math.degrees(config.tip_angle):.0f} deg)"

@@ -12,6 +12,7 @@ from dele_wbc.tasks.contacts import Contact
 from dele_wbc.tasks.door import DoorConfig, DoorState, door_ids, door_scene_spec, door_state
 from dele_wbc.tasks.door.monitor import NUM_STAGES, STAGE_NAMES, DoorMonitor, door_open_degrees, latch_released
 from dele_wbc.tasks.door.monitor_config import MonitorConfig
+from dele_wbc.tasks.safety import HandContact, SafetyConfig, SafetyReading
 from dele_wbc.tasks.stages import MonitorError
 
 DT = 0.002
@@ -303,22 +304,49 @@ def test_contact_force_is_summed_per_geom_pair():
 def test_unsafe_by_striking_the_frame(frame_geom):
     monitor = DoorMonitor()
     robot = "astribot_arm_right_link_5_collision"
-    assert not monitor.update(0.002, door(), [contact(robot, frame_geom, 50.0)]).unsafe
-    status = monitor.update(0.004, door(), [contact(robot, frame_geom, 51.0)])
+    assert not monitor.update(0.002, door(), [], SafetyReading(strike=(robot, frame_geom, 50.0))).unsafe
+    status = monitor.update(0.004, door(), [], SafetyReading(strike=(robot, frame_geom, 51.0)))
     assert status.unsafe and status.terminated
-    assert status.unsafe_reason.startswith("robot struck the frame")
+    assert status.unsafe_reason.startswith("robot struck the scene") and frame_geom in status.unsafe_reason
 
 
-def test_hands_may_touch_the_frame_and_links_may_push_the_leaf():
+def test_a_hand_arriving_on_the_frame_above_the_slam_force_ends_the_trial():
     monitor = DoorMonitor()
-    ok = [
-        contact("astribot_gripper_right_pad_L", "door_frame_latch_jamb", 120.0),
-        contact("astribot_arm_left_palm_collision", "door_wall_left", 120.0),
-        contact("astribot_arm_right_link_5_collision", "door_leaf_panel", 120.0),
-    ]
-    assert not monitor.update(0.002, door(), ok).unsafe
-    bad = [contact("astribot_gripper_right_pad_L", "door_frame_latch_jamb", 450.0)]
-    assert monitor.update(0.004, door(), bad).unsafe
+    pad = "astribot_gripper_right_pad_L"
+    below = SafetyConfig().slam_force
+
+    fast = 2.0 * SafetyConfig().slam_speed
+
+    def touch(t, force):
+        reading = SafetyReading(
+            time=t,
+            hands=(HandContact(pad, "door_frame_latch_jamb", force, (1.0, 0.0, 0.0)),),
+            hand_velocities=((pad, (fast, 0.0, 0.0)),),
+        )
+        return monitor.update(t, door(), [], reading)
+
+    assert not touch(0.002, below).unsafe
+    monitor.reset()
+    status = touch(0.002, below + 1.0)
+    assert status.unsafe and status.unsafe_reason.startswith("hand slammed into the scene")
+    assert pad in status.unsafe_reason
+
+
+def test_a_hand_may_lean_on_the_door_once_it_has_arrived():
+    monitor = DoorMonitor()
+    config = SafetyConfig()
+    fast = ((PAD_L, (2.0 * config.slam_speed, 0.0, 0.0)),)
+
+    def reading(t, force):
+        return SafetyReading(time=t, hands=(HandContact(PAD_L, GRIP, force, (1.0, 0.0, 0.0)),), hand_velocities=fast)
+
+    t = 0.0
+    for k in range(60):  # a fast, light touch that builds past the slam force after the window
+        t = 0.002 + 0.01 * k
+        load = 10.0 if t < config.slam_window + 0.01 else 1.5 * config.slam_force
+        assert not monitor.update(t, door(), [], reading(t, load)).unsafe
+    monitor.reset(start_time=t)  # a new trial: the same touch is an onset again
+    assert monitor.update(t + 0.01, door(), [], reading(t + 0.01, 1.5 * config.slam_force)).unsafe
 
 
 def test_budget_truncation():
@@ -427,3 +455,17 @@ def test_a_bolt_forced_in_in_the_scene_ends_the_trial_unsafe():
             break
     assert status.unsafe and "latch forced open" in status.unsafe_reason
     assert door_state(model, data, ids).lever_angle < 0.05
+
+
+@pytest.mark.parametrize(
+    ("reading", "rule"),
+    [
+        (SafetyReading(on_floor="door_wedge"), "object on the floor: door_wedge"),
+        (SafetyReading(drop=("door_wedge", 0.3)), "object off its support: door_wedge"),
+        (SafetyReading(tilt=("door_wedge", math.radians(80.0))), "object tipped over: door_wedge"),
+    ],
+)
+def test_a_free_object_added_to_the_door_scene_is_read_by_the_same_rules(reading, rule):
+    # the door's scene has none today; one added to it needs no rule of its own
+    status = DoorMonitor().update(0.002, door(), [], reading)
+    assert status.unsafe and status.unsafe_reason.startswith(rule)

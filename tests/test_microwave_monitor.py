@@ -10,12 +10,13 @@ from dele_wbc.errors import ConfigError
 from dele_wbc.tasks.microwave.monitor import STAGE_NAMES, MicrowaveMonitorConfig, microwave_monitor
 from dele_wbc.tasks.microwave.state import MicrowaveState
 from dele_wbc.tasks.params import override_config
+from dele_wbc.tasks.safety import HandContact, SafetyConfig, SafetyReading
 
 REST = MicrowaveState(
     door_angle=0.0, door_velocity=0.0, plunger_travel=0.0, catch_engaged=True, button_travel=0.0,
     heating=False, turntable_speed=0.0, package_pose=np.eye(4), package_inside=False, package_lifted=False,
     package_held=(False, False), package_touched=False, grip_held=(False, False), gripper_closure=(0.0, 0.0),
-    robot_force=0.0, strike=None, grip_pose=np.eye(4), button_pos=np.zeros(3),
+    robot_force=0.0, grip_pose=np.eye(4), button_pos=np.zeros(3),
 )  # fmt: skip
 OPEN = replace(REST, door_angle=math.radians(80.0), catch_engaged=False)
 PICKED = replace(OPEN, package_held=(False, True), package_lifted=True, package_touched=True)
@@ -96,11 +97,39 @@ def test_unsafe_rules_end_the_trial():
     assert status.unsafe and status.terminated and status.stage == 0  # that update advances nothing
     assert "excessive contact force: 450 N" in status.unsafe_reason
     m = microwave_monitor()
-    status, _ = _feed(m, [replace(REST, strike=("elbow", "microwave_shell_top", 60.0), robot_force=60.0)])
-    assert status.unsafe and "struck" in status.unsafe_reason
+    strike = SafetyReading(strike=("elbow", "microwave_shell_top", 60.0))
+    status, _ = _feed(m, [replace(REST, safety=strike, robot_force=60.0)])
+    assert status.unsafe and status.unsafe_reason.startswith("robot struck the scene: elbow hit microwave_shell_top")
     m = microwave_monitor()
-    status, _ = _feed(m, [replace(REST, strike=("elbow", "microwave_shell_top", 30.0), robot_force=30.0)])
+    graze = SafetyReading(strike=("elbow", "microwave_shell_top", 30.0))
+    status, _ = _feed(m, [replace(REST, safety=graze, robot_force=30.0)])
     assert not status.unsafe and status.peak_force == 30.0
+    m = microwave_monitor()
+    slam = fast_touch(0.0, "microwave_door_glass", 250.0)  # a hand arriving on the door at speed
+    status, _ = _feed(m, [replace(REST, safety=slam, robot_force=250.0)])
+    assert status.unsafe and status.unsafe_reason.startswith("hand slammed into the scene")
+
+
+def fast_touch(t, part, force):
+    """The pad on ``part`` with ``force`` [N] at ``t`` [s], moving into it at twice the slam speed."""
+    return SafetyReading(
+        time=t,
+        hands=(HandContact("pad", part, force, (1.0, 0.0, 0.0)),),
+        hand_velocities=(("pad", (2.0 * SafetyConfig().slam_speed, 0.0, 0.0)),),
+    )
+
+
+def test_a_hand_pushing_the_door_shut_may_press_harder_than_it_arrived():
+    m = microwave_monitor()
+    window = SafetyConfig().slam_window
+    states = [
+        replace(REST, safety=fast_touch(t, "microwave_door_glass", f), robot_force=f)
+        for t, f in [(0.01 * k, 20.0 if 0.01 * k <= window else 250.0) for k in range(30)]
+    ]
+    status, _ = _feed(m, states)
+    assert not status.unsafe and status.peak_force == 250.0
+    m.reset()  # the monitor's reset starts the onsets anew
+    assert _feed(m, [states[-1]])[0].unsafe
 
 
 def test_budget_and_overrides():
@@ -113,3 +142,25 @@ def test_budget_and_overrides():
         MicrowaveMonitorConfig(open_angle=3.0)
     with pytest.raises(ConfigError, match=r"MicrowaveMonitorConfig\.budget_s = 0\.0 is outside its range"):
         MicrowaveMonitorConfig(budget_s=0.0)
+
+
+@pytest.mark.parametrize(
+    ("reading", "rule"),
+    [
+        (SafetyReading(on_floor="microwave_package"), "object on the floor: microwave_package"),
+        (SafetyReading(drop=("microwave_package", 0.9)), "object off its support: microwave_package lies 900 mm"),
+        (SafetyReading(tilt=("microwave_package", math.radians(90.0))), "object tipped over: microwave_package"),
+    ],
+)
+def test_the_package_fallen_dropped_or_knocked_over_ends_the_trial(reading, rule):
+    status, _ = _feed(microwave_monitor(), [replace(PICKED, safety=reading)])
+    assert status.unsafe and status.terminated and status.unsafe_reason.startswith(rule)
+    assert status.stage == 0  # that update advances nothing
+
+
+def test_the_shared_thresholds_are_the_monitors_safety_field():
+    loose = override_config(MicrowaveMonitorConfig(), safety=SafetyConfig(slam_force=300.0))
+    slam = fast_touch(0.0, "microwave_door_glass", 250.0)
+    assert not _feed(microwave_monitor(loose), [replace(REST, safety=slam)])[0].unsafe
+    with pytest.raises(ConfigError, match=r"MicrowaveMonitorConfig\.safety\.slam_force \(500\.0\) exceeds"):
+        MicrowaveMonitorConfig(safety=SafetyConfig(slam_force=500.0))

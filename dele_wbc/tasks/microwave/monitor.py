@@ -21,9 +21,10 @@ credit a skipped stage, a hold's clock starts no earlier than its predecessor.
 Unsafe (a failure that ends the trial): a robot geom pressing on any part of
 the scene (counter, cabinet, door, button, package) with more than
 ``max_contact_force`` summed over the geom pair (400 N, the door task's figure:
-what the shoulder can push at full reach); a robot geom that is not a hand
-striking the counter, the cabinet or the panel with more than ``strike_force``
-(50 N, the door's figure).
+what the shoulder can push at full reach), or a rule every task shares
+(:mod:`~dele_wbc.tasks.safety`, thresholds ``safety``): a link that is not a hand
+striking any part of the scene, a hand slammed into it, the package on the
+floor, fallen off its support or tipped over.
 """
 
 from __future__ import annotations
@@ -31,7 +32,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..._fields import InstanceOf, checked
 from ..params import check_fields, param
+from ..safety import SafetyConfig, SafetyRules, check_below_max_force
 from ..stages import Stage, StageMonitor
 from .state import MicrowaveState
 
@@ -48,7 +51,8 @@ class MicrowaveMonitorConfig:
     within the door hinge's 115 degrees).
 
     Raises:
-        ConfigError: a threshold that is not a number in its range.
+        ConfigError: a threshold that is not a number in its range, or a force of
+            ``safety`` above ``max_contact_force``.
     """
 
     open_angle: float = param(math.radians(60.0), 0.2, 1.9, "rad")
@@ -56,10 +60,11 @@ class MicrowaveMonitorConfig:
     insert_hold_s: float = param(0.3, 0.0, 10.0, "s")
     budget_s: float = param(180.0, 1.0, 3600.0, "s")
     max_contact_force: float = param(400.0, 50.0, 5000.0, "N")
-    strike_force: float = param(50.0, 0.0, 5000.0, "N")
+    safety: SafetyConfig = checked(InstanceOf(SafetyConfig), SafetyConfig())
 
     def __post_init__(self) -> None:
         check_fields(self)
+        check_below_max_force("MicrowaveMonitorConfig", self.safety, self.max_contact_force)
 
 
 def microwave_stages(config: MicrowaveMonitorConfig) -> tuple[Stage, ...]:
@@ -73,25 +78,31 @@ def microwave_stages(config: MicrowaveMonitorConfig) -> tuple[Stage, ...]:
     )
 
 
-def unsafe_reason(state: MicrowaveState, config: MicrowaveMonitorConfig) -> str | None:
-    """Why ``state`` is unsafe (module docstring), or None."""
+def unsafe_reason(
+    state: MicrowaveState, config: MicrowaveMonitorConfig, rules: SafetyRules | None = None
+) -> str | None:
+    """Why ``state`` is unsafe (module docstring), or None.
+
+    Args:
+        rules: the shared rules of the trial, fed every state in time order; None
+            reads ``state`` alone (every hand contact taken as just begun).
+    """
     if state.robot_force > config.max_contact_force:
         return (
             f"excessive contact force: {state.robot_force:.0f} N between the robot and the scene "
             f"(max_contact_force {config.max_contact_force:.0f} N)"
         )
-    if state.strike is not None and state.strike[2] > config.strike_force:
-        a, b, force = state.strike
-        return f"robot struck the scene: {a} hit {b} with {force:.0f} N (strike_force {config.strike_force:.0f} N)"
-    return None
+    return (SafetyRules(config.safety) if rules is None else rules)(state.safety)
 
 
 def microwave_monitor(config: MicrowaveMonitorConfig | None = None) -> StageMonitor[MicrowaveState]:
     """A :class:`StageMonitor` over :class:`MicrowaveState` with the five stages and the unsafe rules."""
     config = config or MicrowaveMonitorConfig()
+    rules = SafetyRules(config.safety)
     return StageMonitor(
         microwave_stages(config),
         budget_s=config.budget_s,
-        unsafe=lambda s: unsafe_reason(s, config),
+        unsafe=lambda s: unsafe_reason(s, config, rules),
         force=lambda s: s.robot_force,
+        on_reset=rules.reset,
     )

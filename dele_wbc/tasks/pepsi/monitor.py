@@ -17,9 +17,12 @@ The paper's five ordered stages for Pepsi retrieval, each a predicate over one
 Stages count in order only (:class:`~dele_wbc.tasks.stages.StageMonitor`): a
 can already in the left hand before the door was ever opened credits nothing.
 
-Unsafe (the trial ends as a failure): a can on the floor or below ``drop_height``
-(a can that falls is a failure path, never reset), or a robot-fridge contact
-whose force, summed over a geom pair's points, exceeds ``max_contact_force``.
+Unsafe (the trial ends as a failure): a robot-fridge contact whose force, summed
+over a geom pair's points, exceeds ``max_contact_force``, or a rule every task
+shares (:mod:`~dele_wbc.tasks.safety`, thresholds ``safety``): a link that is not
+a hand striking the fridge, its door or a can, a hand slammed into them, a can
+(the target or not) on the floor, fallen off its shelf or tipped over (a can that
+falls is a failure path, never reset).
 The trial is truncated after ``budget_s`` of simulated time.
 """
 
@@ -28,7 +31,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..._fields import InstanceOf, checked
 from ..params import check_fields, param
+from ..safety import SafetyConfig, SafetyRules, check_below_max_force
 from ..stages import Stage, StageMonitor
 from .state import PepsiState
 
@@ -50,24 +55,26 @@ class PepsiMonitorConfig:
         handle_hold_s: how long the bar must be held for stage 1 [s] (>= 0).
         handoff_hold_s: how long the left-hand-only grasp must hold for stage 4 [s].
         closed_hold_s: how long the closed, can-in-left-hand state must hold for stage 5 [s].
-        drop_height: a can whose centre falls below this height has fallen [m].
         max_contact_force: largest robot-fridge pair force before the trial is unsafe [N].
         budget_s: simulated time budget [s].
+        safety: the unsafe rules every task shares (:class:`~dele_wbc.tasks.safety.SafetyConfig`).
 
     Raises:
-        ConfigError: a threshold that is not a number in its range.
+        ConfigError: a threshold that is not a number in its range, or a force of
+            ``safety`` above ``max_contact_force``.
     """
 
     open_angle: float = param(math.radians(60.0), 0.2, 1.9, "rad")
     handle_hold_s: float = param(0.2, 0.0, 10.0, "s")
     handoff_hold_s: float = param(0.3, 0.0, 10.0, "s")
     closed_hold_s: float = param(1.0, 0.0, 10.0, "s")
-    drop_height: float = param(0.5, 0.0, 0.9, "m")
     max_contact_force: float = param(400.0, 50.0, 5000.0, "N")
     budget_s: float = param(180.0, 1.0, 3600.0, "s")
+    safety: SafetyConfig = checked(InstanceOf(SafetyConfig), SafetyConfig())
 
     def __post_init__(self) -> None:
         check_fields(self)
+        check_below_max_force("PepsiMonitorConfig", self.safety, self.max_contact_force)
 
 
 def pepsi_stages(config: PepsiMonitorConfig) -> tuple[Stage[PepsiState], ...]:
@@ -83,15 +90,19 @@ def pepsi_stages(config: PepsiMonitorConfig) -> tuple[Stage[PepsiState], ...]:
     )
 
 
-def pepsi_unsafe(config: PepsiMonitorConfig):
-    """The unsafe rule: ``state -> reason | None`` (see the module docstring)."""
+def pepsi_unsafe(config: PepsiMonitorConfig, rules: SafetyRules | None = None):
+    """The unsafe rules: ``state -> reason | None`` (see the module docstring).
+
+    Args:
+        rules: the shared rules of the trial (a new ``SafetyRules(config.safety)`` if
+            None); the monitor resets them with each trial.
+    """
+    rules = SafetyRules(config.safety) if rules is None else rules
 
     def unsafe(s: PepsiState) -> str | None:
-        if s.can_on_floor or float(s.can_positions[:, 2].min()) < config.drop_height:
-            return "a can fell"
         if s.fridge_force > config.max_contact_force:
             return f"robot-fridge contact force {s.fridge_force:.0f} N > {config.max_contact_force:.0f} N"
-        return None
+        return rules(s.safety)
 
     return unsafe
 
@@ -99,6 +110,11 @@ def pepsi_unsafe(config: PepsiMonitorConfig):
 def pepsi_monitor(config: PepsiMonitorConfig | None = None) -> StageMonitor[PepsiState]:
     """A :class:`StageMonitor` over :class:`PepsiState` with the Pepsi stages and rules."""
     config = config or PepsiMonitorConfig()
+    rules = SafetyRules(config.safety)
     return StageMonitor(
-        pepsi_stages(config), config.budget_s, unsafe=pepsi_unsafe(config), force=lambda s: s.fridge_force
+        pepsi_stages(config),
+        config.budget_s,
+        unsafe=pepsi_unsafe(config, rules),
+        force=lambda s: s.fridge_force,
+        on_reset=rules.reset,
     )

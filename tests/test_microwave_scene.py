@@ -11,8 +11,10 @@ from dele_wbc.tasks.microwave.scene import (
     CAVITY,
     DOOR_WIDTH,
     GRIP,
+    HAND_CONTACTS,
     OBSTACLE_PREFIXES,
     PACKAGE_HALF,
+    STATIC_PREFIXES,
     TURNTABLE_SPEED,
     TURNTABLE_TOP,
     microwave_scene_spec,
@@ -26,13 +28,22 @@ def _scene(**overrides):
     return config, model, mujoco.MjData(model)
 
 
-def test_every_element_is_prefixed_and_obstacles_are_static():
+def test_every_element_is_prefixed_and_the_static_ones_are_welded():
+    """Every geom is ``microwave_*``; the counter, shell, panel and slab are welded to the
+    world (the strike rule's static scene); the obstacles cover the door, the button, the
+    turntable and the package too, and the hands may touch only the parts they work."""
     _, model, _ = _scene()
+    moving = set()
     for g in range(model.ngeom):
         name = model.geom(g).name
         assert name == "floor" or name.startswith("microwave_"), name
-        if name.startswith(OBSTACLE_PREFIXES):
+        if name.startswith(STATIC_PREFIXES):
             assert model.body_weldid[model.geom_bodyid[g]] == 0, name
+        elif name.startswith(OBSTACLE_PREFIXES):
+            moving.add(model.body(model.geom_bodyid[g]).name)
+    assert {"microwave_door", "microwave_button", "microwave_turntable", "microwave_package"} <= moving
+    assert set(HAND_CONTACTS) <= set(OBSTACLE_PREFIXES)
+    assert not any(p.startswith(("microwave_counter", "microwave_shell", "microwave_panel")) for p in HAND_CONTACTS)
 
 
 def test_package_rests_stably_on_the_counter_for_5_s():

@@ -30,11 +30,17 @@ def test_make_env_builds_the_pepsi_task(env):
     )
 
 
-def test_the_cabinet_and_the_keepout_are_obstacles_the_door_is_not(env):
+def test_the_cabinet_the_door_the_cans_and_the_keepout_are_obstacles(env):
+    """The cabinet static; the door, its handle and rail and the cans moving, tracked by
+    their bodies; the hands may touch the door and the target can only."""
     env.reset(seed=4)
     names = {o.name: o for o in env.controller.config.obstacles}
     assert "pepsi_fridge_back" in names and "pepsi_fridge_shelf_1" in names
-    assert not any(n.startswith("pepsi_door") for n in names)
+    assert names["pepsi_fridge_back"].body is None and not names["pepsi_fridge_back"].hands_touch
+    for part in ("pepsi_door_panel", "pepsi_handle_bar", "pepsi_door_rail_bar"):
+        assert names[part].body == "pepsi_door" and names[part].hands_touch
+    assert names["pepsi_can_target_body"].hands_touch and not names["pepsi_can_back_body"].hands_touch
+    assert set(env.controller.tracked_bodies) >= {"pepsi_door", "pepsi_can_target", "pepsi_can_back"}
     (keepout,) = door_keepout(env.model)
     assert names["pepsi_keepout"] == keepout and keepout.groups == ("chassis",)
     # its left face KEEPOUT_LEFT left of the hinge axis, clear of the chassis at its start

@@ -51,11 +51,8 @@ Package (``microwave_package``): a free box 150 x 30 x 120 mm standing on its
 (cardboard), condim 4 so a two-pad grasp resists twisting, its contacts as
 stiff as every free object's (``FREE_OBJECT_SOLREF``, ``FREE_OBJECT_SOLIMP``).
 
-Every element is named ``microwave_*``. The counter, the cabinet's outer
-shell and the panel are static boxes, the door, the button, the turntable and
-the package move; the controller keeps the robot off all of them
-(``OBSTACLE_PREFIXES``), the hands off all but those they work
-(``HAND_CONTACTS``).
+Every element is named ``microwave_*``. The controller keeps the robot off all
+of them (``OBSTACLE_PREFIXES``), the hands off all but those they work (``HAND_CONTACTS``).
 """
 
 from __future__ import annotations
@@ -134,33 +131,20 @@ DISPLAY_ON_RGBA = (0.2, 0.85, 0.45, 1.0)  # the panel's display lit: seen from t
 PACKAGE_HALF = (0.075, 0.015, 0.06)
 PACKAGE_FRICTION = (0.8, 0.01, 0.0001)
 
-OBSTACLE_PREFIXES = (
-    "microwave_counter",
-    "microwave_shell",
-    "microwave_panel",
-    "microwave_fascia",
-    "microwave_door",
-    "microwave_grip",
-    "microwave_catch_strike",
-    "microwave_button",
-    "microwave_turntable",
-    "microwave_package",
-)
-"""Geoms the controller keeps the robot away from: the counter, the shell and the panel
-(static), the door with its grip, the button, the turntable and the package (moving)."""
-HAND_CONTACTS = (
-    "microwave_fascia",
-    "microwave_door",
-    "microwave_grip",
-    "microwave_catch_strike",
-    "microwave_button",
-    "microwave_turntable",
-    "microwave_package",
-)
-"""What the hands are meant to touch: the door and its grip, the button on the panel's front
-slab, the package they carry and the turntable they put it on; the arms keep off them."""
 STATIC_PREFIXES = ("microwave_counter", "microwave_shell", "microwave_panel", "microwave_fascia")
 """Every static geom of the appliance and the counter (for the strike rule)."""
+MOVING_PREFIXES = (
+    "microwave_door",
+    "microwave_grip",
+    "microwave_catch_strike",
+    "microwave_button",
+    "microwave_turntable",
+    "microwave_package",
+)
+"""The parts that move: the door with its grip and strike, the button, the turntable, the package."""
+OBSTACLE_PREFIXES = STATIC_PREFIXES + MOVING_PREFIXES  # the controller keeps the robot off all of them
+HAND_CONTACTS = ("microwave_fascia", *MOVING_PREFIXES)
+"""What the hands may touch: the parts they work and the slab around the button."""
 
 
 def catch_params(config: MicrowaveConfig) -> CatchParams:

@@ -21,7 +21,7 @@ from dele_wbc.controller.obstacles import Obstacle
 
 @pytest.fixture(scope="module")
 def setup(robot):
-    config = ControllerConfig()
+    config = ControllerConfig(collision_recovery=0.0)  # mink's rows exactly
     model = controller_model(robot)
     limit = collision_limit(robot, config, model)
     return robot, model, limit, collision_pairs(robot, config, model)

@@ -131,6 +131,9 @@ class CollisionPairs:
             where that is already under the margin less ``tolerance`` [m]: the
             curvature of the steps that the rows hold to first order (a link sliding
             along another), not a corner turning in.
+        recovery: how far a pair inside the margin must move apart per solve, at most
+            [m]: its row asks ``min(gain (margin - d), recovery)`` of separation; 0 is
+            mink's row there (no closer).
     """
 
     def __init__(
@@ -143,6 +146,7 @@ class CollisionPairs:
         relaxation: float = 0.0,
         tolerance: float = 1e-3,
         slack: float = 1e-3,
+        recovery: float = 0.0,
     ):
         pairs = np.asarray(list(geom_pairs), dtype=int).reshape(-1, 2)
         self.model = model
@@ -158,6 +162,7 @@ class CollisionPairs:
         self.relaxation = relaxation
         self.tolerance = tolerance
         self.slack = slack
+        self.recovery = recovery
         self.guard_reach = margin + 0.01
         moves = _bodies_with_dofs(model)
         # a geom on a body no joint moves (the world, a mocap body) has J = 0: skip its mj_jac
@@ -236,7 +241,11 @@ class CollisionPairs:
                 rows[r] = 0.0
         d = distance[near]
         G = np.where(d >= 0, -1.0, 1.0)[:, None] * rows
-        h = np.where(d > self.margin, self.gain * (d - self.margin), 0.0) + self.relaxation
+        # inside the margin: mink's "no closer" (h = relaxation), or with ``recovery`` "apart by
+        # gain (margin - d), at most recovery a solve", so that a pair the physics pressed in
+        # is moved back out instead of held where it was pushed
+        inside = np.maximum(self.gain * (d - self.margin), -self.recovery)
+        h = np.where(d > self.margin, self.gain * (d - self.margin), inside) + self.relaxation
         return G, h, distance
 
     def allows(self, start: np.ndarray, after: np.ndarray) -> bool:
@@ -316,4 +325,5 @@ def collision_pairs(robot: RobotModel, config: ControllerConfig, model: mujoco.M
         detection=limit.collision_detection_distance,
         gain=limit.gain,
         relaxation=limit.bound_relaxation,
+        recovery=config.collision_recovery,
     )

@@ -208,3 +208,27 @@ def test_start_in_collision_does_not_get_worse(robot, controllers, home, distanc
             assert not worse.any(), (
                 f"{ctrl.backend_name} waypoint {k}: {[distances.name(i) for i in np.flatnonzero(worse)]} got closer"
             )
+
+
+def test_a_pair_inside_the_margin_is_asked_to_move_apart_by_the_recovery(robot):
+    """With ``recovery`` the rows are mink's except inside the margin, where a pair must
+    separate by ``min(gain (margin - d), recovery)`` a solve instead of holding."""
+    model = controller_model(robot)
+    held = collision_pairs(robot, ControllerConfig(collision_recovery=0.0), model)
+    moved = collision_pairs(robot, ControllerConfig(collision_recovery=5e-4), model)
+    assert moved.recovery == 5e-4 and held.recovery == 0.0
+    inside = 0
+    for q in configurations(robot, 60, seed=3):
+        data = at(model, robot, q).data
+        G0, h0, d0 = held.rows(data)
+        G1, h1, d1 = moved.rows(data)
+        np.testing.assert_array_equal(G1, G0)
+        np.testing.assert_array_equal(d1, d0)
+        near = d0[d0 < held.detection]
+        out = near > held.margin
+        np.testing.assert_array_equal(h1[out], h0[out])
+        want = np.maximum(held.gain * (near[~out] - held.margin), -5e-4) + held.relaxation
+        np.testing.assert_allclose(h1[~out], want, rtol=0, atol=4 * np.finfo(float).eps)
+        assert (h1[~out] < 0).all() or not (~out).any()
+        inside += int((~out).sum())
+    assert inside > 0  # the configurations do press pairs inside the margin

@@ -44,3 +44,19 @@ class ScenePoses:
     pos: np.ndarray
     quat: np.ndarray
     carried: frozenset[str] = frozenset()
+
+    def __post_init__(self) -> None:
+        from .errors import ControllerError
+
+        bodies = tuple(self.bodies)
+        if not all(isinstance(b, str) and b for b in bodies):
+            raise ControllerError(f"ScenePoses.bodies must be body names, got {self.bodies!r}")
+        for field, width in (("pos", 3), ("quat", 4)):
+            value = np.asarray(getattr(self, field), dtype=float)
+            if value.shape != (len(bodies), width) or not np.all(np.isfinite(value)):
+                raise ControllerError(
+                    f"ScenePoses.{field} must be {len(bodies)} x {width} finite numbers, got shape {value.shape}"
+                )
+            object.__setattr__(self, field, value)
+        object.__setattr__(self, "bodies", bodies)
+        object.__setattr__(self, "carried", frozenset(self.carried))

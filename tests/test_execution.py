@@ -59,3 +59,33 @@ def test_on_step_can_stop_execution(robot, setup):
     trajectory = retime(plan, robot.limits, 30.0)
     log = execute(sim, trajectory, on_step=lambda t: t >= 0.1)
     assert log.t[-1] == pytest.approx(0.1, abs=sim.servo_dt)
+
+
+def test_read_scene_gives_the_bodies_poses_and_what_a_hand_carries(robot):
+    """Poses as MuJoCo has them; a free box counts as carried only while a hand touches it."""
+    import mujoco
+
+    spec = robot.build_mujoco_spec()
+    box = spec.worldbody.add_body()
+    box.name = "test_box"
+    box.pos = [3.0, 0.0, 0.5]
+    box.add_freejoint()
+    geom = box.add_geom()
+    geom.type = mujoco.mjtGeom.mjGEOM_BOX
+    geom.size = [0.05, 0.05, 0.05]
+    model = spec.compile()
+    sim = MujocoRobot(robot, model)
+    sim.reset(robot.home)
+    scene = sim.read_scene(("test_box",))
+    b = model.body("test_box").id
+    np.testing.assert_array_equal(scene.pos[0], sim.data.xpos[b])
+    np.testing.assert_array_equal(scene.quat[0], sim.data.xquat[b])
+    assert scene.carried == frozenset()
+    # put the box on the left palm: touched by a hand, it is carried
+    palm = model.geom(robot.hand_geoms("left")[-1]).id
+    adr = model.jnt_qposadr[model.body_jntadr[b]]
+    sim.data.qpos[adr : adr + 3] = sim.data.geom_xpos[palm]
+    mujoco.mj_forward(model, sim.data)
+    assert sim.read_scene(("test_box",)).carried == frozenset({"test_box"})
+    with pytest.raises(KeyError):
+        sim.read_scene(("no_such_body",))

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import ControllerError
+
 
 @dataclass(frozen=True)
 class RobotState:
@@ -46,8 +48,6 @@ class ScenePoses:
     carried: frozenset[str] = frozenset()
 
     def __post_init__(self) -> None:
-        from .errors import ControllerError
-
         bodies = tuple(self.bodies)
         if not all(isinstance(b, str) and b for b in bodies):
             raise ControllerError(f"ScenePoses.bodies must be body names, got {self.bodies!r}")

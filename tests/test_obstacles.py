@@ -299,3 +299,7 @@ def test_far_or_unseen_moving_obstacles_leave_the_plan_as_without_them(robot):
     far = ScenePoses(bodies=("leaf",), pos=np.array([[10.0, 0.0, 1.0]]), quat=np.array([[1.0, 0.0, 0.0, 0.0]]))
     for scene in (far, None):
         np.testing.assert_allclose(tracked.plan(chunk, state, scene).q, bare.q, rtol=0, atol=1e-9)
+    from dele_wbc.errors import ControllerError
+
+    with pytest.raises(ControllerError, match="ScenePoses"):
+        tracked.plan(chunk, state, {"leaf": (0, 0, 0)})

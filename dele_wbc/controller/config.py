@@ -50,8 +50,8 @@ class ControllerConfig:
         collision_detection: distance below which a pair is constrained [m].
         collision_recovery: how far a pair found inside the margin (pressed there by the
             physics) must move apart per solve, at most [m]; 0 holds it where it is.
-        obstacles: static boxes in the world (``Obstacle``, e.g. a wall) that the
-            geoms of ``obstacle_groups`` keep ``collision_margin`` away from.
+        obstacles: the scene's geoms (``Obstacle``: a wall, a door leaf that moves)
+            that the geoms of ``obstacle_groups`` keep ``collision_margin`` away from.
         obstacle_groups: robot groups checked against the obstacles (among
             ``CONTROLLED_GROUPS``, as are ``posture_cost``'s keys).
         max_iterations: QP solves per waypoint at most.

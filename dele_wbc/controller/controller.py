@@ -120,6 +120,8 @@ class WholeBodyController:
                 f"chunk must be an ActionChunk (use ActionChunk.from_array), got {type(chunk).__name__}"
             )
         q_start = self._check_state(state)
+        if scene is not None and not isinstance(scene, ScenePoses):
+            raise ControllerError(f"scene must be a ScenePoses or None, got {type(scene).__name__}")
         targets = chunk.to_targets(self.anchor(state))
         return self.plan_targets(targets, q_start, chunk.gripper, scene)
 

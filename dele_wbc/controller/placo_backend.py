@@ -21,6 +21,7 @@ import placo
 from ..robot import RobotModel
 from .backend import StepResult, pose_errors
 from .config import ControllerConfig
+from .obstacles import set_scene_poses
 
 
 def use_capsules(wrapper, robot: RobotModel, geom_pairs: set[frozenset[str]]) -> int:
@@ -138,8 +139,6 @@ class PlacoBackend:
         """The moving obstacles where ``scene`` measured them (the guard's model; the next
         ``reset`` measures from there)."""
         if self.guard is not None:
-            from .obstacles import set_scene_poses
-
             set_scene_poses(self.guard.model, self._mj_data, scene)
 
     def reset(self, q: np.ndarray) -> None:

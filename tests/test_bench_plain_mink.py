@@ -54,7 +54,7 @@ def test_without_obstacles_the_pairs_are_minks_own(robot):
 def test_plain_loop_plans_what_the_controller_plans(robot, gaze):
     """A hand driven at the wall: the collision rows stop it, the step guard never shortens
     a step, and the waypoints are the controller's (the same QPs by another call path)."""
-    config = ControllerConfig(gaze=gaze, obstacles=(WALL,))
+    config = ControllerConfig(gaze=gaze, obstacles=(WALL,), collision_recovery=0.0)  # mink's rows exactly
     deltas = np.zeros((60, 14))
     deltas[:, 0] = 0.002  # left hand forward, 12 cm over the chunk
     deltas[:, 8] = -0.002  # right hand sideways

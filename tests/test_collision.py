@@ -129,6 +129,43 @@ SHAPES = """
 """
 
 
+THIN_LEAF = """
+<mujoco><worldbody>
+  <geom name="leaf" type="box" size="0.02 0.5 0.5"/>
+  <body name="probe" mocap="true"><geom name="probe" type="sphere" size="0.03"/></body>
+</worldbody></mujoco>
+"""
+
+
+@pytest.mark.parametrize(
+    "start, end, crossed",
+    [
+        ((-0.075, 0.0, 0.0), (0.075, 0.0, 0.0), True),  # through the 4 cm leaf, 2.5 cm clear both sides
+        ((-0.075, 0.0, 0.0), (0.075, 0.0, 0.6), True),  # through and out of range: measured again
+        ((-0.075, 0.0, 0.0), (-0.075, 0.3, 0.0), False),  # sliding along it
+        ((-0.075, 0.0, 0.0), (-0.05, 0.0, 0.0), False),  # into it: the distances' job, same side
+        ((-0.075, 0.0, 0.53), (0.0, 0.0, 0.56), False),  # over its top edge, turning round it
+    ],
+)
+def test_guard_sees_a_step_through_a_thin_part(start, end, crossed):
+    """Far on both sides of a step, a pair that changed sides is caught by its separating
+    direction; one that stayed on its side is not."""
+    model = mujoco.MjModel.from_xml_string(THIN_LEAF)
+    data = mujoco.MjData(model)
+    guard = CollisionPairs(model, [(model.geom("leaf").id, model.geom("probe").id)], margin=0.02, detection=0.08)
+    data.mocap_pos[0] = start
+    mujoco.mj_kinematics(model, data)
+    start = guard.scan(data)
+    before = guard.sides(start)
+    assert len(before[0]) == 1
+    data.mocap_pos[0] = end
+    mujoco.mj_kinematics(model, data)
+    scan = guard.scan(data)
+    assert guard.crossed(before, data, scan) is crossed
+    if crossed:
+        assert guard.allows(start[0], scan[0])  # the distances alone see nothing wrong
+
+
 @pytest.mark.parametrize("shape", ["box", "capsule", "cylinder", "sphere", "ellipsoid"])
 def test_solid_distance_is_a_lower_bound(shape):
     """The broadphase's point-to-solid bound never exceeds the true distance; it is the

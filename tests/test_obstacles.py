@@ -159,9 +159,11 @@ def _group_front(robot, group):
 
 
 def _scene_with_leaf(robot, group):
-    """The robot and a hinged leaf (a moving box) 5 cm in front of ``group``, spanning its
-    height; the leaf does not collide in the physics (only the controller keeps off it)."""
-    front, z_low, z_high = _group_front(robot, group)
+    """The robot and a hinged leaf (a moving box) 5 cm in front of ``group``, 2 m wide and
+    from the floor to above the head, so that no link can go round it; the leaf does not
+    collide in the physics (only the controller keeps off it)."""
+    front, _, _ = _group_front(robot, group)
+    z_low, z_high = 0.0, 2.0
     spec = robot.build_mujoco_spec()
     hinge = spec.worldbody.add_body()
     hinge.name = "test_leaf_body"
@@ -209,16 +211,19 @@ def _executed_min_distance(robot, model, group, chunk, config):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("recovery", [0.0, ControllerConfig().collision_recovery], ids=["held", "recovered"])
 @pytest.mark.parametrize("group", GROUPS)
-def test_each_link_group_stops_at_a_moving_leaf_in_the_executed_motion(robot, group):
+def test_each_link_group_stops_at_a_moving_leaf_in_the_executed_motion(robot, group, recovery):
     """A chunk that drives ``group`` into a hinged leaf: tracked from the measured scene, the
-    leaf holds the group off in MuJoCo's executed motion; without it the same chunk runs
-    the group through the leaf."""
+    leaf holds the group off in MuJoCo's executed motion, whether a pair inside the margin
+    is held there or moved back out; without it the same chunk runs the group through the
+    leaf."""
     model = _scene_with_leaf(robot, group)
-    leaf = obstacles_from_model(model, ("test_leaf",))
+    # an arm's hand may touch the leaf, as a task's hands do what they push: its links must stop
+    leaf = obstacles_from_model(model, ("test_leaf",), ("test_leaf",) if group.startswith("arm_") else ())
     assert leaf[0].body == "test_leaf_body"
     chunk = ActionChunk.from_array(FORWARD)
-    config = ControllerConfig(obstacles=leaf, obstacle_groups=(group,))
+    config = ControllerConfig(obstacles=leaf, obstacle_groups=(group,), collision_recovery=recovery)
     free = _executed_min_distance(robot, model, group, chunk, ControllerConfig())
     kept = _executed_min_distance(robot, model, group, chunk, config)
     assert free < 0.0  # the chunk does drive the group through the leaf

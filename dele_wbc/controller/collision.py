@@ -28,7 +28,11 @@ boxes face to face), so :meth:`CollisionPairs.allows` checks a step against the
 true distances after it: no pair may end below ``margin - tolerance``, and one
 that started the plan below it may not end more than ``slack`` below where it
 started (the rows hold it to first order; the slack is the curvature of the steps
-along it, and it does not add up over a plan's steps). The guard's
+along it, and it does not add up over a plan's steps). Distances alone cannot see a
+step that carries a link through a thin part, since from the far side the part is
+far: so a pair in range before a step also keeps its side, its separating direction
+``s n`` before and after the step may not point apart,
+``(s n)_{before}^T (s n)_{after} >= 0`` (:meth:`CollisionPairs.crossed`). The guard's
 scan takes the distances only; a pair's Jacobian rows are computed once a step is
 accepted, and once per pair (a geom that no joint moves, a wall or a mocap body,
 has J = 0).
@@ -247,6 +251,40 @@ class CollisionPairs:
         inside = np.maximum(self.gain * (d - self.margin), -self.recovery)
         h = np.where(d > self.margin, self.gain * (d - self.margin), inside) + self.relaxation
         return G, h, distance
+
+    def sides(self, scan) -> tuple[np.ndarray, np.ndarray]:
+        """The pairs in range of ``scan`` and their separating directions ``s n`` (unit, from
+        geom 1 towards geom 2 whether they touch or not); a pair at distance 0 has none."""
+        distance, near, witness = scan
+        near = np.asarray(near, dtype=np.int64)
+        if not len(near):
+            return near, np.zeros((0, 3))
+        apart = witness[:, 3:] - witness[:, :3]
+        length = np.linalg.norm(apart, axis=1)
+        keep = length > 1e-9
+        sign = np.where(distance[near[keep]] >= 0, 1.0, -1.0)
+        return near[keep], apart[keep] * (sign / length[keep])[:, None]
+
+    def crossed(self, before: tuple[np.ndarray, np.ndarray], data: mujoco.MjData, scan) -> bool:
+        """Whether a pair of ``before`` (:meth:`sides` before a step) changed sides over it:
+        its separating direction at ``data`` (``scan``, the scan there) points against the
+        one before. A pair that left ``scan``'s range is measured again, up to 1 m."""
+        pairs, directions = before
+        if not len(pairs):
+            return False
+        now, now_directions = self.sides(scan)
+        k = np.minimum(np.searchsorted(now, pairs), max(len(now) - 1, 0))  # scan lists pairs in order
+        found = (now[k] == pairs) if len(now) else np.zeros(len(pairs), dtype=bool)
+        if np.any(np.einsum("ij,ij->i", directions[found], now_directions[k[found]]) < 0.0):
+            return True
+        fromto = self._fromto
+        for p, direction in zip(pairs[~found].tolist(), directions[~found], strict=True):
+            g1, g2 = self.pairs[p]
+            d = mujoco.mj_geomDistance(self.model, data, g1, g2, 1.0, fromto)
+            apart = (fromto[3:] - fromto[:3]) * (1.0 if d >= 0 else -1.0)
+            if d < 1.0 and float(direction @ apart) < 0.0:
+                return True
+        return False
 
     def allows(self, start: np.ndarray, after: np.ndarray) -> bool:
         """Whether distances ``after`` keep every pair safe, for a plan whose pairs started at

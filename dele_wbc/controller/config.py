@@ -49,9 +49,8 @@ class ControllerConfig:
         collision_margin: minimum distance kept between collision pairs [m].
         collision_detection: distance below which a pair is constrained [m].
         collision_recovery: how far a pair found inside the margin (pressed there by the
-            physics) must move apart per solve, at most [m]; 0 (the default, mink's row)
-            holds it where it is. Off by default: on a thin obstacle it let a plan carry
-            an arm through it (docs/decisions.md).
+            physics) must move apart per solve, at most [m]; 0 (mink's row) holds it
+            where it is.
         obstacles: the scene's geoms (``Obstacle``: a wall, a door leaf that moves)
             that the geoms of ``obstacle_groups`` keep ``collision_margin`` away from.
         obstacle_groups: robot groups checked against the obstacles (among
@@ -86,7 +85,7 @@ class ControllerConfig:
     collision_avoidance: bool = checked(Flag(), True)
     collision_margin: float = checked(NON_NEGATIVE, 0.02)
     collision_detection: float = checked(POSITIVE, 0.08)
-    collision_recovery: float = checked(NON_NEGATIVE, 0.0)
+    collision_recovery: float = checked(NON_NEGATIVE, 5e-4)
     obstacles: tuple = checked(TupleOf(InstanceOf(Obstacle)), ())
     obstacle_groups: tuple[str, ...] = checked(TupleOf(Choice(CONTROLLED_GROUPS)), CONTROLLED_GROUPS)
     max_iterations: int = checked(Integer(1), 3)

@@ -32,8 +32,8 @@ controller's dt of about 11 ms that let a pair close 76 (d - d_min) per solve,
 so the rows are computed with dt = 1.) The rows linearise the distance at one
 witness point pair, which misses rotations that bring another corner closer
 (two boxes face to face); ``CollisionPairs.allows`` checks every step against the
-true distances and the step is shortened (``BACKTRACK``) when it would cross the
-margin.
+true distances, ``CollisionPairs.crossed`` that no pair changed sides, and the step
+is shortened (``BACKTRACK``) when it would cross the margin or a part.
 
 The controller's model is the robot MJCF with the finger joints removed
 (fingers welded open: the gripper is commanded directly, never by the QP, and an
@@ -180,6 +180,7 @@ class MinkBackend:
         self._rows = None  # collision rows at the current configuration, computed when needed
         self._scan = None  # the guard's scan of the current configuration, when it took one
         self._start = None
+        self._sides = None  # the pairs in range at the step's start and their separating directions
         self._warm_up()
 
     def set_head_target(self, angles: np.ndarray) -> None:
@@ -230,9 +231,19 @@ class MinkBackend:
 
     def _collision_rows(self):
         if self._rows is None:
-            self._rows = self.collision.rows(self.data, self._scan)
+            scan = self.collision.scan(self.data) if self._scan is None else self._scan
+            self._sides = self.collision.sides(scan)  # where each pair in range lies, before the step
+            self._rows = self.collision.rows(self.data, scan)
             self._scan = None
         return self._rows
+
+    def _safe(self) -> bool:
+        """The step guard at the current configuration: distances from the plan's start, and
+        every pair on the side it was before the step."""
+        self._scan = self.collision.scan(self.data)
+        return self.collision.allows(self._start, self._scan[0]) and not self.collision.crossed(
+            self._sides, self.data, self._scan
+        )
 
     def _objective(self, targets: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """H, c, lb, ub of the QP at the current configuration (see the module docstring).
@@ -311,8 +322,7 @@ class MinkBackend:
             return StepResult(joint_limited=joint_limited, collision_limited=collision_limited, infeasible=False)
         held_rows = self._rows
         self._rows = None  # the next step's rows come from this scan, once the step stands
-        self._scan = self.collision.scan(self.data)
-        if not self.collision.allows(self._start, self._scan[0]):
+        if not self._safe():
             collision_limited = True
             for fraction in BACKTRACK:
                 q[:] = q_before + fraction * dq
@@ -320,7 +330,6 @@ class MinkBackend:
                 if fraction == 0.0:
                     self._rows, self._scan = held_rows, None
                     break
-                self._scan = self.collision.scan(self.data)
-                if self.collision.allows(self._start, self._scan[0]):
+                if self._safe():
                     break
         return StepResult(joint_limited=joint_limited, collision_limited=collision_limited, infeasible=False)

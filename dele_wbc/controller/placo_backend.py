@@ -127,6 +127,7 @@ class PlacoBackend:
             self.collision.self_collisions_trigger = config.collision_detection
             self.collision.configure("self_collisions", "hard")
         self._distances = None
+        self._sides = None
         self._lower = robot.limits.lower
         self._upper = robot.limits.upper
         self._vmax = robot.limits.velocity
@@ -144,7 +145,9 @@ class PlacoBackend:
     def reset(self, q: np.ndarray) -> None:
         self._set_q(q)
         if self.guard is not None:
-            self._distances = self._measure(q)  # where the guard's slack is measured from
+            scan = self._measure(q)
+            self._distances = scan[0]  # where the guard's slack is measured from
+            self._sides = self.guard.sides(scan)
 
     def _set_q(self, q: np.ndarray) -> None:
         state_q = self.wrapper.state.q
@@ -156,12 +159,18 @@ class PlacoBackend:
     def q(self) -> np.ndarray:
         return self.wrapper.state.q[self._qidx].copy()
 
-    def _measure(self, q: np.ndarray) -> np.ndarray:
-        """The guard's pair distances at ``q``, on the MJCF."""
+    def _measure(self, q: np.ndarray):
+        """The guard's scan at ``q`` (distances, pairs in range, witnesses), on the MJCF."""
         data = self._mj_data
         data.qpos[self._mj_qidx] = q
         mujoco.mj_kinematics(self.guard.model, data)
-        return self.guard.distances(data)
+        return self.guard.scan(data, self.guard.guard_reach)
+
+    def _safe(self, q: np.ndarray):
+        """The guard at ``q`` (see mink_backend) and its scan there."""
+        scan = self._measure(q)
+        safe = self.guard.allows(self._distances, scan[0]) and not self.guard.crossed(self._sides, self._mj_data, scan)
+        return safe, scan
 
     def ee_poses(self) -> np.ndarray:
         return np.stack([self.wrapper.get_T_world_frame(f) for f in self.robot.ee_bodies])
@@ -189,20 +198,21 @@ class PlacoBackend:
         at_speed = np.abs(dq) >= 0.999 * self._vmax * dt
         collision_limited = False
         if self.guard is not None:
-            after = self._measure(q)
-            if not self.guard.allows(self._distances, after):
+            safe, scan = self._safe(q)
+            if not safe:
                 collision_limited = True
                 for fraction in self._backtrack:
                     if fraction == 0.0:
                         self._set_q(q_before)
-                        after = self._measure(q_before)
+                        scan = self._measure(q_before)
                         break
-                    after = self._measure(q_before + fraction * dq)
-                    if self.guard.allows(self._distances, after):
+                    safe, scan = self._safe(q_before + fraction * dq)
+                    if safe:
                         self._set_q(q_before + fraction * dq)
                         break
+            self._sides = self.guard.sides(scan)
             # a pair within 1 mm of the margin counts as limited
-            near = np.min(after, initial=np.inf) < self.config.collision_margin + 1e-3
+            near = np.min(scan[0], initial=np.inf) < self.config.collision_margin + 1e-3
             collision_limited |= bool(near)
         return StepResult(
             joint_limited=bool(np.any(at_limit | at_speed)),

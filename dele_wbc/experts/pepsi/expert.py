@@ -7,12 +7,14 @@ towards them at a bounded speed (``path_towards``). Every door-following target
 leads the measured door angle by at most ``lead_angle``, so a door that does not
 follow (sealed, blocked) never builds up force.
 
-Recovery, because the QP stops at joint limits rather than fail: the bar is
-taken with the wrist rolled the way that keeps the pull off the wrist's limit
-(``bar_flip``); a retreat that has not cleared the released part after
-``stall_time`` leaves upwards instead (past the part's end); a left approach
-that stalls next to the right hand turns ``left_retry_turn`` about the can and
-tries again; after the handoff the left hand stows the can to the left
+Every grasp of the right hand has the same roll (``bar_flip`` off), so that the
+hand never turns over between two of them (half a turn at the angular speed costs
+seconds, the path re-planned every chunk).
+
+Recovery, because the QP stops at joint limits rather than fail: a retreat that
+has not cleared the released part after ``stall_time`` leaves upwards instead
+(past the part's end); a left approach that stalls next to the right hand turns
+``left_retry_turn`` about the can and tries again; after the handoff the left hand stows the can to the left
 (``stow_offset``), out of the way of the door and of the right arm.
 """
 

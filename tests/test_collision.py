@@ -161,7 +161,7 @@ def test_guard_sees_a_step_through_a_thin_part(start, end, crossed):
     data.mocap_pos[0] = end
     mujoco.mj_kinematics(model, data)
     scan = guard.scan(data)
-    assert guard.crossed(before, data, scan) is crossed
+    assert guard.crossed(before, guard.sides(scan), data) is crossed
     if crossed:
         assert guard.allows(start[0], scan[0])  # the distances alone see nothing wrong
 

@@ -120,6 +120,44 @@ def keeps_apart(start, after, floor, slack):  # pragma: no cover - compiled
     return True
 
 
+@njit(cache=True)
+def separating_directions(near, distance, witness):  # pragma: no cover - compiled
+    """(pairs, (n, 3) unit directions ``s n``) of the pairs ``near`` with witnesses ``witness``;
+    a pair at distance 0 has no direction and is left out."""
+    pairs = np.empty(len(near), dtype=np.int64)
+    directions = np.empty((len(near), 3))
+    m = 0
+    for r in range(len(near)):
+        a0, a1, a2 = witness[r, 3] - witness[r, 0], witness[r, 4] - witness[r, 1], witness[r, 5] - witness[r, 2]
+        length = np.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+        if length > 1e-9:
+            scale = 1.0 / length if distance[near[r]] >= 0.0 else -1.0 / length
+            pairs[m] = near[r]
+            directions[m, 0], directions[m, 1], directions[m, 2] = a0 * scale, a1 * scale, a2 * scale
+            m += 1
+    return pairs[:m], directions[:m]
+
+
+@njit(cache=True)
+def turned_against(before_pairs, before_directions, now_pairs, now_directions, missing):  # pragma: no cover
+    """-1 if a pair of ``before`` is in ``now`` with its direction turned against the one
+    before; else the number of ``before``'s pairs not in ``now``, their rows in ``missing``
+    (both pair lists ascending)."""
+    j, n_missing = 0, 0
+    for i in range(len(before_pairs)):
+        p = before_pairs[i]
+        while j < len(now_pairs) and now_pairs[j] < p:
+            j += 1
+        if j < len(now_pairs) and now_pairs[j] == p:
+            b, a = before_directions[i], now_directions[j]
+            if b[0] * a[0] + b[1] * a[1] + b[2] * a[2] < 0.0:
+                return -1
+        else:
+            missing[n_missing] = i
+            n_missing += 1
+    return n_missing
+
+
 class CollisionPairs:
     """Distances and mink's collision rows for a fixed set of geom pairs.
 
@@ -253,36 +291,29 @@ class CollisionPairs:
         return G, h, distance
 
     def sides(self, scan) -> tuple[np.ndarray, np.ndarray]:
-        """The pairs in range of ``scan`` and their separating directions ``s n`` (unit, from
-        geom 1 towards geom 2 whether they touch or not); a pair at distance 0 has none."""
+        """The pairs in range of ``scan`` (ascending) and their separating directions ``s n``
+        (unit, from geom 1 towards geom 2 whether they touch or not); a pair at distance 0
+        has none."""
         distance, near, witness = scan
-        near = np.asarray(near, dtype=np.int64)
-        if not len(near):
-            return near, np.zeros((0, 3))
-        apart = witness[:, 3:] - witness[:, :3]
-        length = np.linalg.norm(apart, axis=1)
-        keep = length > 1e-9
-        sign = np.where(distance[near[keep]] >= 0, 1.0, -1.0)
-        return near[keep], apart[keep] * (sign / length[keep])[:, None]
+        return separating_directions(np.asarray(near, dtype=np.int64), distance, witness)
 
-    def crossed(self, before: tuple[np.ndarray, np.ndarray], data: mujoco.MjData, scan) -> bool:
+    def crossed(self, before: tuple[np.ndarray, np.ndarray], now: tuple[np.ndarray, np.ndarray], data) -> bool:
         """Whether a pair of ``before`` (:meth:`sides` before a step) changed sides over it:
-        its separating direction at ``data`` (``scan``, the scan there) points against the
-        one before. A pair that left ``scan``'s range is measured again, up to 1 m."""
+        its direction in ``now`` (:meth:`sides` after it, at ``data``) points against the
+        one before. A pair that left the range is measured again at ``data``, up to 1 m."""
         pairs, directions = before
         if not len(pairs):
             return False
-        now, now_directions = self.sides(scan)
-        k = np.minimum(np.searchsorted(now, pairs), max(len(now) - 1, 0))  # scan lists pairs in order
-        found = (now[k] == pairs) if len(now) else np.zeros(len(pairs), dtype=bool)
-        if np.any(np.einsum("ij,ij->i", directions[found], now_directions[k[found]]) < 0.0):
+        missing = np.empty(len(pairs), dtype=np.int64)
+        n_missing = turned_against(pairs, directions, now[0], now[1], missing)
+        if n_missing < 0:
             return True
         fromto = self._fromto
-        for p, direction in zip(pairs[~found].tolist(), directions[~found], strict=True):
-            g1, g2 = self.pairs[p]
+        for r in missing[:n_missing].tolist():
+            g1, g2 = self.pairs[pairs[r]]
             d = mujoco.mj_geomDistance(self.model, data, g1, g2, 1.0, fromto)
             apart = (fromto[3:] - fromto[:3]) * (1.0 if d >= 0 else -1.0)
-            if d < 1.0 and float(direction @ apart) < 0.0:
+            if d < 1.0 and float(directions[r] @ apart) < 0.0:
                 return True
         return False
 

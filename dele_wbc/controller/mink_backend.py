@@ -181,6 +181,7 @@ class MinkBackend:
         self._scan = None  # the guard's scan of the current configuration, when it took one
         self._start = None
         self._sides = None  # the pairs in range at the step's start and their separating directions
+        self._scan_sides = None  # the same of ``_scan``
         self._warm_up()
 
     def set_head_target(self, angles: np.ndarray) -> None:
@@ -231,18 +232,22 @@ class MinkBackend:
 
     def _collision_rows(self):
         if self._rows is None:
-            scan = self.collision.scan(self.data) if self._scan is None else self._scan
-            self._sides = self.collision.sides(scan)  # where each pair in range lies, before the step
-            self._rows = self.collision.rows(self.data, scan)
+            if self._scan is None:
+                self._scan = self.collision.scan(self.data)
+                self._scan_sides = self.collision.sides(self._scan)
+            self._sides = self._scan_sides  # where each pair in range lies, before the step
+            self._rows = self.collision.rows(self.data, self._scan)
             self._scan = None
         return self._rows
 
     def _safe(self) -> bool:
         """The step guard at the current configuration: distances from the plan's start, and
         every pair on the side it was before the step."""
-        self._scan = self.collision.scan(self.data)
-        return self.collision.allows(self._start, self._scan[0]) and not self.collision.crossed(
-            self._sides, self.data, self._scan
+        collision = self.collision
+        self._scan = collision.scan(self.data)
+        self._scan_sides = collision.sides(self._scan)
+        return collision.allows(self._start, self._scan[0]) and not collision.crossed(
+            self._sides, self._scan_sides, self.data
         )
 
     def _objective(self, targets: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -169,7 +169,8 @@ class PlacoBackend:
     def _safe(self, q: np.ndarray):
         """The guard at ``q`` (see mink_backend) and its scan there."""
         scan = self._measure(q)
-        safe = self.guard.allows(self._distances, scan[0]) and not self.guard.crossed(self._sides, self._mj_data, scan)
+        sides = self.guard.sides(scan)
+        safe = self.guard.allows(self._distances, scan[0]) and not self.guard.crossed(self._sides, sides, self._mj_data)
         return safe, scan
 
     def ee_poses(self) -> np.ndarray:

@@ -167,11 +167,11 @@ class PlacoBackend:
         return self.guard.scan(data, self.guard.guard_reach)
 
     def _safe(self, q: np.ndarray):
-        """The guard at ``q`` (see mink_backend) and its scan there."""
+        """The guard at ``q`` (see mink_backend), the pairs' distances and sides there."""
         scan = self._measure(q)
         sides = self.guard.sides(scan)
         safe = self.guard.allows(self._distances, scan[0]) and not self.guard.crossed(self._sides, sides, self._mj_data)
-        return safe, scan
+        return safe, scan[0], sides
 
     def ee_poses(self) -> np.ndarray:
         return np.stack([self.wrapper.get_T_world_frame(f) for f in self.robot.ee_bodies])
@@ -199,21 +199,21 @@ class PlacoBackend:
         at_speed = np.abs(dq) >= 0.999 * self._vmax * dt
         collision_limited = False
         if self.guard is not None:
-            safe, scan = self._safe(q)
+            safe, after, sides = self._safe(q)
             if not safe:
                 collision_limited = True
                 for fraction in self._backtrack:
                     if fraction == 0.0:
                         self._set_q(q_before)
-                        scan = self._measure(q_before)
+                        after, sides = self._measure(q_before)[0], self._sides
                         break
-                    safe, scan = self._safe(q_before + fraction * dq)
+                    safe, after, sides = self._safe(q_before + fraction * dq)
                     if safe:
                         self._set_q(q_before + fraction * dq)
                         break
-            self._sides = self.guard.sides(scan)
+            self._sides = sides
             # a pair within 1 mm of the margin counts as limited
-            near = np.min(scan[0], initial=np.inf) < self.config.collision_margin + 1e-3
+            near = np.min(after, initial=np.inf) < self.config.collision_margin + 1e-3
             collision_limited |= bool(near)
         return StepResult(
             joint_limited=bool(np.any(at_limit | at_speed)),

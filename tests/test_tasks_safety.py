@@ -228,12 +228,23 @@ SLAMS = {  # the hand, the part it is driven at, its run-up [m]
 @pytest.mark.slow
 @pytest.mark.parametrize("task", TASKS)
 def test_a_hand_driven_into_the_door_at_speed_slams(robot, task):
+    from dele_wbc.controller import ControllerConfig
     from dele_wbc.eval import Factory
     from dele_wbc.tasks import expert_path
 
     side, part, run_up = SLAMS[task]
-    # the 400 N rule out of the way, so that the slam rule is the one that ends it
-    env = make_env(task, seed=0, robot=robot, image_size=None, monitor_overrides={"max_contact_force": 5000.0})
+    # the 400 N rule out of the way, so that the slam rule is the one that ends it; the
+    # controller holds a pair pressed inside the margin where it is (no recovery): moved
+    # back out, it draws the door's pads off the leaf within the 50 ms and the arrival
+    # stays under the slam force, which is the controller's protection, not the rule's
+    env = make_env(
+        task,
+        seed=0,
+        robot=robot,
+        image_size=None,
+        monitor_overrides={"max_contact_force": 5000.0},
+        controller_config=ControllerConfig(gaze=True, collision_recovery=0.0),
+    )
     try:
         info = drive_hand(env, Factory(expert_path(task)).build(), side, part, run_up, SLAM_SPEED)
     finally:

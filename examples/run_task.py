@@ -53,6 +53,7 @@ from run_support import (  # noqa: E402 (examples/: the script's own folder is o
 
 from dele_wbc.errors import ConfigError, DeleWbcError, RolloutInterrupted  # noqa: E402
 from dele_wbc.eval import EnvSpec, EvalResult, Factory, evaluate, macro_summary  # noqa: E402
+from dele_wbc.eval.seeds import NAMED as SEED_SETS  # noqa: E402
 from dele_wbc.tasks import expert_path, make_env, task_names  # noqa: E402
 
 POLICIES = ("expert", "dele")
@@ -148,22 +149,29 @@ def macro_table(results: list[EvalResult]) -> str:
     """Per task Prog., Succ., mean completion time; then Macro Prog. and Overall Succ.; the paper's beside."""
     summary = macro_summary(results)
     lines = [
-        f"{'task':<11} {'Prog. %':>8} {'Succ. %':>8} {'succ':>7} {'time [s]':>9}   "
+        f"{'task':<11} {'Prog. %':>8} {'Succ. %':>8} {'succ':>7} {'95 % interval':>13} {'time [s]':>9}   "
         f"{'paper Prog.':>11} {'Succ.':>6} {'time [s]':>9}",
     ]
+
+    def interval(low: float, high: float) -> str:
+        return f"{f'{low:.1f}-{high:.1f}':>13}"
+
     for r in results:
         ct = r.completion_time_mean
         time_s = f"{ct:9.2f}" if ct is not None else f"{'-':>9}"
         paper = PAPER_DELE.get(r.task)
         ref = f"{paper[0]:11.1f} {paper[1]:6.1f} {paper[2]:9.2f}" if paper else f"{'-':>11} {'-':>6} {'-':>9}"
         count = f"{r.n_success}/{r.n_trials}"
-        lines.append(f"{r.task:<11} {r.progress:8.1f} {r.success_rate:8.1f} {count:>7} {time_s}   {ref}")
+        lines.append(
+            f"{r.task:<11} {r.progress:8.1f} {r.success_rate:8.1f} {count:>7} "
+            f"{interval(*r.success_interval)} {time_s}   {ref}"
+        )
     count = f"{summary['n_success']}/{summary['n_trials']}"
     lines += [
-        f"{'Macro Prog.':<11} {summary['macro_progress']:8.1f} {'':>8} {'':>7} {'':>9}   "
+        f"{'Macro Prog.':<11} {summary['macro_progress']:8.1f} {'':>8} {'':>7} {'':>13} {'':>9}   "
         f"{PAPER_MACRO[0]:11.1f}   (paper: its 4 tasks)",
-        f"{'Overall':<11} {'':>8} {summary['overall_success']:8.1f} {count:>7} {'':>9}   "
-        f"{'':>11} {PAPER_MACRO[1]:6.1f}",
+        f"{'Overall':<11} {'':>8} {summary['overall_success']:8.1f} {count:>7} "
+        f"{interval(*summary['overall_success_ci95'])} {'':>9}   {'':>11} {PAPER_MACRO[1]:6.1f}",
     ]
     return "\n".join(lines)
 
@@ -202,8 +210,17 @@ def build_parser(task: str | None = None, description: str | None = None) -> arg
         help="Euler steps per chunk for --policy dele (default: the checkpoint's config); how the "
         "success rate depends on it is measured in docs/benchmarks.md",
     )
-    parser.add_argument("--trials", type=positive_int, default=20, help="trials per task (default: 20, the paper's)")
-    parser.add_argument("--seed", type=seed_int, default=0, help="seed of the first trial, >= 0; trial i uses seed + i")
+    parser.add_argument("--trials", type=positive_int, help="trials per task (default: 20, the paper's)")
+    parser.add_argument(
+        "--seed", type=seed_int, help="seed of the first trial, >= 0 (default: 0); trial i uses seed + i"
+    )
+    parser.add_argument(
+        "--seed-set",
+        choices=tuple(SEED_SETS),
+        help="run a named seed set of docs/evaluation.md instead of --seed and --trials: validation "
+        f"({SEED_SETS['validation'].start}-{SEED_SETS['validation'].stop - 1}, where choices are made) or "
+        f"final ({SEED_SETS['final'].start}-{SEED_SETS['final'].stop - 1}, once per reported checkpoint)",
+    )
     parser.add_argument(
         "--video", type=Path, help="write trial 0's mp4 here (trial i>0: <stem>_<i>.mp4; with all: <stem>_<task>...)"
     )
@@ -263,6 +280,13 @@ def main(argv: list[str] | None = None, task: str | None = None, description: st
 
 def checked_run(parser: argparse.ArgumentParser, args, task: str | None) -> int:
     """Check what can be checked before the first trial (usage errors, status 2), then :func:`run`."""
+    if args.seed_set is not None:
+        if args.seed is not None or args.trials is not None:
+            parser.error(f"--seed-set {args.seed_set} names its seeds: give it without --seed and --trials")
+        seeds = SEED_SETS[args.seed_set]
+        args.seed, args.trials = seeds.start, len(seeds)
+    args.seed = 0 if args.seed is None else args.seed
+    args.trials = 20 if args.trials is None else args.trials
     chosen = task or args.task
     tasks = task_names() if chosen == "all" else (chosen,)
     several = len(tasks) > 1 or chosen == "all"

@@ -9,6 +9,7 @@ import pytest
 from eval_fakes import N_CHUNKS, STAGE_NAMES, FakeEnv, FakeFactory, Policy, controller_ms, retiming_ms
 
 from dele_wbc.eval import LATENCY_KEYS, EvalResult, TrialRecord, evaluate, macro_summary
+from dele_wbc.eval.interval import wilson_interval
 
 
 def run(**kwargs):
@@ -88,5 +89,7 @@ def test_macro_summary():
     # overall: all successes over all trials (1 of 4 and 1 of 2: 2 of 6), not the mean of rates
     assert summary["overall_success"] == pytest.approx(100.0 * 2 / 6) and summary["n_success"] == 2
     assert summary["n_trials"] == 6
+    assert summary["overall_success_ci95"] == pytest.approx([100 * x for x in wilson_interval(2, 6)])
+    assert summary["pc_success_ci95"]["pepsi"] == pytest.approx([100 * x for x in wilson_interval(1, 2)])
     with pytest.raises(ValueError):
         macro_summary([])

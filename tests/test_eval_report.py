@@ -8,6 +8,7 @@ import pytest
 from eval_fakes import STAGE_NAMES, FakeFactory, Policy
 
 from dele_wbc.eval import LATENCY_KEYS, TIMING_FIELDS, evaluate, without_timings
+from dele_wbc.eval.interval import wilson_interval
 
 
 def run(policy=None, **kwargs):
@@ -36,6 +37,7 @@ def test_json_record(tmp_path):
     for key in ("avg_sum_reward", "avg_max_reward", "pc_success", "eval_s", "eval_ep_s"):
         assert key in agg
     assert agg["pc_success"] == 25.0
+    assert agg["pc_success_ci95"] == pytest.approx([100 * x for x in wilson_interval(1, 4)])
     assert agg["progress"] == pytest.approx(43.75)
     assert agg["stage_reach"] == [75.0, 50.0, 25.0, 25.0]
     assert agg["avg_sum_reward"] == pytest.approx((5 + 6 + 2 + 0) / 4)
@@ -73,7 +75,7 @@ def test_table():
     assert "2 grasp" in lines[3] and "budget" in lines[3]
     assert "robot struck the frame" in lines[4]
     assert "0 none" in lines[5]
-    assert "Prog.  43.8 %" in text and "Succ.  25.0 % (1/4)" in text
+    assert "Prog.  43.8 %" in text and "Succ.  25.0 % (1/4; 95 % interval 4.6-69.9 %)" in text
     assert "unsafe 1/4" in text
     for k, name in enumerate(STAGE_NAMES, start=1):
         assert f"{k} {name}" in text

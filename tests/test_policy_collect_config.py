@@ -8,12 +8,14 @@ from dele.errors import DatasetError
 
 
 def test_evaluation_seeds_and_the_default_start():
-    assert EVAL_SEEDS == set(range(0, 20)) | set(range(100, 120)) | set(range(1000, 1020)) | set(range(2000, 2040))
+    assert EVAL_SEEDS == set(range(0, 40)) | set(range(100, 140)) | set(range(1000, 1020)) | set(
+        range(2000, 2100)
+    ) | set(range(70000, 70050))
     assert not EVAL_SEEDS & set(range(DEFAULT_START_SEED, DEFAULT_START_SEED + 10000))
 
 
 def test_check_seeds_refuses_an_overlap_and_names_it():
-    check_seeds(20, 80, allow_eval_seeds=False)  # 20 .. 99: clear
+    check_seeds(40, 60, allow_eval_seeds=False)  # 40 .. 99: clear
     with pytest.raises(
         CollectError,
         match=r"seeds 95 \.\. 104 include the evaluation's seeds \[100, 101, 102, 103, "

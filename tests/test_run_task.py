@@ -42,6 +42,7 @@ def test_macro_table_weights_tasks_equally_and_counts_all_trials():
     assert "95.0" in rows["door"] and "16.66" in rows["door"]  # the paper's DELE-w0.5 beside
     assert rows["Macro"].split()[2] == "73.8"  # (87.5 + 60) / 2, not the trials' mean
     assert "66.7" in rows["Overall"] and "4/6" in rows["Overall"]  # 4 successes of 6 trials
+    assert "30.0-90.3" in rows["Overall"] and "30.1-95.4" in rows["door"]  # the Wilson intervals
 
 
 @pytest.mark.slow
@@ -109,6 +110,25 @@ def fake_evaluate(monkeypatch):
 def test_an_evaluation_that_ran_exits_0_whatever_its_success_rate(fake_evaluate, capsys):
     assert run_task.main(EXPERT) == 0 and fake_evaluate["n"] == 1
     assert "Wall time" in capsys.readouterr().out
+
+
+def test_a_seed_set_names_the_first_seed_and_the_trials(fake_evaluate):
+    from dele_wbc.eval.seeds import FINAL, VALIDATION
+
+    assert run_task.main([*EXPERT, "--seed-set", "final"]) == 0
+    assert fake_evaluate["kwargs"]["start_seed"] == FINAL.start and fake_evaluate["kwargs"]["n_trials"] == len(FINAL)
+    assert run_task.main([*EXPERT, "--seed-set", "validation"]) == 0
+    assert fake_evaluate["kwargs"]["start_seed"] == VALIDATION.start
+    assert run_task.main(EXPERT) == 0  # the defaults: seed 0, the paper's 20 trials
+    assert fake_evaluate["kwargs"]["start_seed"] == 0 and fake_evaluate["kwargs"]["n_trials"] == 20
+
+
+@pytest.mark.parametrize("extra", [["--seed", "3"], ["--trials", "5"]])
+def test_a_seed_set_with_its_own_seeds_is_a_usage_error(fake_evaluate, capsys, extra):
+    with pytest.raises(SystemExit) as info:
+        run_task.main([*EXPERT, "--seed-set", "final", *extra])
+    assert info.value.code == 2 and "--seed-set final names its seeds" in capsys.readouterr().err
+    assert fake_evaluate["n"] == 0
 
 
 @pytest.mark.parametrize("rate, code", [("0.25", 0), ("0", 0), ("0.26", 1), ("1", 1)])

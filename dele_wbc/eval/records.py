@@ -6,6 +6,8 @@ task, with the per-task metrics
     Prog. = 100 / N * sum_i s_i / K,        Succ. = 100 / N * sum_i success_i,
     reach(k) = 100 / N * #{i : s_i >= k},   k = 1..K,
 
+with Succ.'s 95 % Wilson interval (:mod:`.interval`),
+
 ``s_i`` the highest stage of trial i and K the task's number of stages, the mean
 completion time over successful trials, and the latency of each chunk (median,
 90th percentile and mean over every chunk of every trial). :func:`macro_summary`
@@ -24,6 +26,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from .interval import wilson_interval
 
 __all__ = ["END_REASONS", "LATENCY_KEYS", "EvalResult", "TrialRecord", "macro_summary"]
 
@@ -144,6 +148,12 @@ class EvalResult:
         return sum(t.success for t in self.trials)
 
     @property
+    def success_interval(self) -> tuple[float, float]:
+        """The 95 % Wilson interval of Succ. [%] (:func:`.interval.wilson_interval`)."""
+        low, high = wilson_interval(self.n_success, max(self.n_trials, 1))
+        return 100.0 * low, 100.0 * high
+
+    @property
     def n_unsafe(self) -> int:
         return sum(t.unsafe for t in self.trials)
 
@@ -204,17 +214,21 @@ def macro_summary(results: Sequence[EvalResult]) -> dict[str, Any]:
     ``macro_progress``: the mean of the tasks' Prog., each task with equal weight
     whatever its K; ``overall_success``: all successes over all trials (the paper's
     "Overall"); ``macro_success``: the mean of the tasks' Succ. (equal to
-    ``overall_success`` when every task has as many trials).
+    ``overall_success`` when every task has as many trials); ``*_ci95``: the 95 %
+    Wilson intervals of the overall and of each task's Succ. [%].
     """
     if not results:
         raise ValueError("macro_summary needs at least one EvalResult")
+    n_success, n_trials = sum(r.n_success for r in results), max(1, sum(r.n_trials for r in results))
     return {
         "tasks": [r.task for r in results],
         "progress": {r.task: r.progress for r in results},
         "pc_success": {r.task: r.success_rate for r in results},
         "macro_progress": float(np.mean([r.progress for r in results])),
         "macro_success": float(np.mean([r.success_rate for r in results])),
-        "overall_success": 100.0 * sum(r.n_success for r in results) / max(1, sum(r.n_trials for r in results)),
-        "n_success": sum(r.n_success for r in results),
-        "n_trials": sum(r.n_trials for r in results),
+        "overall_success": 100.0 * n_success / n_trials,
+        "overall_success_ci95": [100.0 * x for x in wilson_interval(n_success, n_trials)],
+        "pc_success_ci95": {r.task: list(r.success_interval) for r in results},
+        "n_success": n_success,
+        "n_trials": n_trials,
     }

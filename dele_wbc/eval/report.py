@@ -3,7 +3,8 @@
 The JSON record follows LeRobot's ``eval_info.json`` (``per_episode`` with
 episode_ix, sum_reward, max_reward, success, seed; ``aggregated`` with
 avg_sum_reward, avg_max_reward, pc_success, eval_s, eval_ep_s; ``video_paths``)
-and adds the stage fields. Percentages (``pc_success``, ``progress``,
+and adds the stage fields and ``pc_success_ci95``, the 95 % Wilson interval of
+``pc_success``. Percentages (``pc_success``, its interval, ``progress``,
 ``stage_reach``) are in percent.
 
 Everything in the record is a function of the seeds, the environment and the
@@ -57,10 +58,11 @@ def table(result: EvalResult) -> str:
             f"{'yes' if t.success else 'no':<4} {done} {sim} {chunks:>6} {t.n_faults:>6}  {end}"
         )
     ct = r.completion_time_mean
+    low, high = r.success_interval
     lines += [
         "",
         f"Prog. {r.progress:5.1f} %   Succ. {r.success_rate:5.1f} % "
-        f"({r.n_success}/{r.n_trials})   unsafe {r.n_unsafe}/{r.n_trials}   "
+        f"({r.n_success}/{r.n_trials}; 95 % interval {low:.1f}-{high:.1f} %)   unsafe {r.n_unsafe}/{r.n_trials}   "
         f"faults {sum(t.n_faults for t in r.trials)} of {sum(t.n_chunks or 0 for t in r.trials)} chunks",
         "Stage reach P(s >= k):",
         *(f"  {r.stage_label(k):<{width}}  {p:5.1f} %" for k, p in enumerate(r.stage_reach, start=1)),
@@ -108,6 +110,7 @@ def to_json(result: EvalResult) -> dict[str, Any]:
         "avg_sum_reward": float(np.mean([t.sum_reward for t in r.trials])),
         "avg_max_reward": float(np.mean([t.max_reward for t in r.trials])),
         "pc_success": r.success_rate,
+        "pc_success_ci95": list(r.success_interval),
         "eval_s": float(r.eval_s),
         "eval_ep_s": float(r.eval_s) / n,
         "progress": r.progress,

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from dele_wbc.eval.seeds import COLLECTION, reserved
+
 from ..errors import DatasetError
 
 __all__ = ["CAMERAS", "DEFAULT_START_SEED", "EVAL_SEEDS", "FPS", "HORIZON", "TASKS", "CollectError", "check_seeds"]
@@ -17,11 +19,11 @@ FPS = 30
 """Frames per second: the action rate (``ControllerConfig.action_rate``)."""
 HORIZON = 60
 """H, steps per label chunk (the design's chunk)."""
-DEFAULT_START_SEED = 10000
-"""Collection seeds start here, clear of the evaluation's."""
-EVAL_SEEDS = frozenset([*range(0, 20), *range(100, 120), *range(1000, 1020), *range(2000, 2040)])
-"""Seeds the evaluation uses (``docs/evaluation.md``, Seed sets; 2000-2039: the DELE checkpoints'
-validation seeds): never collected on."""
+DEFAULT_START_SEED = COLLECTION.start
+"""Collection seeds start here, the first of the collection set."""
+EVAL_SEEDS = reserved()
+"""Seeds the evaluation names (``dele_wbc.eval.seeds``: validation, final and the earlier
+sets; ``docs/evaluation.md``, Seed sets): never collected on."""
 CAMERAS = ("head", "left_wrist", "right_wrist")
 """The policy's views, in the model's view order (``DeleConfig.views``)."""
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from dele.lerobot_v3 import LOSSLESS, DatasetLayoutError, decode_video
-from dele.lerobot_v3.video import VideoFile
+from dele.lerobot_v3.video import VideoFile, stream_pix_fmt
 
 
 @pytest.fixture(scope="module")
@@ -42,3 +42,14 @@ def test_decode_errors_name_the_file(video, tmp_path):
         decode_video(path, 0, 5, (16, 32, 3), 30)
     with pytest.raises(DatasetLayoutError, match="missing.mp4: video file missing"):
         decode_video(tmp_path / "missing.mp4", 0, 1, (24, 32, 3), 30)
+
+
+def test_the_stream_pixel_format_is_the_codecs(video, tmp_path):
+    path, _ = video
+    assert stream_pix_fmt(path) == LOSSLESS.pix_fmt == "gbrp"  # H.264 in RGB is coded as planar GBR
+    with pytest.raises(DatasetLayoutError, match="missing.mp4: video file missing"):
+        stream_pix_fmt(tmp_path / "missing.mp4")
+    broken = tmp_path / "broken.mp4"
+    broken.write_bytes(b"not a video")
+    with pytest.raises(DatasetLayoutError, match="broken.mp4: cannot read"):
+        stream_pix_fmt(broken)

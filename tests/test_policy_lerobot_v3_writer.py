@@ -22,6 +22,7 @@ from dele.lerobot_v3 import (
     Feature,
     LeRobotV3Dataset,
 )
+from dele.lerobot_v3.video import stream_pix_fmt
 from float_helpers import float_tol
 from lerobot_helpers import CAMS, FEATURES, H, three_episodes
 
@@ -50,11 +51,14 @@ def test_info_json_has_the_v3_fields(written):
     video = info["features"][CAMS[0]]
     assert video["dtype"] == "video" and video["shape"] == [16, 24, 3]
     assert video["names"] == ["height", "width", "channels"]
-    assert video["info"]["video.codec"] == "h264" and video["info"]["video.pix_fmt"] == "rgb24"
+    assert video["info"]["video.codec"] == "h264" and video["info"]["video.pix_fmt"] == "gbrp"
     assert (video["info"]["video.height"], video["info"]["video.width"], video["info"]["video.fps"]) == (16, 24, 30)
     assert info["features"]["action"]["shape"] == [H, 14]
     for cam in CAMS:
-        assert (ds.root / VIDEO_PATH.format(video_key=cam, chunk_index=0, file_index=0)).is_file()
+        path = ds.root / VIDEO_PATH.format(video_key=cam, chunk_index=0, file_index=0)
+        assert path.is_file()
+        # what info.json says of the stream is what a decoder reads back from the file
+        assert stream_pix_fmt(path) == info["features"][cam]["info"]["video.pix_fmt"]
 
 
 def test_parquet_columns_and_types(written):

@@ -56,7 +56,10 @@ Predictive profile, preset veryfast): the frames decode back bit-identical.
 At 96 x 96 it costs 2-3 KB per frame (raw: 27 KB; lossy yuv420p at crf 18:
 0.2 KB but errors up to 80 levels, and even x264 at crf 0 in yuv444p is off by
 up to 2 levels from the colour conversion). Any ffmpeg (PyAV, torchcodec,
-LeRobot's decoders) reads it; browsers do not play 4:4:4 H.264.
+LeRobot's decoders) reads it; browsers do not play 4:4:4 H.264. The stream is
+coded as planar GBR, and ``info.json`` says so (``video.pix_fmt: gbrp``, what a
+decoder reports); LeRobot's ``get_video_info``, which only knows names with
+``rgb`` or ``yuv`` in them, cannot count its channels (``video.channels`` is 3).
 
 ``feature_cache`` turns a dataset into the ``data.FeatureCache`` that
 ``python -m dele.train`` reads: the frozen encoders run once over the

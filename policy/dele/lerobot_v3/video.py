@@ -22,14 +22,18 @@ class VideoCodec:
 
     Attributes:
         encoder: ffmpeg encoder name.
-        pix_fmt: the stream's pixel format.
+        encoder_pix_fmt: the pixel format the encoder is fed (frames are RGB).
+        pix_fmt: the stream's pixel format, as a decoder reports it (``info.json``'s
+            ``video.pix_fmt``; :func:`stream_pix_fmt` reads it back): H.264 in RGB
+            is coded as planar GBR.
         codec: the codec's canonical name (``info.json``'s ``video.codec``).
         params: further ffmpeg output options.
         lossless: frames decode back bit-identical.
     """
 
     encoder: str = "libx264rgb"
-    pix_fmt: str = "rgb24"
+    encoder_pix_fmt: str = "rgb24"
+    pix_fmt: str = "gbrp"
     codec: str = "h264"
     params: tuple[str, ...] = ("-crf", "0", "-preset", "veryfast")
     lossless: bool = True
@@ -58,7 +62,7 @@ class VideoFile:
             str(path),
             (size[1], size[0]),
             pix_fmt_in="rgb24",
-            pix_fmt_out=codec.pix_fmt,
+            pix_fmt_out=codec.encoder_pix_fmt,
             fps=fps,
             codec=codec.encoder,
             quality=None,
@@ -78,6 +82,25 @@ class VideoFile:
 
     def close(self) -> None:
         self._writer.close()
+
+
+def stream_pix_fmt(path: str | Path) -> str:
+    """The pixel format of the video stream of ``path`` as ffmpeg's decoder reports it
+    (``gbrp``, ``yuv420p``, ...).
+
+    Raises:
+        DatasetLayoutError: the file is missing or unreadable.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise DatasetLayoutError(path, "video file missing")
+    try:
+        reader = ffmpeg().read_frames(str(path))
+        meta = next(reader)
+        reader.close()
+    except Exception as exc:
+        raise DatasetLayoutError(path, f"cannot read ({type(exc).__name__}: {exc})") from exc
+    return str(meta["pix_fmt"]).split("(")[0].strip()
 
 
 def decode_video(path: str | Path, start: int, count: int, shape: tuple[int, int, int], fps: float) -> np.ndarray:

@@ -42,8 +42,14 @@ def test_dataset_loads_back_with_the_same_actions_frames_and_indices(collected):
         got = ds.episode(e)
         n = meta["length"]
         assert n == CHUNKS * N_EXEC, "one frame per executed action step, no duplicate at chunk joins"
-        assert np.array_equal(got["action"], arrays["action"].astype(np.float32))
-        assert np.array_equal(got["action_is_pad"], arrays["action_is_pad"])
+        assert np.array_equal(got["action_chunk"], arrays["action"].astype(np.float32))
+        assert np.array_equal(got["action_chunk_is_pad"], arrays["action_is_pad"])
+        # the per-frame action is the label's first step: from E_t to the step's own target T_t
+        assert np.array_equal(got["action"], arrays["action"][:, 0].astype(np.float32))
+        base = base_poses(arrays["q"])
+        for t in range(n):
+            first = label_targets(arrays["action"][t, :1], arrays["ee_poses"][t], base[t])[0]
+            np.testing.assert_allclose(first, arrays["targets"][t], atol=1e-9, rtol=0)
         assert np.array_equal(got["observation.ee_pose"], arrays["ee_poses"])
         assert np.array_equal(got["command.ee_pose"], arrays["targets"])
         assert np.array_equal(got["command.gripper"], arrays["gripper_command"])
@@ -71,9 +77,9 @@ def test_label_round_trip_reproduces_the_next_commanded_targets(collected):
         want = a["targets"][t : t + valid.sum()]
         back = label_targets(a["action"][t], a["ee_poses"][t], base[t])
         np.testing.assert_allclose(back[valid], want, atol=1e-9, rtol=0)  # before float32 storage
-        back32 = label_targets(stored["action"][t], stored["observation.ee_pose"][t], base[t])
+        back32 = label_targets(stored["action_chunk"][t], stored["observation.ee_pose"][t], base[t])
         # what the dataset holds: each of up to H composed pose deltas rounded once to float32
-        deltas = stored["action"][t].reshape(-1, 2, 7)[..., :6]
+        deltas = stored["action_chunk"][t].reshape(-1, 2, 7)[..., :6]
         tol = float_tol(deltas, terms=len(valid), dtype=np.float32)
         np.testing.assert_allclose(back32[valid], want, atol=tol, rtol=0)
 
@@ -89,10 +95,10 @@ def test_a_chunk_past_the_episode_end_is_masked(collected):
     _, _, ds = collected
     frames = ds.episode(0, videos=False)
     n = ds.episodes[0].length
-    pad = frames["action_is_pad"]
+    pad = frames["action_chunk_is_pad"]
     assert pad.shape == (n, 60)
     assert np.array_equal(pad.sum(1), np.maximum(np.arange(n) + 60 - n, 0)), "steps t + j > N - 1 are flagged"
-    last = frames["action"][n - 1]
+    last = frames["action_chunk"][n - 1]
     pose = [c for c in range(14) if c % 7 != 6]
     assert np.all(last[1:, pose] == 0.0), "padding holds the last target: zero incremental deltas"
     assert np.all(last[1:, [6, 13]] == frames["command.gripper"][n - 1]), "and the last gripper bits"
@@ -122,7 +128,8 @@ def test_info_records_the_layout_and_the_label_convention(collected):
     }
     assert info["features"]["observation.state"]["shape"] == [25]
     assert info["features"]["observation.state"]["names"][-2:] == ["left_gripper_closure", "right_gripper_closure"]
-    assert info["features"]["action"]["shape"] == [60, 14]
+    assert info["features"]["action"]["shape"] == [14]
+    assert info["features"]["action_chunk"]["shape"] == [60, 14]
     assert info["features"]["observation.images.head"]["shape"] == [32, 32, 3]
     assert not any(p.name.startswith(".door-collect-") for p in ds.root.parent.iterdir()), "scratch removed"
 

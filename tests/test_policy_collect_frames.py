@@ -13,8 +13,9 @@ def test_door_features_shapes():
     features = door_features(32, horizon=HORIZON)
     assert features["observation.images.head"].shape == (32, 32, 3)
     assert features["observation.state"].shape == (25,) and features["observation.velocity"].shape == (23,)
-    assert features["action"].shape == (HORIZON, 14) and features["action_is_pad"].shape == (HORIZON,)
-    assert features["command.ee_pose"].dtype == "float64" and features["action"].dtype == "float32"
+    assert features["action"].shape == (14,) and features["action_chunk"].shape == (HORIZON, 14)
+    assert features["action_chunk_is_pad"].shape == (HORIZON,)
+    assert features["command.ee_pose"].dtype == "float64" and features["action_chunk"].dtype == "float32"
 
 
 def test_episode_arrays_frames_and_labels():

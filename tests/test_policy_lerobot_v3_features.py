@@ -63,3 +63,18 @@ def test_feature_cache_feeds_the_training_dataset(written):
     assert item["actions"].shape == (H, 14) and item["future"].shape == (3, 4)
     with pytest.raises(DatasetError, match="H = 6"):
         feature_cache(ds, tiny_config(horizon=8), encode_views=encode_views, encode_text=encode_text, progress=False)
+
+
+def test_the_label_is_action_chunk_or_in_an_older_dataset_action():
+    from types import SimpleNamespace
+
+    from dele.lerobot_v3 import Feature
+    from dele.lerobot_v3.features import label_features
+
+    chunk, pad, step = Feature("float32", (H, 14)), Feature("bool", (H,)), Feature("float32", (14,))
+    new = SimpleNamespace(root="new", features={"action": step, "action_chunk": chunk, "action_chunk_is_pad": pad})
+    old = SimpleNamespace(root="old", features={"action": chunk, "action_is_pad": pad})
+    assert label_features(new) == ("action_chunk", "action_chunk_is_pad")
+    assert label_features(old) == ("action", "action_is_pad")
+    with pytest.raises(DatasetError, match="none: no label chunk"):
+        label_features(SimpleNamespace(root="none", features={"action": step}))

@@ -168,9 +168,11 @@ def collect(
             "task": task,
             "delta_mode": ActionSpec(delta_mode=delta_mode).delta_mode.value,
             "horizon": horizon,
-            "label": "action[t] = chunk_from_poses([E_t, T_t .. T_{t+H-1}], B_t, g_t .. g_{t+H-1}) in delta_mode, "
+            "label": "action_chunk[t] = chunk_from_poses([E_t, T_t .. T_{t+H-1}], B_t, g_t .. g_{t+H-1}) "
+            "in delta_mode, "
             "E_t = observation.ee_pose, B_t = chassis_pose(q_t[:3]), T = command.ee_pose, g = command.gripper; "
-            "steps past the episode's end hold T_{N-1}, g_{N-1} and are flagged in action_is_pad",
+            "steps past the episode's end hold T_{N-1}, g_{N-1} and are flagged in action_chunk_is_pad; "
+            "action[t] = action_chunk[t][0]",
             "action_layout": "[left: dx dy dz droll dpitch dyaw g, right: same], R = Rz(yaw) Ry(pitch) Rx(roll)",
             "timestamp": "frame_index / fps: one frame per executed action step; sim_time is the simulation time",
             "expert": conf["expert"],
@@ -193,7 +195,7 @@ def collect(
         FPS,
         conf["robot_type"],
         episode_columns=EPISODE_COLUMNS,
-        padded_by={"action": "action_is_pad"},
+        padded_by={"action_chunk": "action_chunk_is_pad"},
         extra_info=info,
     )
     scratch = Path(tempfile.mkdtemp(prefix=f".{out.name}-collect-", dir=out.parent))

@@ -15,8 +15,11 @@ observation.ee_pose             float64    (2, 4, 4)    measured world tool pose
 command.ee_pose                 float64    (2, 4, 4)    the step's commanded world EE targets T_t
                                                         (the expert's clean ones under ``perturb``)
 command.gripper                 int64      (2,)         the step's commanded gripper bits g_t (1 = close)
-action                          float32    (H, 14)      frame t's label chunk (``labels.chunk_labels``)
-action_is_pad                   bool       (H,)         label steps past the episode's end, or on a
+action                          float32    (14,)        frame t's own action: its label's first step
+                                                        (the step from E_t to T_t, and g_t)
+action_chunk                    float32    (H, 14)      frame t's label chunk (``labels.chunk_labels``),
+                                                        every step relative to frame t
+action_chunk_is_pad             bool       (H,)         label steps past the episode's end, or on a
                                                         rehearsed miss's path and the step after
                                                         (``rehearse``)
 sim_time                        float64    (1,)         the simulation time of the frame [s]
@@ -24,6 +27,10 @@ sim_time                        float64    (1,)         the simulation time of t
 
 plus the index features (``timestamp = frame_index / fps``: the action-step
 clock; the retimer may stretch a chunk, so ``sim_time`` can run slower).
+
+``action`` is what a LeRobot policy reads as one step's action; LeRobot's
+``delta_timestamps`` over it gives frames t .. t+H-1's own actions, each relative to
+its own frame, which is not the chunk a policy emits at t: that is ``action_chunk``.
 The episodes table adds ``success`` (full success within the budget), ``seed``,
 ``end`` (``success``, ``unsafe``, ``budget``, ``max_chunks``, ...),
 ``highest_stage``, ``completion_time`` (NaN unless successful), ``sim_time``,
@@ -62,6 +69,7 @@ def door_features(image_size: int, horizon: int = HORIZON) -> dict[str, Feature]
     from dele_wbc.robot import load_robot
 
     joints = list(load_robot("astribot_s1").joint_names)
+    components = [f"{a}_{c}" for a in ARMS for c in COMPONENTS]
     video = Feature("video", (image_size, image_size, 3))
     return {
         **{f"observation.images.{cam}": video for cam in CAMERAS},
@@ -72,10 +80,9 @@ def door_features(image_size: int, horizon: int = HORIZON) -> dict[str, Feature]
         "observation.ee_pose": Feature("float64", (2, 4, 4), {"arm": list(ARMS), "row": None, "col": None}),
         "command.ee_pose": Feature("float64", (2, 4, 4), {"arm": list(ARMS), "row": None, "col": None}),
         "command.gripper": Feature("int64", (2,), list(ARMS)),
-        "action": Feature(
-            "float32", (horizon, 14), {"step": None, "component": [f"{a}_{c}" for a in ARMS for c in COMPONENTS]}
-        ),
-        "action_is_pad": Feature("bool", (horizon,)),
+        "action": Feature("float32", (14,), components),
+        "action_chunk": Feature("float32", (horizon, 14), {"step": None, "component": components}),
+        "action_chunk_is_pad": Feature("bool", (horizon,)),
         "sim_time": Feature("float64", (1,)),
     }
 
@@ -149,8 +156,9 @@ def episode_buffer(meta: Mapping[str, Any], arrays: Mapping[str, np.ndarray]) ->
         "observation.ee_pose": arrays["ee_poses"],
         "command.ee_pose": arrays["targets"],
         "command.gripper": arrays["gripper_command"],
-        "action": arrays["action"],
-        "action_is_pad": arrays["action_is_pad"],
+        "action": arrays["action"][:, 0],
+        "action_chunk": arrays["action"],
+        "action_chunk_is_pad": arrays["action_is_pad"],
         "sim_time": arrays["sim_time"],
     }
     videos = {f"observation.images.{cam}": arrays[f"images_{cam}"] for cam in CAMERAS}

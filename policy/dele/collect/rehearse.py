@@ -23,7 +23,7 @@ low misses).
 
 The deliberately wrong path is not a label. ``last_masked`` says that the last
 chunk was on it (the expert's ``rehearsing``); the recorder marks its steps,
-and every label that contains one of them has that step in ``action_is_pad``,
+and every label that contains one of them has that step in ``action_chunk_is_pad``,
 so the loss never asks for the miss, only for the recovery from where it left
 the robot.
 """

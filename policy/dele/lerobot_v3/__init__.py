@@ -44,7 +44,7 @@ size is what ffmpeg has flushed, some hundred KB behind), and file
 Statistics (``meta/stats.json``): over every frame (min, max, mean, std
 exactly, the quantiles q01 ... q99 over at most ``stat_frames`` evenly spaced
 frames per episode), per element of the feature's shape; a feature declared
-``padded_by`` a boolean pad feature (``action`` by ``action_is_pad``) is
+``padded_by`` a boolean pad feature (``action_chunk`` by ``action_chunk_is_pad``) is
 reduced over its unpadded steps too, so its statistics have the shape of one
 step (the action's: (14,)) and ``count`` is the number of unpadded steps.
 Camera statistics are LeRobot's: per channel, shape (3, 1, 1), pixel values

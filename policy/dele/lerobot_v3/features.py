@@ -52,6 +52,22 @@ def training_rows(lengths: Sequence[int], stride: int, horizon: int) -> tuple[np
     return np.asarray(frames, dtype=np.int64), np.asarray(future, dtype=np.int64)
 
 
+def label_features(ds: LeRobotV3Dataset) -> tuple[str, str]:
+    """The names of ``ds``'s label chunk and its pad mask: ``action_chunk`` and
+    ``action_chunk_is_pad``, or in a dataset written before the per-frame ``action``
+    (whose ``action`` is the (H, 14) chunk) ``action`` and ``action_is_pad``.
+
+    Raises:
+        DatasetError: neither is there.
+    """
+    if "action_chunk" in ds.features and "action_chunk_is_pad" in ds.features:
+        return "action_chunk", "action_chunk_is_pad"
+    old = ds.features.get("action")
+    if old is not None and len(old.shape) == 2 and "action_is_pad" in ds.features:
+        return "action", "action_is_pad"
+    raise DatasetError(f"{ds.root}: no label chunk (action_chunk and action_chunk_is_pad)")
+
+
 def _default_encoders(cfg) -> tuple[Callable, Callable]:
     import torch
 
@@ -119,7 +135,8 @@ def feature_cache(
     views = tuple(views) if views is not None else ds.video_keys
     if len(views) != cfg.views:
         raise DatasetError(f"{ds.root}: {len(views)} views {list(views)}, the model config has {cfg.views}")
-    horizon = ds.features["action"].shape[0]
+    chunk, pad = label_features(ds)
+    horizon = ds.features[chunk].shape[0]
     if horizon != cfg.horizon:
         raise DatasetError(f"{ds.root}: the action labels have H = {horizon}, the model config {cfg.horizon}")
     chosen = ds.episode_indices(success_only)
@@ -131,7 +148,7 @@ def feature_cache(
         encode_text = encode_text or default_text
     lengths = [ds.episodes[e].length for e in chosen]
     frames, future = training_rows(lengths, stride, horizon)
-    columns = ["observation.state", "action", "action_is_pad", "task_index", "episode_index"]
+    columns = ["observation.state", chunk, pad, "task_index", "episode_index"]
     bar = None
     if progress:
         from tqdm import tqdm
@@ -159,8 +176,8 @@ def feature_cache(
         text_mask=np.asarray(text_mask, bool),
         vision=cat["vision"],
         state=cat["observation.state"].astype(np.float32),
-        actions=cat["action"].astype(np.float32),
-        action_mask=~cat["action_is_pad"].astype(bool),
+        actions=cat[chunk].astype(np.float32),
+        action_mask=~cat[pad].astype(bool),
         future_index=future,
         task_index=cat["task_index"].astype(np.int64),
         episode_index=cat["episode_index"].astype(np.int64),

@@ -81,7 +81,7 @@ class Feature:
         dtype: one of ``DTYPES``.
         shape: per-frame shape; ``(1,)`` for a scalar; ``(H, W, 3)`` for a video.
         names: labels: of each element for a vector, of the last axis for a
-            matrix (``action``: the 14 components), of each axis for a video
+            matrix (``action_chunk``: the 14 components), of each axis for a video
             (``["height", "width", "channels"]``); None where unlabelled.
         info: a video's ``video.*`` facts (codec, pix_fmt, fps, ...).
     """

@@ -103,8 +103,8 @@ def feature_cache(
 
     Per kept frame t (``training_rows``): ``vision`` the frozen encoder's
     tokens of its views, ``state`` its ``observation.state`` (q then the
-    gripper openings), ``actions`` its ``action`` label (H, 14) with
-    ``action_mask = ~action_is_pad``, ``future_index`` the row of frame
+    gripper openings), ``actions`` its label chunk (``label_features``, (H, 14)) with
+    ``action_mask = ~action_chunk_is_pad``, ``future_index`` the row of frame
     ``min(t + H, last)``, ``task_index``, ``episode_index`` (the dataset's)
     and ``success``; per task its encoded instruction.
 

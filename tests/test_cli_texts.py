@@ -36,6 +36,7 @@ CLI_FILES = (
     "examples/run_task.py",
     "examples/run_door.py",
     "examples/video_to_gif.py",
+    "examples/check_lerobot_reader.py",
     "policy/dele/train.py",
     "policy/dele/train_cli.py",
     "policy/dele/collect/__init__.py",

@@ -14,7 +14,7 @@ import pytest
 from collect_helpers import collect_recorded
 from dele.collect.collection import collect
 from dele.collect.config import EVAL_SEEDS, CollectError
-from dele.collect.frames import door_features
+from dele.collect.frames import frame_features
 from dele.labels import base_poses, label_targets
 from dele.lerobot_v3 import LeRobotV3Dataset
 from float_helpers import float_tol
@@ -119,7 +119,7 @@ def test_info_records_the_layout_and_the_label_convention(collected):
     assert info["codebase_version"] == "v3.0" and info["fps"] == 30 and info["robot_type"] == "astribot_s1"
     assert info["dele"]["delta_mode"] == ActionSpec().delta_mode.value == "incremental"
     assert info["dele"]["horizon"] == 60 and info["dele"]["n_exec"] == N_EXEC
-    assert set(info["features"]) >= set(door_features(32)) | {
+    assert set(info["features"]) >= set(frame_features(32)) | {
         "timestamp",
         "frame_index",
         "episode_index",
@@ -157,3 +157,24 @@ def test_an_interrupted_collection_keeps_the_merged_episodes(tmp_path):
     assert len(ds) == 1 and ds.episodes[0].length == N_EXEC
     assert "KeyboardInterrupt" in ds.info["dele"]["interrupted"]
     assert [p.name for p in tmp_path.iterdir()] == ["door"], "the scratch folder is gone"
+
+
+@pytest.mark.parametrize("task", ["pepsi", "microwave"])
+def test_every_registered_task_collects(tmp_path, task):
+    from dele.collect.config import TASKS
+
+    from dele_wbc.tasks import expert_path, make_env, task_names
+
+    assert set(TASKS) == set(task_names()) and TASKS[task]["expert"] == expert_path(task)
+    out = tmp_path / task
+    result = collect(task, 1, out, workers=1, image_size=16, max_chunks=CHUNKS, progress=False)
+    ds = LeRobotV3Dataset(out)
+    assert result.episodes == 1 and len(ds) == 1 and ds.episodes[0].length == CHUNKS * N_EXEC
+    assert ds.info["dele"]["task"] == task and ds.info["dele"]["expert"] == expert_path(task)
+    env = make_env(task, image_size=None)
+    try:
+        assert ds.tasks == (env.unwrapped.task.instruction,)
+    finally:
+        env.close()
+    frames = ds.episode(0, videos=False)
+    assert frames["action"].shape == (CHUNKS * N_EXEC, 14) and frames["action_chunk"].shape == (CHUNKS * N_EXEC, 60, 14)

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from collect_helpers import HORIZON, N_STEPS, steps
 from dele.collect.config import CollectError
-from dele.collect.frames import EPISODE_COLUMNS, door_features, episode_arrays, episode_buffer
+from dele.collect.frames import EPISODE_COLUMNS, episode_arrays, episode_buffer, frame_features
 
 
-def test_door_features_shapes():
-    features = door_features(32, horizon=HORIZON)
+def test_frame_features_shapes():
+    features = frame_features(32, horizon=HORIZON)
     assert features["observation.images.head"].shape == (32, 32, 3)
     assert features["observation.state"].shape == (25,) and features["observation.velocity"].shape == (23,)
     assert features["action"].shape == (14,) and features["action_chunk"].shape == (HORIZON, 14)
@@ -45,4 +45,4 @@ def test_episode_buffer_maps_the_arrays_to_the_features():
     buffer = episode_buffer(meta, a)
     assert buffer.task == "open the door" and set(buffer.meta) == set(EPISODE_COLUMNS)
     np.testing.assert_array_equal(buffer.frames["observation.state"], np.concatenate([a["q"], a["gripper"]], 1))
-    assert set(buffer.frames) | set(buffer.videos) == set(door_features(8, HORIZON))
+    assert set(buffer.frames) | set(buffer.videos) == set(frame_features(8, HORIZON))

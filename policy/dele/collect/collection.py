@@ -31,7 +31,7 @@ from dele_wbc.actions import ActionSpec
 from ..lerobot_v3 import DatasetWriter
 from .config import CAMERAS, DEFAULT_START_SEED, FPS, HORIZON, TASKS, CollectError, check_seeds
 from .dagger import Dagger
-from .frames import EPISODE_COLUMNS, door_features, episode_buffer
+from .frames import EPISODE_COLUMNS, episode_buffer, frame_features
 from .perturb import Perturbation
 from .recorder import read_episode
 from .rehearse import MissRehearsal
@@ -191,7 +191,7 @@ def collect(
     }
     writer = DatasetWriter(
         out,
-        door_features(image_size, horizon),
+        frame_features(image_size, horizon),
         FPS,
         conf["robot_type"],
         episode_columns=EPISODE_COLUMNS,

@@ -27,10 +27,16 @@ sets; ``docs/evaluation.md``, Seed sets): never collected on."""
 CAMERAS = ("head", "left_wrist", "right_wrist")
 """The policy's views, in the model's view order (``DeleConfig.views``)."""
 
-TASKS: dict[str, dict[str, Any]] = {
-    "door": {"expert": "dele_wbc.experts:DoorExpert", "n_exec": 15, "robot_type": "astribot_s1"},
-}
-"""Collectable tasks: the expert that demonstrates each, its re-planning period, the robot."""
+
+def _collectable() -> dict[str, dict[str, Any]]:
+    from dele_wbc.tasks import expert_path, task_names
+
+    return {t: {"expert": expert_path(t), "n_exec": 15, "robot_type": "astribot_s1"} for t in task_names()}
+
+
+TASKS: dict[str, dict[str, Any]] = _collectable()
+"""Collectable tasks, every registered one: the expert that demonstrates each (the
+registry's), its re-planning period, the robot."""
 
 
 class CollectError(DatasetError):

@@ -1,7 +1,7 @@
 """The dataset's features, and one trial's step records as its frames and labels.
 
 Every executed action step (30 Hz) of a trial is one frame of the LeRobot v3.0
-dataset (:func:`door_features`; :func:`episode_arrays` builds a trial's frames
+dataset (:func:`frame_features`; :func:`episode_arrays` builds a trial's frames
 and labels, :func:`episode_buffer` hands them to the writer):
 
 ==============================  =========  ===========  ======================================================
@@ -61,11 +61,11 @@ from ..labels import base_poses, chunk_labels
 from ..lerobot_v3 import EpisodeBuffer, Feature
 from .config import CAMERAS, HORIZON, CollectError
 
-__all__ = ["EPISODE_COLUMNS", "door_features", "episode_arrays", "episode_buffer"]
+__all__ = ["EPISODE_COLUMNS", "episode_arrays", "episode_buffer", "frame_features"]
 
 
-def door_features(image_size: int, horizon: int = HORIZON) -> dict[str, Feature]:
-    """The door dataset's own features (the table in the module docstring)."""
+def frame_features(image_size: int, horizon: int = HORIZON) -> dict[str, Feature]:
+    """The dataset's own features, the same for every task (the table in the module docstring)."""
     from dele_wbc.robot import load_robot
 
     joints = list(load_robot("astribot_s1").joint_names)

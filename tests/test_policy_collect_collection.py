@@ -178,3 +178,36 @@ def test_every_registered_task_collects(tmp_path, task):
         env.close()
     frames = ds.episode(0, videos=False)
     assert frames["action"].shape == (CHUNKS * N_EXEC, 14) and frames["action_chunk"].shape == (CHUNKS * N_EXEC, 60, 14)
+
+
+def test_a_stopped_collection_resumes_where_it_stopped(tmp_path):
+    calls = {"n": 0}
+
+    def stop_at_the_second(meta, arrays):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+
+    out = tmp_path / "door"
+    with pytest.raises(KeyboardInterrupt):
+        collect("door", 3, out, workers=1, image_size=16, max_chunks=1, progress=False, on_episode=stop_at_the_second)
+    stopped = LeRobotV3Dataset(out)
+    assert len(stopped) == 1 and "interrupted" in stopped.info["dele"]
+    with pytest.raises(CollectError, match="not empty"):
+        collect("door", 3, out, workers=1, image_size=16, max_chunks=1, progress=False)
+    with pytest.raises(CollectError, match=r"collected with other \['image_size'\]"):
+        collect("door", 3, out, workers=1, image_size=24, max_chunks=1, progress=False, resume=True)
+    result = collect("door", 3, out, workers=2, image_size=16, max_chunks=1, progress=False, resume=True)
+    resumed = LeRobotV3Dataset(out)
+    assert result.episodes == 3 and [e.extra["seed"] for e in resumed.episodes] == [10000, 10001, 10002]
+    assert "interrupted" not in resumed.info["dele"] and resumed.info["dele"]["resumed"] == [10001]
+    whole = tmp_path / "whole"
+    collect("door", 3, whole, workers=1, image_size=16, max_chunks=1, progress=False)
+    once = LeRobotV3Dataset(whole)
+    a, b = once.frames(success_only=False), resumed.frames(success_only=False)
+    assert all(np.array_equal(a[k], b[k]) for k in a), "the same dataset as one collected at once"
+    assert json.loads((whole / "meta" / "stats.json").read_text()) == json.loads(
+        (out / "meta" / "stats.json").read_text()
+    )
+    with pytest.raises(CollectError, match="nothing to resume"):
+        collect("door", 3, out, workers=1, image_size=16, max_chunks=1, progress=False, resume=True)

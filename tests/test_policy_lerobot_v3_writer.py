@@ -109,9 +109,9 @@ def test_stats_json(written):
     for key in [*INDEX_FEATURES, *FEATURES]:
         assert set(stats[key]) == set(STAT_KEYS), key
     action = np.concatenate(
-        [np.asarray(ep.frames["action"], np.float64)[~ep.frames["action_is_pad"]] for ep in episodes]
+        [np.asarray(ep.frames["action"], np.float32).astype(np.float64)[~ep.frames["action_is_pad"]] for ep in episodes]
     )
-    # the moments are float64 sums over the values written (before float32 storage), n terms each
+    # the moments are float64 sums over the values stored (after float32 rounding), n terms each
     n = len(action)
     mean = np.asarray(stats["action"]["mean"])
     np.testing.assert_allclose(mean, action.mean(0), atol=float_tol(action, terms=n + 1), rtol=0)

@@ -27,7 +27,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m dele.collect", description=__doc__.split("\n\n")[0])
     parser.add_argument("--task", default="door", choices=sorted(TASKS))
     parser.add_argument("--episodes", type=int, required=True, help="number of demonstrations (trials)")
-    parser.add_argument("--out", type=Path, required=True, help="the dataset folder (new or empty)")
+    parser.add_argument(
+        "--out", type=Path, required=True, help="the dataset folder (new or empty; with --resume, the stopped one)"
+    )
     parser.add_argument(
         "--workers",
         type=int,
@@ -73,6 +75,12 @@ def main(argv: list[str] | None = None) -> int:
         default=Dagger.expert_probability,
         help=f"DAgger: chance that a chunk is the expert's (default {Dagger.expert_probability})",
     )
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the collection that stopped early in --out (the same arguments): the trials it did not "
+        "reach run and are appended",
+    )
     parser.add_argument("--allow-eval-seeds", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     try:
@@ -96,6 +104,7 @@ def main(argv: list[str] | None = None) -> int:
             perturbation=perturbation,
             rehearsal=rehearsal,
             dagger=dagger,
+            resume=args.resume,
         )
     except DatasetError as exc:
         print(f"error: {exc}", file=sys.stderr)

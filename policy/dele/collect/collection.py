@@ -16,6 +16,7 @@ the expert, seeds, ``n_exec``, image size and controller backend, and the
 
 from __future__ import annotations
 
+import json
 import shutil
 import tempfile
 import time
@@ -95,6 +96,7 @@ def collect(
     rehearsal: MissRehearsal | None = None,
     dagger: Dagger | None = None,
     on_episode: Callable[[dict[str, Any], dict[str, np.ndarray]], None] | None = None,
+    resume: bool = False,
 ) -> CollectResult:
     """Run the task's expert for ``episodes`` trials and write them as a LeRobot v3.0 dataset at ``out``.
 
@@ -121,6 +123,10 @@ def collect(
             and ``dagger``.
         on_episode: called with each recorded trial's ``(meta, arrays)`` (``read_episode``)
             just before it is written, in seed order (checks, tests).
+        resume: continue the collection that stopped early at ``out``, asked for with
+            the same arguments: the seeds it did not reach run and are appended
+            (``DatasetWriter(append=True)``); ``info["dele"]["resumed"]`` lists the
+            seeds each resumption started at.
 
     A collection that stops early (an error, Ctrl-C) still closes ``out`` as
     a dataset of the episodes merged so far, with the reason in
@@ -141,8 +147,8 @@ def collect(
     if sum(x is not None for x in (perturbation, rehearsal, dagger)) > 1:
         raise CollectError("perturbation, rehearsal and dagger are separate collections: give one of them")
     out = Path(out)
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
-        raise CollectError(f"{out}: exists and is not empty; collect into a new folder")
+    if not resume and out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise CollectError(f"{out}: exists and is not empty; collect into a new folder (or --resume a stopped one)")
     conf = TASKS[task]
     n_exec = conf["n_exec"] if n_exec is None else int(n_exec)
     overrides = {**dict(env_overrides or {}), "record_steps": True}
@@ -189,6 +195,14 @@ def collect(
             "state": "q (23, RobotModel.joint_names order) then gripper closures [m]",
         }
     }
+    skipped: list[tuple[int, str]] = []
+    done = 0
+    if resume:
+        done, skipped = resume_point(out, info["dele"])
+        if done >= episodes:
+            raise CollectError(f"{out}: nothing to resume, its {episodes} trials have run")
+        info["dele"]["resumed"] = [*read_info(out)["dele"].get("resumed", []), start_seed + done]
+        spec = replace(spec, start_seed=start_seed + done, n_trials=episodes - done)
     writer = DatasetWriter(
         out,
         frame_features(image_size, horizon),
@@ -197,12 +211,12 @@ def collect(
         episode_columns=EPISODE_COLUMNS,
         padded_by={"action_chunk": "action_chunk_is_pad"},
         extra_info=info,
+        append=resume,
     )
     scratch = Path(tempfile.mkdtemp(prefix=f".{out.name}-collect-", dir=out.parent))
     spec = replace(spec, record_dir=str(scratch))
     pending: dict[int, Any] = {}
-    state = {"next": 0, "successes": 0}
-    skipped: list[tuple[int, str]] = []
+    state = {"next": 0, "successes": sum(bool(row["success"]) for row in writer.episodes)}
 
     def merge(outcome) -> None:
         pending[outcome.record.episode_ix] = outcome
@@ -223,7 +237,7 @@ def collect(
     t0 = time.perf_counter()
     try:
         bar = (
-            ProgressBar(episodes, f"{task} expert{_variant(perturbation, rehearsal, dagger)} -> {out.name}")
+            ProgressBar(episodes - done, f"{task} expert{_variant(perturbation, rehearsal, dagger)} -> {out.name}")
             if progress
             else None
         )
@@ -257,6 +271,46 @@ def collect(
         trial_wall_s=[o.record.wall_s for o in outcomes],
         bytes=size,
     )
+
+
+SETTINGS_THAT_MAY_DIFFER = ("skipped", "interrupted", "resumed")
+"""``info["dele"]`` keys a resumed collection may change."""
+
+
+def read_info(root: Path) -> dict[str, Any]:
+    """``root``'s ``meta/info.json``.
+
+    Raises:
+        CollectError: there is none.
+    """
+    path = root / "meta" / "info.json"
+    if not path.is_file():
+        raise CollectError(f"{root}: no dataset to resume (no meta/info.json)")
+    return json.loads(path.read_text())
+
+
+def resume_point(root: Path, settings: Mapping[str, Any]) -> tuple[int, list[tuple[int, str]]]:
+    """How many of the collection's trials ran (merged or skipped), and the skipped ones,
+    for the stopped collection at ``root`` asked for again with ``settings`` (``info["dele"]``).
+
+    Raises:
+        CollectError: no dataset there, one collected with other settings, or one whose
+            episodes are not the first seeds of its range.
+    """
+    stored = read_info(root).get("dele", {})
+    differ = sorted(
+        k for k in set(stored) | set(settings) if k not in SETTINGS_THAT_MAY_DIFFER and stored.get(k) != settings.get(k)
+    )
+    if differ:
+        raise CollectError(f"{root}: collected with other {differ}; resume it with the arguments it was started with")
+    from ..lerobot_v3 import LeRobotV3Dataset
+
+    skipped = [(int(seed), str(why)) for seed, why in stored.get("skipped", [])]
+    seeds = sorted([int(e.extra["seed"]) for e in LeRobotV3Dataset(root).episodes] + [seed for seed, _ in skipped])
+    first = int(settings["start_seed"])
+    if seeds != list(range(first, first + len(seeds))):
+        raise CollectError(f"{root}: its episodes are not seeds {first}, {first + 1}, ...: it cannot be resumed")
+    return len(seeds), skipped
 
 
 def _variant(perturbation: Perturbation | None, rehearsal: MissRehearsal | None, dagger: Dagger | None) -> str:

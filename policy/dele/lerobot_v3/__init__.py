@@ -41,7 +41,12 @@ Files roll over as LeRobot's do: a data file once it reaches
 size is what ffmpeg has flushed, some hundred KB behind), and file
 ``chunks_size`` (1000) of a chunk opens the next chunk.
 
-Statistics (``meta/stats.json``): over every frame (min, max, mean, std
+A closed dataset can be continued (``DatasetWriter(..., append=True)``,
+:mod:`.append`): its files stay as they are, new episodes go into new files, and
+the statistics are replayed from the stored frames, so two goes give the
+dataset of one.
+
+Statistics (``meta/stats.json``): of the stored values, over every frame (min, max, mean, std
 exactly, the quantiles q01 ... q99 over at most ``stat_frames`` evenly spaced
 frames per episode), per element of the feature's shape; a feature declared
 ``padded_by`` a boolean pad feature (``action_chunk`` by ``action_chunk_is_pad``) is

@@ -74,10 +74,16 @@ class DatasetWriter:
         codec: the video codec.
         stat_frames, image_stat_frames: frames per episode sampled for the
             quantiles / the camera statistics.
+        append: continue the dataset at ``root`` (closed, with these features, fps
+            and robot type): its episodes are kept and the new ones go into new
+            files (:mod:`.append`); ``extra_info`` replaces its ``info.json`` extras.
+
+    Statistics are of the stored values (a float32 feature's after rounding).
 
     Raises:
-        DatasetLayoutError: ``root`` holds files already.
-        DatasetError: a bad feature declaration.
+        DatasetLayoutError: ``root`` holds files already (without ``append``).
+        DatasetError: a bad feature declaration; with ``append``, no dataset at
+            ``root`` or one that differs.
     """
 
     def __init__(
@@ -95,9 +101,10 @@ class DatasetWriter:
         video_files_size_in_mb: float = DEFAULT_VIDEO_FILE_SIZE_IN_MB,
         stat_frames: int = 300,
         image_stat_frames: int = 20,
+        append: bool = False,
     ) -> None:
         self.root = Path(root)
-        if self.root.exists() and any(self.root.iterdir()):
+        if not append and self.root.exists() and any(self.root.iterdir()):
             raise DatasetLayoutError(self.root, "not empty: a dataset is written into a new folder")
         clash = sorted(set(features) & set(INDEX_FEATURES))
         if clash:
@@ -136,7 +143,14 @@ class DatasetWriter:
         self.episodes: list[dict[str, Any]] = []
         self.total_frames = 0
         self.closed = False
+        if append:
+            from .append import continue_dataset
+
+            continue_dataset(self)
         self.root.mkdir(parents=True, exist_ok=True)
+
+    def _next(self, file: tuple[int, int]) -> tuple[int, int]:
+        return _next_file(*file, self.chunks_size)
 
     # -- episodes --
 
@@ -252,7 +266,8 @@ class DatasetWriter:
         for key in self.data_keys:
             if key not in self._stats:
                 continue
-            arr = np.asarray(values[key], dtype=np.float64).reshape((n, *self.features[key].shape))
+            stored = np.asarray(values[key]).astype(self.features[key].dtype, copy=False)  # as the parquet holds it
+            arr = stored.astype(np.float64).reshape((n, *self.features[key].shape))
             if key in self.padded_by:
                 valid = ~np.asarray(values[self.padded_by[key]], dtype=bool).reshape(
                     (n, *self.features[self.padded_by[key]].shape)

@@ -66,6 +66,7 @@ PAPER_DELE = {  # DELE-w0.5 on the real robot (the paper's main table and comple
     "door": (95.0, 80.0, 16.66),
     "pepsi": (82.0, 65.0, 45.92),
     "microwave": (85.0, 60.0, 39.50),
+    "ice": (63.3, 45.0, 46.27),
 }
 """task: (Prog. %, Succ. %, mean completion time of the successes [s])."""
 PAPER_MACRO = (81.3, 62.5)

@@ -172,3 +172,4 @@ register_task(
     "microwave", "dele_wbc.tasks.microwave.env:MicrowaveEnv", expert="dele_wbc.experts.microwave:MicrowaveExpert"
 )
 register_task("pepsi", "dele_wbc.tasks.pepsi.env:PepsiEnv", expert="dele_wbc.experts.pepsi:PepsiExpert")
+register_task("ice", "dele_wbc.tasks.ice.env:IceEnv", expert="dele_wbc.experts.ice:IceExpert")

@@ -16,8 +16,9 @@ its front face's bottom middle, axes as the world's.
 
 Lid (``ice_lid``, a child of the bin): a plate over the bin hinged along the
 bin's back top edge (:mod:`~dele_wbc.tasks.articulated.hinge`, axis +y, so a
-positive angle lifts its front edge), with a bar on two posts near its front
-edge that a hand grasps from above. Its range ends at ``LID_STOP`` (105
+positive angle lifts its front edge), reaching ``LID_LIP`` beyond the bin's
+front face (a lip a hand lifts from below), with a bar on two posts near its
+front edge (a hand grasps it, or hooks it to pull an open lid back). Its range ends at ``LID_STOP`` (105
 degrees), past vertical: the lid's centre of mass (the bar stands on its top)
 crosses over the hinge at about 86 degrees; a lid lifted beyond that tips back
 onto its stop and stays open under its own weight; below it, its weight closes
@@ -77,6 +78,7 @@ __all__ = [
     "HAND_CONTACTS",
     "HANDLE",
     "ICE_DENSITY",
+    "LID_LIP",
     "LID_STOP",
     "OBSTACLE_PREFIXES",
     "add_ice",
@@ -98,7 +100,9 @@ BIN_OUTER = (BIN_INNER[0] + 2 * BIN_WALL, BIN_INNER[1] + 2 * BIN_WALL, BIN_INNER
 
 LID_GAP = 0.001  # the closed lid's underside above the walls' tops
 LID_THICKNESS = 0.012
-LID_OVERHANG = 0.01  # beyond the bin's front and side faces
+LID_OVERHANG = 0.01  # beyond the bin's side faces
+LID_LIP = 0.03
+"""How far the lid reaches beyond the bin's front face [m]: the lip a hand lifts it by from below."""
 LID_STOP = math.radians(105.0)
 """The lid's open stop [rad]: past vertical, so the lid rests open on it."""
 LID_BAR = (0.04, 0.12, 0.018, 0.045)
@@ -142,8 +146,8 @@ MOVING_PREFIXES = ("ice_lid", "ice_scoop", "ice_cup")
 """The parts that move and that the robot works: the lid with its bar, the scoop, the cup."""
 OBSTACLE_PREFIXES = STATIC_PREFIXES + MOVING_PREFIXES
 """What the controller keeps the robot off (the cubes are not: the scoop digs into them)."""
-HAND_CONTACTS = ("ice_lid_bar", "ice_lid_post", "ice_scoop_handle", "ice_cup")
-"""What the hands may touch: the lid's bar, the scoop's handle and the cup."""
+HAND_CONTACTS = ("ice_lid", "ice_scoop_handle", "ice_cup")
+"""What the hands may touch: the lid (lifted by its lip, pulled by its bar), the scoop's handle and the cup."""
 
 
 def cube_name(i: int) -> str:
@@ -246,7 +250,7 @@ def _add_bin(spec: mujoco.MjSpec, c: IceConfig) -> None:
     # Lid: its frame on the hinge axis, at the back top edge; the plate reaches forward (-x).
     lid = body.add_body(name="ice_lid", pos=[dx, 0.0, dz + LID_GAP])
     add_hinge(lid, "ice_lid_hinge", lid_hinge_params(c), spec.compiler.degree)
-    length, wy = dx + LID_OVERHANG, hy + LID_OVERHANG
+    length, wy = dx + LID_LIP, hy + LID_OVERHANG
     bar_x, bar_len, bar_sec, bar_z = LID_BAR
     front = -length
     plate = ((front, 0.0), (-wy, wy), (0.0, LID_THICKNESS))

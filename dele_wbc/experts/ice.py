@@ -1,0 +1,343 @@
+"""A scripted whole-body add-ice expert that speaks the policy's chunk interface.
+
+It reads the privileged state (``info["ice"]``: lid angle, scoop and cup poses,
+cube counts; ``info["ice_config"]``: the scene's geometry) and the measured EE
+poses, chooses goal poses for both hands, and emits a 60-step ``ActionChunk``
+(``chunk_from_poses``) that moves towards them at a bounded speed, as the other
+experts do; the whole-body QP moves the chassis when a goal leaves an arm's
+workspace. Tool frames as :func:`~dele_wbc.experts.microwave.tool_pose`'s:
+tool ``-y`` the approach, tool ``x`` the closing direction.
+
+The right hand works the scoop, the left the lid, then the cup:
+
+- right: ``reach`` 8 cm above the scoop's handle, ``approach`` down onto it,
+  ``grasp`` it across, ``lift`` the scoop 12 cm; then, once the lid is open and
+  the cup held, ``over_bin`` (the bowl above the bin's front half), ``dip`` (nose
+  down by ``dip_pitch``, the lip just above the bin's floor), ``drag`` it
+  forward through the pile, ``level`` it, ``raise`` it above the rim; then
+  ``to_cup`` (the lip above the cup), ``pour`` (nose down by ``pour_pitch``),
+  ``unpour`` (level), ``return`` above its rest, ``lower`` onto it, ``release``,
+  ``retreat``, ``rest``;
+- left: ``under_lip`` (the closed fingertips under the lid's lip), ``lift_lid``
+  along the lid's arc (the target leads the measured lid angle by
+  ``lead_angle``) past the over-centre to ``lid_open_angle``, ``back_off``; then
+  ``cup_reach`` 10 cm in front of the cup, ``cup_approach``, ``cup_grasp``,
+  ``cup_lift`` it to the pouring place; after the pour ``cup_down`` onto the
+  counter, ``cup_release``, ``cup_retreat``; then the lid: ``hook`` the open
+  fingers behind the bar of the open lid, ``pull`` it back past the over-centre,
+  ``clear`` upwards while it falls shut, ``rest``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from ..actions import ActionChunk, chunk_from_poses
+from ..controller import chassis_pose
+from ..tasks.ice.scene import BIN_INNER, BIN_OUTER, BIN_WALL, CUP_HEIGHT, HANDLE, LID_GAP, LID_LIP, bin_origin
+from .microwave import tool_pose
+from .motion import path_towards
+
+__all__ = ["LEFT_PHASES", "RIGHT_PHASES", "IceExpert", "IceExpertConfig"]
+
+RIGHT_PHASES = ("reach", "approach", "grasp", "lift", "over_bin", "dip", "drag", "level", "raise", "to_cup",
+                "pour", "unpour", "return", "lower", "release", "retreat", "rest")  # fmt: skip
+LEFT_PHASES = ("under_lip", "lift_lid", "back_off", "cup_reach", "cup_approach", "cup_grasp", "cup_lift",
+               "cup_wait", "cup_down", "cup_release", "cup_retreat", "hook", "pull", "clear", "rest")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class IceExpertConfig:
+    """Speeds, offsets and angles of the scripted add-ice task (metres, radians, seconds)."""
+
+    horizon: int = 60
+    action_rate: float = 30.0
+    speed: float = 0.25  # hand speed [m/s]
+    angular_speed: float = 0.8  # hand rotation speed [rad/s]
+    pregrasp_distance: float = 0.08
+    grasp_time: float = 0.8  # closed-gripper dwell: the fingers' stroke and squeeze
+    release_time: float = 0.7
+    scoop_lift: float = 0.12  # the scoop's origin above the counter once picked up [m]
+    lip_clearance: float = 0.006  # the fingertips below the lid's lip before lifting [m]
+    tip_reach: float = 0.03  # the fingertips beyond the tool site [m]
+    lead_angle: float = 0.2  # lid-following targets lead the lid by this [rad]
+    lid_open_angle: float = 1.62  # the lid pushed to 93 degrees, past its over-centre
+    cup_pregrasp: float = 0.10
+    cup_grasp_height: float = 0.06  # the tool site above the cup's bottom [m]
+    cup_carry: float = 0.06  # the cup's bottom above the counter while held [m]
+    cup_pour_y: float = 0.17  # where the cup is held for the pour (world y) [m]
+    dip_pitch: float = 0.45  # the bowl's nose down while it enters the pile [rad]
+    dip_height: float = 0.022  # the scoop's origin above the bin's floor at the dip [m]
+    drag_distance: float = 0.10
+    carry_height: float = 0.10  # the scoop's origin above the rim while carried [m]
+    pour_pitch: float = 1.45  # nose down to pour [rad]
+    pour_time: float = 1.5
+    phase_timeout: float = 12.0  # a phase that has not ended by then moves on [s]
+    reach_tolerance: float = 0.012
+
+
+def _pitch(pose: np.ndarray, angle: float) -> np.ndarray:
+    """``pose`` turned by ``angle`` about its own y axis (for the scoop: nose down for angle > 0)."""
+    T = pose.copy()
+    T[:3, :3] = pose[:3, :3] @ Rotation.from_rotvec([0.0, angle, 0.0]).as_matrix()
+    return T
+
+
+def _about_hinge(hinge: np.ndarray, angle: float, point: np.ndarray) -> np.ndarray:
+    """``point`` turned with the lid by ``angle`` about the hinge axis (+y through ``hinge``)."""
+    R = Rotation.from_rotvec([0.0, angle, 0.0]).as_matrix()
+    return hinge + R @ (np.asarray(point) - hinge)
+
+
+class IceExpert:
+    """Scripted add-ice task; ``act(obs, info)`` returns the next ActionChunk."""
+
+    name = "ice_expert"
+    privileged = True
+
+    def __init__(self, config: IceExpertConfig | None = None):
+        self.config = config or IceExpertConfig()
+        self.reset()
+
+    def reset(self, seed: int | None = None) -> None:
+        self.left, self.right = "under_lip", "reach"
+        self.left_start = self.right_start = 0.0
+        self._geometry = None
+        self._scoop_in_hand = None
+        self._cup_in_hand = None
+
+    # ------------------------------------------------------------------ geometry (first observation)
+
+    def _setup(self, obs: dict, info: dict) -> None:
+        cfg = self.config
+        st, c = info["ice"], info["ice_config"]
+        ee = np.asarray(obs["ee_poses"])
+        base = chassis_pose(np.asarray(obs["q"])[:3])
+        self._rest = (np.linalg.inv(base) @ ee[0], np.linalg.inv(base) @ ee[1])
+        self._h = c.counter_height
+        origin = bin_origin(c)
+        self._bin = origin
+        self._hinge = origin + [BIN_OUTER[0], 0.0, BIN_OUTER[2] + LID_GAP]
+        self._rim = origin[2] + BIN_OUTER[2]
+        # right: the handle from above, closing across it
+        scoop = np.asarray(st.scoop_pose)
+        self._scoop0 = scoop
+        handle = scoop @ np.array([-(0.05 + HANDLE[0] / 2 - 0.01), 0.0, HANDLE[3], 1.0])
+        self._handle = tool_pose(handle[:3], [0.0, 0.0, -1.0], scoop[:3, 1], ee[1])
+        # left: the closed fingertips under the lip, pointing +x, the pads side by side along y
+        lip = np.array([origin[0] - LID_LIP, origin[1] + 0.05, self._rim + LID_GAP])
+        site = lip + [LID_LIP - 0.008 - cfg.tip_reach, 0.0, -0.0135 - cfg.lip_clearance]
+        self._under_lip = tool_pose(site, [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], ee[0])
+        # left: the cup from the front, closing across it
+        cup = np.asarray(st.cup_pose)
+        self._cup0 = cup
+        grasp = cup[:3, 3] + [0.0, 0.0, cfg.cup_grasp_height]
+        self._cup_grasp = tool_pose(grasp, [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], ee[0])
+        self._geometry = True
+
+    # ------------------------------------------------------------------ policy
+
+    def act(self, obs: dict, info: dict) -> ActionChunk:
+        cfg = self.config
+        if self._geometry is None:
+            self._setup(obs, info)
+        t = float(info["sim_time"])
+        st = info["ice"]
+        ee = np.asarray(obs["ee_poses"])
+        base = chassis_pose(np.asarray(obs["q"])[:3])
+        self._advance_left(t, st, ee)
+        self._advance_right(t, st, ee)
+        left_goal, left_grip = self._left_goal(st, base)
+        right_goal, right_grip = self._right_goal(st, base)
+        H = cfg.horizon
+        poses = np.empty((H + 1, 2, 4, 4))
+        poses[0] = ee
+        poses[1:, 0] = path_towards(ee[0], left_goal, H, cfg.action_rate, cfg.speed, cfg.angular_speed)
+        poses[1:, 1] = path_towards(ee[1], right_goal, H, cfg.action_rate, cfg.speed, cfg.angular_speed)
+        gripper = np.tile(np.array([left_grip, right_grip], dtype=np.int8), (H, 1))
+        return chunk_from_poses(poses, base, gripper)
+
+    def _near(self, ee: np.ndarray, goal: np.ndarray, tol: float | None = None) -> bool:
+        return float(np.linalg.norm(ee[:3, 3] - goal[:3, 3])) < (tol or self.config.reach_tolerance)
+
+    def _enter_left(self, phase: str, t: float) -> None:
+        assert phase in LEFT_PHASES, phase
+        self.left, self.left_start = phase, t
+
+    def _enter_right(self, phase: str, t: float) -> None:
+        assert phase in RIGHT_PHASES, phase
+        self.right, self.right_start = phase, t
+
+    def _next(self, phases: tuple[str, ...], phase: str) -> str:
+        return phases[min(phases.index(phase) + 1, len(phases) - 1)]
+
+    def _advance_left(self, t: float, st, ee: np.ndarray) -> None:
+        cfg, phase, dwell, hand = self.config, self.left, t - self.left_start, ee[0]
+        goal, _ = self._left_goal(st, np.eye(4))
+        done = {
+            "under_lip": self._near(hand, goal, 0.01),
+            "lift_lid": st.lid_angle >= cfg.lid_open_angle - 0.05,
+            "back_off": self._near(hand, goal, 0.02),
+            "cup_reach": self._near(hand, goal, 0.02),
+            "cup_approach": self._near(hand, goal, 0.006),
+            "cup_grasp": dwell >= cfg.grasp_time,
+            "cup_lift": self._near(hand, goal, 0.015),
+            "cup_wait": RIGHT_PHASES.index(self.right) >= RIGHT_PHASES.index("return"),
+            "cup_down": self._near(hand, goal, 0.006) or st.cup_on_counter,
+            "cup_release": dwell >= cfg.release_time,
+            "cup_retreat": self._near(hand, goal, 0.02),
+            "hook": self._near(hand, goal, 0.012),
+            "pull": st.lid_angle < 1.2,
+            "clear": st.lid_angle < 0.05,
+        }.get(phase, False)
+        if phase == "cup_grasp" and done:
+            self._cup_in_hand = np.linalg.inv(hand) @ np.asarray(st.cup_pose)
+        if phase != "rest" and (done or (phase != "cup_wait" and dwell > cfg.phase_timeout)):
+            self._enter_left(self._next(LEFT_PHASES, phase), t)
+
+    def _advance_right(self, t: float, st, ee: np.ndarray) -> None:
+        cfg, phase, dwell, hand = self.config, self.right, t - self.right_start, ee[1]
+        goal, _ = self._right_goal(st, np.eye(4))
+        cup_held = LEFT_PHASES.index(self.left) >= LEFT_PHASES.index("cup_wait")
+        done = {
+            "reach": self._near(hand, goal, 0.02),
+            "approach": self._near(hand, goal, 0.006),
+            "grasp": dwell >= cfg.grasp_time,
+            "lift": self._near(hand, goal, 0.015) and cup_held and st.lid_angle > 1.3,
+            "over_bin": self._near(hand, goal, 0.015),
+            "dip": self._near(hand, goal, 0.012),
+            "drag": self._near(hand, goal, 0.012),
+            "level": self._near(hand, goal, 0.012),
+            "raise": self._near(hand, goal, 0.015),
+            "to_cup": self._near(hand, goal, 0.012),
+            "pour": dwell >= cfg.pour_time and self._near(hand, goal, 0.02),
+            "unpour": self._near(hand, goal, 0.015),
+            "return": self._near(hand, goal, 0.015),
+            "lower": self._near(hand, goal, 0.006) or st.scoop_on_counter,
+            "release": dwell >= cfg.release_time,
+            "retreat": self._near(hand, goal, 0.02),
+        }.get(phase, False)
+        if phase == "grasp" and done:
+            self._scoop_in_hand = np.linalg.inv(hand) @ np.asarray(st.scoop_pose)
+        waits = phase == "lift"
+        if phase != "rest" and (done or (not waits and dwell > cfg.phase_timeout)):
+            self._enter_right(self._next(RIGHT_PHASES, phase), t)
+
+    # ------------------------------------------------------------------ goals
+
+    def _hand_for_scoop(self, scoop: np.ndarray) -> np.ndarray:
+        """The right hand's pose that puts the held scoop at ``scoop``."""
+        offset = self._scoop_in_hand
+        if offset is None:  # not yet measured: the nominal grasp
+            offset = np.linalg.inv(self._handle) @ self._scoop0
+        return scoop @ np.linalg.inv(offset)
+
+    def _hand_for_cup(self, cup: np.ndarray) -> np.ndarray:
+        offset = self._cup_in_hand
+        if offset is None:
+            offset = np.linalg.inv(self._cup_grasp) @ self._cup0
+        return cup @ np.linalg.inv(offset)
+
+    def _scoop_at(self, position, pitch: float = 0.0) -> np.ndarray:
+        """The scoop at ``position`` with its start's yaw, pitched nose down by ``pitch``."""
+        T = self._scoop0.copy()
+        T[:3, 3] = position
+        return _pitch(T, pitch)
+
+    def _pour_cup(self) -> np.ndarray:
+        """The cup held at the pouring place, upright."""
+        T = np.eye(4)
+        T[:3, 3] = [self._cup_grasp[0, 3], self.config.cup_pour_y, self._h + self.config.cup_carry]
+        return T
+
+    def _left_goal(self, st, base: np.ndarray) -> tuple[np.ndarray, int]:
+        cfg, phase = self.config, self.left
+        if phase == "under_lip":
+            return self._under_lip, 1
+        if phase == "lift_lid":
+            phi = min(st.lid_angle + cfg.lead_angle, cfg.lid_open_angle + 0.05)
+            T = self._under_lip.copy()
+            T[:3, 3] = _about_hinge(self._hinge, phi, T[:3, 3])
+            return T, 1
+        if phase == "back_off":
+            T = self._under_lip.copy()
+            T[:3, 3] = _about_hinge(self._hinge, cfg.lid_open_angle, T[:3, 3]) - [0.12, 0.0, 0.0]
+            return T, 1
+        if phase == "cup_reach":
+            T = self._cup_grasp.copy()
+            T[:3, 3] += cfg.cup_pregrasp * T[:3, 1]
+            return T, 0
+        if phase == "cup_approach":
+            return self._cup_grasp, 0
+        if phase == "cup_grasp":
+            return self._cup_grasp, 1
+        if phase in ("cup_lift", "cup_wait"):
+            return self._hand_for_cup(self._pour_cup()), 1
+        if phase in ("cup_down", "cup_release"):
+            down = self._cup0.copy()
+            down[2, 3] += 0.003
+            return self._hand_for_cup(down), int(phase == "cup_down")
+        if phase == "cup_retreat":
+            T = self._cup_grasp.copy()
+            T[:3, 3] += cfg.cup_pregrasp * T[:3, 1]
+            return T, 0
+        if phase in ("hook", "pull", "clear"):
+            bar = _about_hinge(self._hinge, cfg.lid_open_angle, self._under_lip[:3, 3])
+            T = tool_pose(bar + [0.05, 0.0, 0.03], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0], self._under_lip)
+            if phase == "pull":
+                T[:3, 3] -= [0.14, 0.0, 0.0]
+            if phase == "clear":
+                T[:3, 3] += [-0.14, 0.0, 0.12]
+            return T, 0
+        return base @ self._rest[0], 0
+
+    def _right_goal(self, st, base: np.ndarray) -> tuple[np.ndarray, int]:
+        cfg, phase = self.config, self.right
+        if phase == "reach":
+            T = self._handle.copy()
+            T[:3, 3] += cfg.pregrasp_distance * T[:3, 1]
+            return T, 0
+        if phase == "approach":
+            return self._handle, 0
+        if phase == "grasp":
+            return self._handle, 1
+        inner_front = self._bin[0] + BIN_WALL
+        centre_y = self._bin[1] - 0.04
+        floor = self._bin[2] + BIN_WALL
+        carry_z = self._rim + cfg.carry_height
+        dip_x = inner_front + 0.07
+        if phase == "lift":
+            p = self._scoop0[:3, 3] + [0.0, 0.0, cfg.scoop_lift]
+            return self._hand_for_scoop(self._scoop_at(p)), 1
+        if phase == "over_bin":
+            return self._hand_for_scoop(self._scoop_at([dip_x, centre_y, carry_z], cfg.dip_pitch)), 1
+        if phase == "dip":
+            return self._hand_for_scoop(self._scoop_at([dip_x, centre_y, floor + cfg.dip_height], cfg.dip_pitch)), 1
+        drag_x = min(dip_x + cfg.drag_distance, self._bin[0] + BIN_WALL + BIN_INNER[0] - 0.06)
+        if phase == "drag":
+            return self._hand_for_scoop(self._scoop_at([drag_x, centre_y, floor + cfg.dip_height], cfg.dip_pitch)), 1
+        if phase == "level":
+            return self._hand_for_scoop(self._scoop_at([drag_x, centre_y, floor + 0.05], -0.1)), 1
+        if phase == "raise":
+            return self._hand_for_scoop(self._scoop_at([drag_x - 0.05, centre_y, carry_z], -0.1)), 1
+        cup = self._pour_cup()
+        lip_over_cup = cup[:3, 3] + [-0.05, 0.0, CUP_HEIGHT + 0.06]
+        if phase == "to_cup":
+            return self._hand_for_scoop(self._scoop_at(lip_over_cup, -0.1)), 1
+        if phase == "pour":
+            return self._hand_for_scoop(self._scoop_at(lip_over_cup + [0.0, 0.0, 0.03], cfg.pour_pitch)), 1
+        if phase == "unpour":
+            return self._hand_for_scoop(self._scoop_at(lip_over_cup + [0.0, 0.0, 0.03], 0.0)), 1
+        above_rest = self._scoop0[:3, 3] + [0.0, 0.0, cfg.scoop_lift]
+        if phase == "return":
+            return self._hand_for_scoop(self._scoop_at(above_rest)), 1
+        if phase in ("lower", "release"):
+            return self._hand_for_scoop(self._scoop_at(self._scoop0[:3, 3] + [0.0, 0.0, 0.003])), int(phase == "lower")
+        if phase == "retreat":
+            T = self._hand_for_scoop(self._scoop0)
+            T[:3, 3] += [0.0, 0.0, cfg.pregrasp_distance]
+            return T, 0
+        return base @ self._rest[1], 0

@@ -10,8 +10,8 @@ tool ``-y`` the approach, tool ``x`` the closing direction.
 
 The right hand works the scoop, the left the lid, then the cup:
 
-- right: ``reach`` 8 cm above the scoop's handle, ``approach`` down onto it,
-  ``grasp`` it across, ``lift`` the scoop 12 cm; then, once the lid is open and
+- right: ``reach`` 8 cm behind the scoop's handle, ``approach`` along it, ``grasp``
+  its end between pads on its top and bottom, ``lift`` the scoop 20 cm; then, once the lid is open and
   the cup held, ``over_bin`` (the bowl above the bin's front half), ``dip`` (nose
   down by ``dip_pitch``, the lip just above the bin's floor), ``drag`` it
   forward through the pile, ``level`` it, ``raise`` it above the rim; then
@@ -37,7 +37,17 @@ from scipy.spatial.transform import Rotation
 
 from ..actions import ActionChunk, chunk_from_poses
 from ..controller import chassis_pose
-from ..tasks.ice.scene import BIN_INNER, BIN_OUTER, BIN_WALL, CUP_HEIGHT, HANDLE, LID_GAP, LID_LIP, bin_origin
+from ..tasks.ice.scene import (
+    BIN_OUTER,
+    BIN_WALL,
+    BOWL_INNER,
+    BOWL_WALL,
+    CUP_HEIGHT,
+    HANDLE,
+    LID_GAP,
+    LID_LIP,
+    bin_origin,
+)
 from .microwave import tool_pose
 from .motion import path_towards
 
@@ -46,7 +56,8 @@ __all__ = ["LEFT_PHASES", "RIGHT_PHASES", "IceExpert", "IceExpertConfig"]
 RIGHT_PHASES = ("reach", "approach", "grasp", "lift", "over_bin", "dip", "drag", "level", "raise", "to_cup",
                 "pour", "unpour", "return", "lower", "release", "retreat", "rest")  # fmt: skip
 LEFT_PHASES = ("under_lip", "lift_lid", "back_off", "cup_reach", "cup_approach", "cup_grasp", "cup_lift",
-               "cup_wait", "cup_down", "cup_release", "cup_retreat", "hook", "pull", "clear", "rest")  # fmt: skip
+               "cup_out", "cup_wait", "cup_back", "cup_down", "cup_release", "cup_retreat", "hook", "pull", "clear",
+               "rest")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -58,9 +69,10 @@ class IceExpertConfig:
     speed: float = 0.25  # hand speed [m/s]
     angular_speed: float = 0.8  # hand rotation speed [rad/s]
     pregrasp_distance: float = 0.08
+    handle_grip: float = 0.03  # the pads' middle from the handle's end [m]: their 60 mm along it
     grasp_time: float = 0.8  # closed-gripper dwell: the fingers' stroke and squeeze
     release_time: float = 0.7
-    scoop_lift: float = 0.12  # the scoop's origin above the counter once picked up [m]
+    scoop_lift: float = 0.20  # the scoop's origin above the counter once picked up [m]
     lip_clearance: float = 0.006  # the fingertips below the lid's lip before lifting [m]
     tip_reach: float = 0.03  # the fingertips beyond the tool site [m]
     lead_angle: float = 0.2  # lid-following targets lead the lid by this [rad]
@@ -68,12 +80,15 @@ class IceExpertConfig:
     cup_pregrasp: float = 0.10
     cup_grasp_height: float = 0.06  # the tool site above the cup's bottom [m]
     cup_carry: float = 0.06  # the cup's bottom above the counter while held [m]
-    cup_pour_y: float = 0.17  # where the cup is held for the pour (world y) [m]
-    dip_pitch: float = 0.45  # the bowl's nose down while it enters the pile [rad]
-    dip_height: float = 0.022  # the scoop's origin above the bin's floor at the dip [m]
-    drag_distance: float = 0.10
-    carry_height: float = 0.10  # the scoop's origin above the rim while carried [m]
+    cup_pour_x: float = 0.075  # the cup's centre in front of the bin's front face for the pour [m]
+    cup_pour_y: float = 0.03  # ... and left of the bin's middle [m]
+    dip_pitch: float = 0.35  # the bowl's nose down while it enters the bin [rad]
+    dip_x: float = 0.10  # the lip behind the bin's inside front face when it goes down [m]
+    lip_above_floor: float = 0.003  # the lip above the bin's floor while it drags [m]
+    drag_distance: float = 0.09  # the lip dragged this far on, to 1 cm from the back wall [m]
+    carry_height: float = 0.08  # the scoop's origin above the rim while carried [m]
     pour_pitch: float = 1.45  # nose down to pour [rad]
+    pour_clearance: float = 0.07  # the scoop's origin above the cup's rim when it tips [m]
     pour_time: float = 1.5
     phase_timeout: float = 12.0  # a phase that has not ended by then moves on [s]
     reach_tolerance: float = 0.012
@@ -122,11 +137,13 @@ class IceExpert:
         self._bin = origin
         self._hinge = origin + [BIN_OUTER[0], 0.0, BIN_OUTER[2] + LID_GAP]
         self._rim = origin[2] + BIN_OUTER[2]
-        # right: the handle from above, closing across it
+        # right: the handle from its end, along it, the pads closing on its top and bottom, so
+        # that the pads' length bears the bowl's moment about the grip
         scoop = np.asarray(st.scoop_pose)
         self._scoop0 = scoop
-        handle = scoop @ np.array([-(0.05 + HANDLE[0] / 2 - 0.01), 0.0, HANDLE[3], 1.0])
-        self._handle = tool_pose(handle[:3], [0.0, 0.0, -1.0], scoop[:3, 1], ee[1])
+        grip = BOWL_INNER[0] / 2 + BOWL_WALL + HANDLE[0] - cfg.handle_grip
+        handle = scoop @ np.array([-grip, 0.0, HANDLE[3], 1.0])
+        self._handle = tool_pose(handle[:3], scoop[:3, 0], scoop[:3, 2], ee[1])
         # left: the closed fingertips under the lip, pointing +x, the pads side by side along y
         lip = np.array([origin[0] - LID_LIP, origin[1] + 0.05, self._rim + LID_GAP])
         site = lip + [LID_LIP - 0.008 - cfg.tip_reach, 0.0, -0.0135 - cfg.lip_clearance]
@@ -185,7 +202,9 @@ class IceExpert:
             "cup_approach": self._near(hand, goal, 0.006),
             "cup_grasp": dwell >= cfg.grasp_time,
             "cup_lift": self._near(hand, goal, 0.015),
+            "cup_out": self._near(hand, goal, 0.015),
             "cup_wait": RIGHT_PHASES.index(self.right) >= RIGHT_PHASES.index("return"),
+            "cup_back": self._near(hand, goal, 0.015),
             "cup_down": self._near(hand, goal, 0.006) or st.cup_on_counter,
             "cup_release": dwell >= cfg.release_time,
             "cup_retreat": self._near(hand, goal, 0.02),
@@ -242,15 +261,37 @@ class IceExpert:
         return cup @ np.linalg.inv(offset)
 
     def _scoop_at(self, position, pitch: float = 0.0) -> np.ndarray:
-        """The scoop at ``position`` with its start's yaw, pitched nose down by ``pitch``."""
-        T = self._scoop0.copy()
+        """The scoop's origin at ``position``, its axis along +x, pitched nose down by ``pitch``."""
+        T = np.eye(4)
         T[:3, 3] = position
         return _pitch(T, pitch)
 
+    def _scoop_rest(self, height: float) -> np.ndarray:
+        """The scoop as it lay, ``height`` above its rest [m]."""
+        T = self._scoop0.copy()
+        T[2, 3] += height
+        return T
+
+    def _scoop_by_lip(self, lip, pitch: float) -> np.ndarray:
+        """The scoop pitched nose down by ``pitch`` with its lip's bottom edge at ``lip``."""
+        T = self._scoop_at(np.zeros(3), pitch)
+        T[:3, 3] = np.asarray(lip, float) - T[:3, :3] @ [BOWL_INNER[0] / 2 + BOWL_WALL, 0.0, 0.0]
+        return T
+
     def _pour_cup(self) -> np.ndarray:
-        """The cup held at the pouring place, upright."""
+        """The cup held at the pouring place, upright, in front of the bin."""
+        cfg = self.config
         T = np.eye(4)
-        T[:3, 3] = [self._cup_grasp[0, 3], self.config.cup_pour_y, self._h + self.config.cup_carry]
+        T[:3, 3] = [self._bin[0] - cfg.cup_pour_x, self._bin[1] + cfg.cup_pour_y, self._h + cfg.cup_carry]
+        return T
+
+    def _cup_lifted(self, x: float | None = None) -> np.ndarray:
+        """The cup held up where it stood (or at ``x``), upright."""
+        T = self._cup0.copy()
+        T[:3, :3] = np.eye(3)
+        T[2, 3] = self._h + self.config.cup_carry
+        if x is not None:
+            T[0, 3] = x
         return T
 
     def _left_goal(self, st, base: np.ndarray) -> tuple[np.ndarray, int]:
@@ -274,7 +315,11 @@ class IceExpert:
             return self._cup_grasp, 0
         if phase == "cup_grasp":
             return self._cup_grasp, 1
-        if phase in ("cup_lift", "cup_wait"):
+        if phase == "cup_lift":
+            return self._hand_for_cup(self._cup_lifted()), 1
+        if phase in ("cup_out", "cup_back"):
+            return self._hand_for_cup(self._cup_lifted(self._pour_cup()[0, 3])), 1
+        if phase == "cup_wait":
             return self._hand_for_cup(self._pour_cup()), 1
         if phase in ("cup_down", "cup_release"):
             down = self._cup0.copy()
@@ -304,38 +349,38 @@ class IceExpert:
             return self._handle, 0
         if phase == "grasp":
             return self._handle, 1
-        inner_front = self._bin[0] + BIN_WALL
-        centre_y = self._bin[1] - 0.04
+        front, y = self._bin[0] + BIN_WALL, self._bin[1]
         floor = self._bin[2] + BIN_WALL
         carry_z = self._rim + cfg.carry_height
-        dip_x = inner_front + 0.07
+        dip = np.array([front + cfg.dip_x, y, floor + cfg.lip_above_floor])
         if phase == "lift":
             p = self._scoop0[:3, 3] + [0.0, 0.0, cfg.scoop_lift]
             return self._hand_for_scoop(self._scoop_at(p)), 1
         if phase == "over_bin":
-            return self._hand_for_scoop(self._scoop_at([dip_x, centre_y, carry_z], cfg.dip_pitch)), 1
+            return self._hand_for_scoop(self._scoop_by_lip(dip + [0.0, 0.0, carry_z - dip[2]], cfg.dip_pitch)), 1
         if phase == "dip":
-            return self._hand_for_scoop(self._scoop_at([dip_x, centre_y, floor + cfg.dip_height], cfg.dip_pitch)), 1
-        drag_x = min(dip_x + cfg.drag_distance, self._bin[0] + BIN_WALL + BIN_INNER[0] - 0.06)
+            return self._hand_for_scoop(self._scoop_by_lip(dip, cfg.dip_pitch)), 1
+        dragged = dip + [cfg.drag_distance, 0.0, 0.0]
         if phase == "drag":
-            return self._hand_for_scoop(self._scoop_at([drag_x, centre_y, floor + cfg.dip_height], cfg.dip_pitch)), 1
-        if phase == "level":
-            return self._hand_for_scoop(self._scoop_at([drag_x, centre_y, floor + 0.05], -0.1)), 1
+            return self._hand_for_scoop(self._scoop_by_lip(dragged, cfg.dip_pitch)), 1
+        if phase == "level":  # nose up about its origin, rising 3 cm: what lies on the floor stays
+            origin = self._scoop_by_lip(dragged, cfg.dip_pitch)[:3, 3] + [0.0, 0.0, 0.03]
+            return self._hand_for_scoop(self._scoop_at(origin, -0.1)), 1
         if phase == "raise":
-            return self._hand_for_scoop(self._scoop_at([drag_x - 0.05, centre_y, carry_z], -0.1)), 1
-        cup = self._pour_cup()
-        lip_over_cup = cup[:3, 3] + [-0.05, 0.0, CUP_HEIGHT + 0.06]
+            origin = self._scoop_by_lip(dragged, cfg.dip_pitch)[:3, 3]
+            return self._hand_for_scoop(self._scoop_at([origin[0] - 0.03, y, carry_z], -0.1)), 1
+        cup = self._pour_cup()[:3, 3]
+        over_cup = cup + [-0.03, 0.0, CUP_HEIGHT + cfg.pour_clearance]
         if phase == "to_cup":
-            return self._hand_for_scoop(self._scoop_at(lip_over_cup, -0.1)), 1
+            return self._hand_for_scoop(self._scoop_at(over_cup, -0.1)), 1
         if phase == "pour":
-            return self._hand_for_scoop(self._scoop_at(lip_over_cup + [0.0, 0.0, 0.03], cfg.pour_pitch)), 1
+            return self._hand_for_scoop(self._scoop_at(over_cup, cfg.pour_pitch)), 1
         if phase == "unpour":
-            return self._hand_for_scoop(self._scoop_at(lip_over_cup + [0.0, 0.0, 0.03], 0.0)), 1
-        above_rest = self._scoop0[:3, 3] + [0.0, 0.0, cfg.scoop_lift]
+            return self._hand_for_scoop(self._scoop_at(over_cup, 0.0)), 1
         if phase == "return":
-            return self._hand_for_scoop(self._scoop_at(above_rest)), 1
+            return self._hand_for_scoop(self._scoop_rest(cfg.scoop_lift)), 1
         if phase in ("lower", "release"):
-            return self._hand_for_scoop(self._scoop_at(self._scoop0[:3, 3] + [0.0, 0.0, 0.003])), int(phase == "lower")
+            return self._hand_for_scoop(self._scoop_rest(0.003)), int(phase == "lower")
         if phase == "retreat":
             T = self._hand_for_scoop(self._scoop0)
             T[:3, 3] += [0.0, 0.0, cfg.pregrasp_distance]

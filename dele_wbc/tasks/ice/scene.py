@@ -34,7 +34,8 @@ Ice (``ice_cube_NN``, :data:`CUBE_COUNT` free boxes): edge ``cube_size``, ice's
 density (917 kg/m^3), friction ``cube_friction`` (their geoms' priority makes
 it the friction of every contact a cube has), contacts as stiff and as
 critically damped as every free object's (``FREE_OBJECT_SOLREF``: no bounce),
-condim 3. They start stacked two high on a 3 x 4 grid on the bin's floor.
+condim 3. They start stacked three high on a 2 x 4 grid in the back of the bin,
+leaving its front ``PILE_SETBACK`` of floor free for a bowl to enter by.
 
 Scoop (``ice_scoop``, a free body lying on the counter): a bowl (``BOWL_INNER``,
 90 x 75 mm, side walls 55 mm above its floor, so a layer of cubes lies below
@@ -81,6 +82,7 @@ __all__ = [
     "LID_LIP",
     "LID_STOP",
     "OBSTACLE_PREFIXES",
+    "PILE_SETBACK",
     "add_ice",
     "bin_origin",
     "cube_name",
@@ -117,7 +119,7 @@ BOWL_SIDE = 0.060
 """Top of the bowl's side walls above the scoop's origin [m]."""
 BOWL_LIP = 0.010
 """Top of the bowl's front lip above the scoop's origin [m]."""
-HANDLE = (0.12, 0.022, 0.018, 0.060)
+HANDLE = (0.15, 0.022, 0.018, 0.125)
 """The scoop's handle: length (x, from the back wall towards the robot), width (y),
 height (z), its axis above the scoop's origin [m]."""
 BOWL_DENSITY = 1500.0  # a polycarbonate scoop [kg/m^3]
@@ -135,8 +137,10 @@ CUP_FRICTION = (0.8, 0.01, 0.0001)
 
 CUBE_COUNT = 24
 """How many ice cubes the bin holds (``docs/tasks.md``: chosen for the simulation's speed)."""
-CUBE_GRID = (3, 4, 2)
-"""Their start: columns along x, along y, and layers."""
+CUBE_GRID = (2, 4, 3)
+"""Their start: columns along x, along y, and layers (a pile at the bin's back)."""
+PILE_SETBACK = 0.11
+"""The pile's front behind the bin's inside front face [m]: the floor a bowl enters the bin by."""
 ICE_DENSITY = 917.0
 """[kg/m^3]."""
 
@@ -172,15 +176,16 @@ def bin_origin(config: IceConfig) -> np.ndarray:
 
 
 def cube_starts(config: IceConfig) -> np.ndarray:
-    """(CUBE_COUNT, 3) start centres of the cubes in the world [m]: the grid of ``CUBE_GRID``."""
+    """(CUBE_COUNT, 3) start centres of the cubes in the world [m]: the grid of ``CUBE_GRID``
+    over the bin's floor behind ``PILE_SETBACK``."""
     nx, ny, nz = CUBE_GRID
     s = config.cube_size
-    pitch_x, pitch_y = BIN_INNER[0] / nx, BIN_INNER[1] / ny
+    pitch_x, pitch_y = (BIN_INNER[0] - PILE_SETBACK) / nx, BIN_INNER[1] / ny
     out = []
     for k in range(nz):
         for i in range(nx):
             for j in range(ny):
-                x = BIN_WALL + (i + 0.5) * pitch_x
+                x = BIN_WALL + PILE_SETBACK + (i + 0.5) * pitch_x
                 y = -BIN_INNER[1] / 2 + (j + 0.5) * pitch_y
                 z = BIN_WALL + s / 2 + k * (s + 0.0005) + 0.0002
                 out.append((x, y, z))

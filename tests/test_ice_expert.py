@@ -70,12 +70,13 @@ def test_cubes_thrown_at_the_closed_gripper_squeezing_the_handle_do_not_pass_thr
     pads = [model.geom(g).id for g in robot.pad_geoms("right")]
     cubes = [model.geom(cube_name(k)).id for k in range(4)]
     robot_geoms = robot.geom_ids(model)
-    # four cubes thrown at 1 m/s at the fingers, from either side across the grip and along the
-    # handle (beside the hand: above the pads is the palm)
+    # four cubes thrown at 1 m/s at the fingers: onto the outer faces of both (across the grip)
+    # and at their sides
     left, right = (np.array(data.geom_xpos[p]) for p in pads)
-    centre, across = (left + right) / 2, (left - right) / np.linalg.norm(left - right)
-    along = np.cross(across, [0.0, 0.0, 1.0])
-    starts = [centre + 0.05 * across, centre - 0.05 * across, centre + 0.05 * along, centre - 0.05 * along]
+    centre = (left + right) / 2
+    tool = np.asarray(obs["ee_poses"][1])
+    across, side = tool[:3, 0], tool[:3, 2]  # the closing axis; the pads' width
+    starts = [centre + 0.05 * across, centre - 0.05 * across, centre + 0.05 * side, centre - 0.05 * side]
     for g, start in zip(cubes, starts, strict=True):
         joint = model.body_jntadr[model.geom_bodyid[g]]
         a, v = model.jnt_qposadr[joint], model.jnt_dofadr[joint]

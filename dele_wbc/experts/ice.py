@@ -23,9 +23,10 @@ The right hand works the scoop, the left the lid, then the cup:
   ``lead_angle``) past the over-centre to ``lid_open_angle``, ``back_off``; then
   ``cup_reach`` 10 cm in front of the cup, ``cup_approach``, ``cup_grasp``,
   ``cup_lift`` it to the pouring place; after the pour ``cup_down`` onto the
-  counter, ``cup_release``, ``cup_retreat``; then the lid: ``hook`` the open
-  fingers behind the bar of the open lid, ``pull`` it back past the over-centre,
-  ``clear`` upwards while it falls shut, ``rest``.
+  counter, ``cup_release``, ``cup_retreat``; then the lid: ``edge_reach``,
+  ``edge_approach`` and ``edge_grasp`` its plate near the front edge (now on top),
+  ``pull`` it back along its arc below the over-centre, ``let_go`` and ``clear``
+  while it falls shut, ``rest``.
 """
 
 from __future__ import annotations
@@ -46,6 +47,7 @@ from ..tasks.ice.scene import (
     HANDLE,
     LID_GAP,
     LID_LIP,
+    LID_THICKNESS,
     bin_origin,
 )
 from .microwave import tool_pose
@@ -53,11 +55,11 @@ from .motion import path_towards
 
 __all__ = ["LEFT_PHASES", "RIGHT_PHASES", "IceExpert", "IceExpertConfig"]
 
-RIGHT_PHASES = ("reach", "approach", "grasp", "lift", "over_bin", "dip", "drag", "level", "raise", "to_cup",
-                "pour", "unpour", "return", "lower", "release", "retreat", "rest")  # fmt: skip
+RIGHT_PHASES = ("reach", "approach", "grasp", "lift", "over_bin", "dip", "drag", "level", "raise", "stage",
+                "to_cup", "tilt", "pour", "unpour", "return", "lower", "release", "retreat", "rest")  # fmt: skip
 LEFT_PHASES = ("under_lip", "lift_lid", "back_off", "cup_reach", "cup_approach", "cup_grasp", "cup_lift",
-               "cup_out", "cup_wait", "cup_back", "cup_down", "cup_release", "cup_retreat", "hook", "pull", "clear",
-               "rest")  # fmt: skip
+               "cup_hold", "cup_out", "cup_in", "cup_wait", "cup_back", "cup_down", "cup_release", "cup_retreat",
+               "edge_reach", "edge_approach", "edge_grasp", "pull", "let_go", "clear", "rest")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -77,17 +79,25 @@ class IceExpertConfig:
     tip_reach: float = 0.03  # the fingertips beyond the tool site [m]
     lead_angle: float = 0.2  # lid-following targets lead the lid by this [rad]
     lid_open_angle: float = 1.62  # the lid pushed to 93 degrees, past its over-centre
+    lid_release_angle: float = 1.3  # the lid pulled back to 74 degrees, under its over-centre, let go
+    edge_inset: float = 0.02  # the left pads' middle behind the lid's front edge when pulling it [m]
+    edge_y: float = 0.10  # ... and left of the bin's middle, clear of the bar [m]
     cup_pregrasp: float = 0.10
     cup_grasp_height: float = 0.06  # the tool site above the cup's bottom [m]
     cup_carry: float = 0.06  # the cup's bottom above the counter while held [m]
     cup_pour_x: float = 0.075  # the cup's centre in front of the bin's front face for the pour [m]
-    cup_pour_y: float = 0.03  # ... and left of the bin's middle [m]
-    dip_pitch: float = 0.35  # the bowl's nose down while it enters the bin [rad]
+    cup_pour_y: float = -0.10  # ... and left of the bin's middle [m] (right: nearer the scooping hand)
+    cup_pour_height: float = 0.02  # the cup's bottom above the counter for the pour [m]
+    dip_pitch: float = 0.25  # the bowl's nose down while it enters the bin [rad]
     dip_x: float = 0.10  # the lip behind the bin's inside front face when it goes down [m]
     lip_above_floor: float = 0.003  # the lip above the bin's floor while it drags [m]
     drag_distance: float = 0.09  # the lip dragged this far on, to 1 cm from the back wall [m]
+    scoopful: int = 4  # fewer cubes than this in the raised bowl: scoop again
+    scoop_offsets: tuple[float, ...] = (0.0, 0.04, -0.04)  # each attempt's furrow, right of the bin's middle [m]
     carry_height: float = 0.08  # the scoop's origin above the rim while carried [m]
-    pour_pitch: float = 1.45  # nose down to pour [rad]
+    stage_height: float = 0.10  # the scoop waits this far above its pouring place [m]
+    tilt_pitch: float = 0.7  # nose down over the cup before the pour: the cubes slide onto the lip [rad]
+    pour_pitch: float = 1.15  # nose down to pour [rad]: past the 60-65 degrees the cubes roll over the lip at
     pour_clearance: float = 0.07  # the scoop's origin above the cup's rim when it tips [m]
     pour_time: float = 1.5
     phase_timeout: float = 12.0  # a phase that has not ended by then moves on [s]
@@ -123,6 +133,7 @@ class IceExpert:
         self._geometry = None
         self._scoop_in_hand = None
         self._cup_in_hand = None
+        self._attempt = 0
 
     # ------------------------------------------------------------------ geometry (first observation)
 
@@ -202,25 +213,32 @@ class IceExpert:
             "cup_approach": self._near(hand, goal, 0.006),
             "cup_grasp": dwell >= cfg.grasp_time,
             "cup_lift": self._near(hand, goal, 0.015),
+            # the cup stays clear of the scooping arm until the bowl is out of the bin
+            "cup_hold": RIGHT_PHASES.index(self.right) >= RIGHT_PHASES.index("stage"),
             "cup_out": self._near(hand, goal, 0.015),
+            "cup_in": self._near(hand, goal, 0.012),
             "cup_wait": RIGHT_PHASES.index(self.right) >= RIGHT_PHASES.index("return"),
             "cup_back": self._near(hand, goal, 0.015),
             "cup_down": self._near(hand, goal, 0.006) or st.cup_on_counter,
             "cup_release": dwell >= cfg.release_time,
             "cup_retreat": self._near(hand, goal, 0.02),
-            "hook": self._near(hand, goal, 0.012),
-            "pull": st.lid_angle < 1.2,
-            "clear": st.lid_angle < 0.05,
+            "edge_reach": self._near(hand, goal, 0.02),
+            "edge_approach": self._near(hand, goal, 0.008),
+            "edge_grasp": dwell >= cfg.grasp_time,
+            "pull": st.lid_angle < cfg.lid_release_angle,
+            "let_go": dwell >= cfg.release_time,
+            "clear": self._near(hand, goal, 0.02),
         }.get(phase, False)
         if phase == "cup_grasp" and done:
             self._cup_in_hand = np.linalg.inv(hand) @ np.asarray(st.cup_pose)
-        if phase != "rest" and (done or (phase != "cup_wait" and dwell > cfg.phase_timeout)):
+        if phase != "rest" and (done or (phase not in ("cup_hold", "cup_wait") and dwell > cfg.phase_timeout)):
             self._enter_left(self._next(LEFT_PHASES, phase), t)
 
     def _advance_right(self, t: float, st, ee: np.ndarray) -> None:
         cfg, phase, dwell, hand = self.config, self.right, t - self.right_start, ee[1]
         goal, _ = self._right_goal(st, np.eye(4))
-        cup_held = LEFT_PHASES.index(self.left) >= LEFT_PHASES.index("cup_wait")
+        cup_held = LEFT_PHASES.index(self.left) >= LEFT_PHASES.index("cup_hold")
+        cup_placed = LEFT_PHASES.index(self.left) >= LEFT_PHASES.index("cup_wait")
         done = {
             "reach": self._near(hand, goal, 0.02),
             "approach": self._near(hand, goal, 0.006),
@@ -231,7 +249,9 @@ class IceExpert:
             "drag": self._near(hand, goal, 0.012),
             "level": self._near(hand, goal, 0.012),
             "raise": self._near(hand, goal, 0.015),
+            "stage": self._near(hand, goal, 0.015) and cup_placed,
             "to_cup": self._near(hand, goal, 0.012),
+            "tilt": self._near(hand, goal, 0.012),
             "pour": dwell >= cfg.pour_time and self._near(hand, goal, 0.02),
             "unpour": self._near(hand, goal, 0.015),
             "return": self._near(hand, goal, 0.015),
@@ -241,7 +261,11 @@ class IceExpert:
         }.get(phase, False)
         if phase == "grasp" and done:
             self._scoop_in_hand = np.linalg.inv(hand) @ np.asarray(st.scoop_pose)
-        waits = phase == "lift"
+        if phase == "raise" and done and st.cubes_in_bowl < cfg.scoopful and self._attempt + 1 < len(cfg.scoop_offsets):
+            self._attempt += 1  # too few: scoop again, beside the last furrow
+            self._enter_right("over_bin", t)
+            return
+        waits = phase in ("lift", "stage")
         if phase != "rest" and (done or (not waits and dwell > cfg.phase_timeout)):
             self._enter_right(self._next(RIGHT_PHASES, phase), t)
 
@@ -266,6 +290,14 @@ class IceExpert:
         T[:3, 3] = position
         return _pitch(T, pitch)
 
+    def _lid_edge(self, angle: float) -> np.ndarray:
+        """The left hand's grasp across the lid's plate near its front edge, the lid at ``angle``:
+        the fingers along the plate towards the hinge, the pads on its two faces."""
+        cfg = self.config
+        R = Rotation.from_rotvec([0.0, angle, 0.0]).as_matrix()
+        local = np.array([-(BIN_OUTER[0] + LID_LIP) + cfg.edge_inset, cfg.edge_y, LID_THICKNESS / 2])
+        return tool_pose(self._hinge + R @ local, R[:, 0], R[:, 2], self._under_lip)
+
     def _scoop_rest(self, height: float) -> np.ndarray:
         """The scoop as it lay, ``height`` above its rest [m]."""
         T = self._scoop0.copy()
@@ -282,7 +314,7 @@ class IceExpert:
         """The cup held at the pouring place, upright, in front of the bin."""
         cfg = self.config
         T = np.eye(4)
-        T[:3, 3] = [self._bin[0] - cfg.cup_pour_x, self._bin[1] + cfg.cup_pour_y, self._h + cfg.cup_carry]
+        T[:3, 3] = [self._bin[0] - cfg.cup_pour_x, self._bin[1] + cfg.cup_pour_y, self._h + cfg.cup_pour_height]
         return T
 
     def _cup_lifted(self, x: float | None = None) -> np.ndarray:
@@ -315,11 +347,11 @@ class IceExpert:
             return self._cup_grasp, 0
         if phase == "cup_grasp":
             return self._cup_grasp, 1
-        if phase == "cup_lift":
+        if phase in ("cup_lift", "cup_hold"):
             return self._hand_for_cup(self._cup_lifted()), 1
         if phase in ("cup_out", "cup_back"):
             return self._hand_for_cup(self._cup_lifted(self._pour_cup()[0, 3])), 1
-        if phase == "cup_wait":
+        if phase in ("cup_in", "cup_wait"):
             return self._hand_for_cup(self._pour_cup()), 1
         if phase in ("cup_down", "cup_release"):
             down = self._cup0.copy()
@@ -329,13 +361,18 @@ class IceExpert:
             T = self._cup_grasp.copy()
             T[:3, 3] += cfg.cup_pregrasp * T[:3, 1]
             return T, 0
-        if phase in ("hook", "pull", "clear"):
-            bar = _about_hinge(self._hinge, cfg.lid_open_angle, self._under_lip[:3, 3])
-            T = tool_pose(bar + [0.05, 0.0, 0.03], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0], self._under_lip)
-            if phase == "pull":
-                T[:3, 3] -= [0.14, 0.0, 0.0]
-            if phase == "clear":
-                T[:3, 3] += [-0.14, 0.0, 0.12]
+        if phase in ("edge_reach", "edge_approach", "edge_grasp"):
+            T = self._lid_edge(cfg.lid_open_angle if phase == "edge_reach" else st.lid_angle)
+            if phase == "edge_reach":
+                T[:3, 3] += cfg.pregrasp_distance * T[:3, 1]
+            return T, int(phase == "edge_grasp")
+        if phase == "pull":  # back along the lid's arc, leading it, past the over-centre
+            return self._lid_edge(max(st.lid_angle - cfg.lead_angle, cfg.lid_release_angle - 0.1)), 1
+        if phase == "let_go":
+            return self._lid_edge(st.lid_angle), 0
+        if phase == "clear":
+            T = self._lid_edge(cfg.lid_release_angle)
+            T[:3, 3] += [-0.10, 0.0, 0.10]
             return T, 0
         return base @ self._rest[0], 0
 
@@ -349,7 +386,7 @@ class IceExpert:
             return self._handle, 0
         if phase == "grasp":
             return self._handle, 1
-        front, y = self._bin[0] + BIN_WALL, self._bin[1]
+        front, y = self._bin[0] + BIN_WALL, self._bin[1] + cfg.scoop_offsets[self._attempt]
         floor = self._bin[2] + BIN_WALL
         carry_z = self._rim + cfg.carry_height
         dip = np.array([front + cfg.dip_x, y, floor + cfg.lip_above_floor])
@@ -371,8 +408,12 @@ class IceExpert:
             return self._hand_for_scoop(self._scoop_at([origin[0] - 0.03, y, carry_z], -0.1)), 1
         cup = self._pour_cup()[:3, 3]
         over_cup = cup + [-0.03, 0.0, CUP_HEIGHT + cfg.pour_clearance]
+        if phase == "stage":  # above the pouring place, while the cup comes in under it
+            return self._hand_for_scoop(self._scoop_at(over_cup + [0.0, 0.0, cfg.stage_height], -0.1)), 1
         if phase == "to_cup":
             return self._hand_for_scoop(self._scoop_at(over_cup, -0.1)), 1
+        if phase == "tilt":  # short of the pouring angle: the cubes rest on the lip
+            return self._hand_for_scoop(self._scoop_at(over_cup, cfg.tilt_pitch)), 1
         if phase == "pour":
             return self._hand_for_scoop(self._scoop_at(over_cup, cfg.pour_pitch)), 1
         if phase == "unpour":

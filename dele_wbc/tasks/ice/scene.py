@@ -81,6 +81,7 @@ __all__ = [
     "ICE_DENSITY",
     "LID_LIP",
     "LID_STOP",
+    "LID_THICKNESS",
     "OBSTACLE_PREFIXES",
     "PILE_SETBACK",
     "add_ice",

@@ -8,25 +8,33 @@ experts do; the whole-body QP moves the chassis when a goal leaves an arm's
 workspace. Tool frames as :func:`~dele_wbc.experts.microwave.tool_pose`'s:
 tool ``-y`` the approach, tool ``x`` the closing direction.
 
-The right hand works the scoop, the left the lid, then the cup:
+The right hand works the scoop, the left the lid, then the cup.
+A phase that has not ended after ``phase_timeout`` moves on (but the waits for the
+other hand).
 
 - right: ``reach`` 8 cm behind the scoop's handle, ``approach`` along it, ``grasp``
-  its end between pads on its top and bottom, ``lift`` the scoop 20 cm; then, once the lid is open and
-  the cup held, ``over_bin`` (the bowl above the bin's front half), ``dip`` (nose
-  down by ``dip_pitch``, the lip just above the bin's floor), ``drag`` it
-  forward through the pile, ``level`` it, ``raise`` it above the rim; then
-  ``to_cup`` (the lip above the cup), ``pour`` (nose down by ``pour_pitch``),
-  ``unpour`` (level), ``return`` above its rest, ``lower`` onto it, ``release``,
-  ``retreat``, ``rest``;
+  its end between pads on its top and bottom (their 60 mm along the handle bear
+  the bowl's moment), ``lift`` the scoop 20 cm and wait there for the lid open
+  and the cup held; ``over_bin`` (nose down by ``dip_pitch``, the lip above the
+  free floor at the bin's front), ``dip`` (the lip just above the floor),
+  ``drag`` it on into the pile towards the back wall, ``level`` it (nose up,
+  rising), ``raise`` it above the rim; with fewer than ``scoopful`` cubes in
+  the bowl, scoop again beside the last furrow (``scoop_offsets``); ``stage``
+  above the pouring place until the cup is there, ``to_cup`` (the bowl over
+  the cup), ``tilt`` (cubes onto the lip), ``pour`` (nose down by
+  ``pour_pitch``), ``unpour``; ``return`` above its rest, ``lower`` onto it,
+  ``release``, ``retreat``, ``rest``;
 - left: ``under_lip`` (the closed fingertips under the lid's lip), ``lift_lid``
   along the lid's arc (the target leads the measured lid angle by
-  ``lead_angle``) past the over-centre to ``lid_open_angle``, ``back_off``; then
-  ``cup_reach`` 10 cm in front of the cup, ``cup_approach``, ``cup_grasp``,
-  ``cup_lift`` it to the pouring place; after the pour ``cup_down`` onto the
-  counter, ``cup_release``, ``cup_retreat``; then the lid: ``edge_reach``,
-  ``edge_approach`` and ``edge_grasp`` its plate near the front edge (now on top),
-  ``pull`` it back along its arc below the over-centre, ``let_go`` and ``clear``
-  while it falls shut, ``rest``.
+  ``lead_angle``) past the over-centre to ``lid_open_angle``, ``back_off`` (and
+  lift again if the lid fell back short of it); ``cup_above`` and ``cup_reach``
+  10 cm in front of the cup, ``cup_approach``, ``cup_grasp``, ``cup_lift`` and
+  ``cup_hold`` it where it stood (clear of the scooping arm) until the bowl is
+  out of the bin; ``cup_out`` in front of the bin, ``cup_in`` to the pouring
+  place, ``cup_wait`` for the pour; ``cup_back``, ``cup_down`` onto the counter,
+  ``cup_release``, ``cup_retreat``, ``rest``. It does not close the lid: the
+  open lid's front edge stands 1.2 m up and 0.9 m ahead, beyond where the left
+  hand reaches from above, which pulling it back past its over-centre needs.
 """
 
 from __future__ import annotations
@@ -47,7 +55,6 @@ from ..tasks.ice.scene import (
     HANDLE,
     LID_GAP,
     LID_LIP,
-    LID_THICKNESS,
     bin_origin,
 )
 from .microwave import tool_pose
@@ -57,9 +64,9 @@ __all__ = ["LEFT_PHASES", "RIGHT_PHASES", "IceExpert", "IceExpertConfig"]
 
 RIGHT_PHASES = ("reach", "approach", "grasp", "lift", "over_bin", "dip", "drag", "level", "raise", "stage",
                 "to_cup", "tilt", "pour", "unpour", "return", "lower", "release", "retreat", "rest")  # fmt: skip
-LEFT_PHASES = ("under_lip", "lift_lid", "back_off", "cup_reach", "cup_approach", "cup_grasp", "cup_lift",
+LEFT_PHASES = ("under_lip", "lift_lid", "back_off", "cup_above", "cup_reach", "cup_approach", "cup_grasp", "cup_lift",
                "cup_hold", "cup_out", "cup_in", "cup_wait", "cup_back", "cup_down", "cup_release", "cup_retreat",
-               "edge_reach", "edge_approach", "edge_grasp", "pull", "let_go", "clear", "rest")  # fmt: skip
+               "rest")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -79,9 +86,6 @@ class IceExpertConfig:
     tip_reach: float = 0.03  # the fingertips beyond the tool site [m]
     lead_angle: float = 0.2  # lid-following targets lead the lid by this [rad]
     lid_open_angle: float = 1.62  # the lid pushed to 93 degrees, past its over-centre
-    lid_release_angle: float = 1.3  # the lid pulled back to 74 degrees, under its over-centre, let go
-    edge_inset: float = 0.02  # the left pads' middle behind the lid's front edge when pulling it [m]
-    edge_y: float = 0.10  # ... and left of the bin's middle, clear of the bar [m]
     cup_pregrasp: float = 0.10
     cup_grasp_height: float = 0.06  # the tool site above the cup's bottom [m]
     cup_carry: float = 0.06  # the cup's bottom above the counter while held [m]
@@ -209,6 +213,7 @@ class IceExpert:
             "under_lip": self._near(hand, goal, 0.01),
             "lift_lid": st.lid_angle >= cfg.lid_open_angle - 0.05,
             "back_off": self._near(hand, goal, 0.02),
+            "cup_above": self._near(hand, goal, 0.03),
             "cup_reach": self._near(hand, goal, 0.02),
             "cup_approach": self._near(hand, goal, 0.006),
             "cup_grasp": dwell >= cfg.grasp_time,
@@ -222,13 +227,10 @@ class IceExpert:
             "cup_down": self._near(hand, goal, 0.006) or st.cup_on_counter,
             "cup_release": dwell >= cfg.release_time,
             "cup_retreat": self._near(hand, goal, 0.02),
-            "edge_reach": self._near(hand, goal, 0.02),
-            "edge_approach": self._near(hand, goal, 0.008),
-            "edge_grasp": dwell >= cfg.grasp_time,
-            "pull": st.lid_angle < cfg.lid_release_angle,
-            "let_go": dwell >= cfg.release_time,
-            "clear": self._near(hand, goal, 0.02),
         }.get(phase, False)
+        if phase == "back_off" and done and st.lid_angle < cfg.lid_open_angle - 0.1:
+            self._enter_left("under_lip", t)  # the lid fell back short of its over-centre: lift it again
+            return
         if phase == "cup_grasp" and done:
             self._cup_in_hand = np.linalg.inv(hand) @ np.asarray(st.cup_pose)
         if phase != "rest" and (done or (phase not in ("cup_hold", "cup_wait") and dwell > cfg.phase_timeout)):
@@ -290,14 +292,6 @@ class IceExpert:
         T[:3, 3] = position
         return _pitch(T, pitch)
 
-    def _lid_edge(self, angle: float) -> np.ndarray:
-        """The left hand's grasp across the lid's plate near its front edge, the lid at ``angle``:
-        the fingers along the plate towards the hinge, the pads on its two faces."""
-        cfg = self.config
-        R = Rotation.from_rotvec([0.0, angle, 0.0]).as_matrix()
-        local = np.array([-(BIN_OUTER[0] + LID_LIP) + cfg.edge_inset, cfg.edge_y, LID_THICKNESS / 2])
-        return tool_pose(self._hinge + R @ local, R[:, 0], R[:, 2], self._under_lip)
-
     def _scoop_rest(self, height: float) -> np.ndarray:
         """The scoop as it lay, ``height`` above its rest [m]."""
         T = self._scoop0.copy()
@@ -339,9 +333,9 @@ class IceExpert:
             T = self._under_lip.copy()
             T[:3, 3] = _about_hinge(self._hinge, cfg.lid_open_angle, T[:3, 3]) - [0.12, 0.0, 0.0]
             return T, 1
-        if phase == "cup_reach":
+        if phase in ("cup_above", "cup_reach"):  # above the stand-off first: the hand comes down to it
             T = self._cup_grasp.copy()
-            T[:3, 3] += cfg.cup_pregrasp * T[:3, 1]
+            T[:3, 3] += cfg.cup_pregrasp * T[:3, 1] + [0.0, 0.0, 0.15 if phase == "cup_above" else 0.0]
             return T, 0
         if phase == "cup_approach":
             return self._cup_grasp, 0
@@ -360,19 +354,6 @@ class IceExpert:
         if phase == "cup_retreat":
             T = self._cup_grasp.copy()
             T[:3, 3] += cfg.cup_pregrasp * T[:3, 1]
-            return T, 0
-        if phase in ("edge_reach", "edge_approach", "edge_grasp"):
-            T = self._lid_edge(cfg.lid_open_angle if phase == "edge_reach" else st.lid_angle)
-            if phase == "edge_reach":
-                T[:3, 3] += cfg.pregrasp_distance * T[:3, 1]
-            return T, int(phase == "edge_grasp")
-        if phase == "pull":  # back along the lid's arc, leading it, past the over-centre
-            return self._lid_edge(max(st.lid_angle - cfg.lead_angle, cfg.lid_release_angle - 0.1)), 1
-        if phase == "let_go":
-            return self._lid_edge(st.lid_angle), 0
-        if phase == "clear":
-            T = self._lid_edge(cfg.lid_release_angle)
-            T[:3, 3] += [-0.10, 0.0, 0.10]
             return T, 0
         return base @ self._rest[0], 0
 

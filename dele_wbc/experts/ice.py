@@ -85,7 +85,7 @@ class IceExpertConfig:
     lip_clearance: float = 0.006  # the fingertips below the lid's lip before lifting [m]
     tip_reach: float = 0.03  # the fingertips beyond the tool site [m]
     lead_angle: float = 0.2  # lid-following targets lead the lid by this [rad]
-    lid_open_angle: float = 1.62  # the lid pushed to 93 degrees, past its over-centre
+    lid_open_angle: float = 1.70  # the lid pushed to 97 degrees, past its over-centre (86)
     cup_pregrasp: float = 0.10
     cup_grasp_height: float = 0.06  # the tool site above the cup's bottom [m]
     cup_carry: float = 0.06  # the cup's bottom above the counter while held [m]
@@ -97,11 +97,13 @@ class IceExpertConfig:
     lip_above_floor: float = 0.003  # the lip above the bin's floor while it drags [m]
     drag_distance: float = 0.09  # the lip dragged this far on, to 1 cm from the back wall [m]
     scoopful: int = 4  # fewer cubes than this in the raised bowl: scoop again
-    scoop_offsets: tuple[float, ...] = (0.0, 0.04, -0.04)  # each attempt's furrow, right of the bin's middle [m]
+    # each attempt's furrow, left of the bin's middle [m]: along one column of the pile (their
+    # pitch is 65 mm), so the bowl takes the column whole and brushes none beside it
+    scoop_offsets: tuple[float, ...] = (-0.0325, 0.0325, -0.0975)
     carry_height: float = 0.08  # the scoop's origin above the rim while carried [m]
     stage_height: float = 0.10  # the scoop waits this far above its pouring place [m]
-    tilt_pitch: float = 0.7  # nose down over the cup before the pour: the cubes slide onto the lip [rad]
-    pour_pitch: float = 1.15  # nose down to pour [rad]: past the 60-65 degrees the cubes roll over the lip at
+    tilt_pitch: float = 0.85  # nose down over the cup before the pour: the cubes slide onto the lip [rad]
+    pour_pitch: float = 1.05  # nose down to pour [rad]: past the 60-65 degrees the cubes roll over the lip at
     pour_clearance: float = 0.07  # the scoop's origin above the cup's rim when it tips [m]
     pour_time: float = 1.5
     phase_timeout: float = 12.0  # a phase that has not ended by then moves on [s]
@@ -228,7 +230,7 @@ class IceExpert:
             "cup_release": dwell >= cfg.release_time,
             "cup_retreat": self._near(hand, goal, 0.02),
         }.get(phase, False)
-        if phase == "back_off" and done and st.lid_angle < cfg.lid_open_angle - 0.1:
+        if phase == "back_off" and done and st.lid_angle < cfg.lid_open_angle - 0.15:
             self._enter_left("under_lip", t)  # the lid fell back short of its over-centre: lift it again
             return
         if phase == "cup_grasp" and done:
@@ -241,17 +243,18 @@ class IceExpert:
         goal, _ = self._right_goal(st, np.eye(4))
         cup_held = LEFT_PHASES.index(self.left) >= LEFT_PHASES.index("cup_hold")
         cup_placed = LEFT_PHASES.index(self.left) >= LEFT_PHASES.index("cup_wait")
+        late = dwell > cfg.phase_timeout  # a wait's own goal given up on: the other hand's still counts
         done = {
             "reach": self._near(hand, goal, 0.02),
             "approach": self._near(hand, goal, 0.006),
             "grasp": dwell >= cfg.grasp_time,
-            "lift": self._near(hand, goal, 0.015) and cup_held and st.lid_angle > 1.3,
+            "lift": (self._near(hand, goal, 0.015) or late) and cup_held and st.lid_angle > 1.3,
             "over_bin": self._near(hand, goal, 0.015),
             "dip": self._near(hand, goal, 0.012),
             "drag": self._near(hand, goal, 0.012),
             "level": self._near(hand, goal, 0.012),
             "raise": self._near(hand, goal, 0.015),
-            "stage": self._near(hand, goal, 0.015) and cup_placed,
+            "stage": (self._near(hand, goal, 0.015) or late) and cup_placed,
             "to_cup": self._near(hand, goal, 0.012),
             "tilt": self._near(hand, goal, 0.012),
             "pour": dwell >= cfg.pour_time and self._near(hand, goal, 0.02),
@@ -387,7 +390,8 @@ class IceExpert:
         if phase == "raise":
             origin = self._scoop_by_lip(dragged, cfg.dip_pitch)[:3, 3]
             return self._hand_for_scoop(self._scoop_at([origin[0] - 0.03, y, carry_z], -0.1)), 1
-        cup = self._pour_cup()[:3, 3]
+        # over the cup where it is (the left hand holds it near, not at, its place)
+        cup = np.asarray(st.cup_pose)[:3, 3] if phase in ("to_cup", "tilt", "pour") else self._pour_cup()[:3, 3]
         over_cup = cup + [-0.03, 0.0, CUP_HEIGHT + cfg.pour_clearance]
         if phase == "stage":  # above the pouring place, while the cup comes in under it
             return self._hand_for_scoop(self._scoop_at(over_cup + [0.0, 0.0, cfg.stage_height], -0.1)), 1

@@ -103,7 +103,8 @@ class IceExpertConfig:
     carry_height: float = 0.08  # the scoop's origin above the rim while carried [m]
     stage_height: float = 0.10  # the scoop waits this far above its pouring place [m]
     tilt_pitch: float = 0.85  # nose down over the cup before the pour: the cubes slide onto the lip [rad]
-    pour_pitch: float = 1.05  # nose down to pour [rad]: past the 60-65 degrees the cubes roll over the lip at
+    pour_pitch: float = 1.05  # nose down to pour [rad]: 60 degrees, where 22-28 mm cubes roll over the lip;
+    # steeper turns the right wrist beyond where the arm keeps the lip over the cup
     pour_clearance: float = 0.07  # the scoop's origin above the cup's rim when it tips [m]
     pour_time: float = 1.5
     phase_timeout: float = 12.0  # a phase that has not ended by then moves on [s]

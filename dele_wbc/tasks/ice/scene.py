@@ -44,7 +44,7 @@ top of its back wall towards the robot, its axis 60 mm above the counter, so tha
 clear the counter. Frame: origin under the bowl's floor centre, x from the
 handle to the lip, z up. Level, cubes lie on the floor inside the walls (ice's
 friction lets them slide to the walls); tipped forward, they rest on the lip
-until the tilt rolls them over it, ``atan(s / (s - 2 lip))``: about 60-65
+until the tilt rolls them over it, ``atan(s / (s - 2 lip))``: about 57-61
 degrees for a 5 mm lip under 22-28 mm cubes; at 80 degrees the bowl empties. The handle's friction is the pads' grip
 (1.0, condim 4).
 

@@ -1,4 +1,4 @@
-"""The scripted add-ice expert: strict-valid chunks, a closed loop through its first stages, and
+"""The scripted add-ice expert: strict-valid chunks, a closed loop to ice poured, and
 cubes thrown at the gripper that squeezes the scoop's handle."""
 
 from __future__ import annotations
@@ -29,21 +29,23 @@ def test_the_first_chunk_reaches_for_the_scoop_and_the_lid(robot):
 
 
 @pytest.mark.slow
-def test_closed_loop_picks_up_the_scoop_opens_the_lid_and_picks_up_the_cup(robot):
+def test_closed_loop_reaches_ice_poured(robot):
+    """Seed 2 through the real controller: scoop, lid, cup, a scoopful, and ice in the cup."""
     env = make_env("ice", robot=robot, image_size=None)
-    obs, info = env.reset(seed=0)
+    obs, info = env.reset(seed=2)
     expert = IceExpert()
-    for _ in range(40):
+    for _ in range(80):
         chunk = expert.act(obs, info)
         assert not chunk.violations(), chunk.violations()
         obs, _, terminated, _, info = env.step(chunk)
         assert info["fault"] is None
-        if info["stage"] >= 3 or terminated:
+        if info["stage"] >= 5 or terminated:
             break
     status = env.status
     env.close()
     assert not status.unsafe, status.unsafe_reason
-    assert status.stage >= 3, (status.stage_name, expert.left, expert.right)
+    assert status.stage >= 5, (status.stage_name, expert.left, expert.right)
+    assert status.stage_times[4] < 120.0  # ice poured within two minutes
 
 
 def _penetration(model, data, a: int, b: int) -> float:

@@ -7,7 +7,7 @@ The paper's stages for "add ice to the cup", each a predicate over
    (:mod:`~dele_wbc.tasks.grasp`) and the scoop lifted off the counter, for
    ``scoop_hold_s`` (a grasp that holds, not a touch that lifts it for a step);
 2. **lid open**: the lid beyond ``open_angle`` (60 degrees: its front edge then
-   stands 0.2 m above the rim, clear of a bowl carried in and out over it);
+   stands 0.23 m above the rim, clear of a bowl carried in and out over it);
 3. **cup pickup**: the cup held between both pads of one gripper, lifted and
    upright (within ``upright_angle``), for ``cup_hold_s``;
 4. **ice acquired**: at least ``acquired_cubes`` cubes inside the bowl's volume

@@ -39,14 +39,15 @@ leaving its front ``PILE_SETBACK`` of floor free for a bowl to enter by.
 
 Scoop (``ice_scoop``, a free body lying on the counter): a bowl (``BOWL_INNER``,
 90 x 75 mm, side walls 55 mm above its floor, so a layer of cubes lies below
-their tops, and a 5 mm lip at its open front) and a handle (``HANDLE``) from the
-top of its back wall towards the robot, its axis 60 mm above the counter, so that pads closing across it from above
-clear the counter. Frame: origin under the bowl's floor centre, x from the
-handle to the lip, z up. Level, cubes lie on the floor inside the walls (ice's
-friction lets them slide to the walls); tipped forward, they rest on the lip
-until the tilt rolls them over it, ``atan(s / (s - 2 lip))``: about 57-61
-degrees for a 5 mm lip under 22-28 mm cubes; at 80 degrees the bowl empties. The handle's friction is the pads' grip
-(1.0, condim 4).
+their tops, and a 5 mm lip at its open front) and a 150 mm handle (``HANDLE``)
+from the top of its back wall towards the robot, its axis 125 mm above the
+counter, so that a hand holding its end clears the bin's 112 mm wall while the
+bowl lies level on the bin's floor. Frame: origin under the bowl's floor
+centre, x from the handle to the lip, z up. Level, cubes lie on the floor
+inside the walls (ice's friction lets them slide to the walls); tipped forward,
+they rest on the lip until the tilt rolls them over it, ``atan(s / (s - 2
+lip))``: about 57-61 degrees for a 5 mm lip under 22-28 mm cubes; at 80 degrees
+the bowl empties. The handle's friction is the pads' grip (1.0, condim 4).
 
 Cup (``ice_cup``, a free body on the counter): a square tumbler, 72 mm outside,
 4 mm walls, 100 mm tall, open top; frame origin at its bottom's centre, z up.

@@ -32,9 +32,10 @@ other hand).
   ``cup_hold`` it where it stood (clear of the scooping arm) until the bowl is
   out of the bin; ``cup_out`` in front of the bin, ``cup_in`` to the pouring
   place, ``cup_wait`` for the pour; ``cup_back``, ``cup_down`` onto the counter,
-  ``cup_release``, ``cup_retreat``, ``rest``. It does not close the lid: the
-  open lid's front edge stands 1.2 m up and 0.9 m ahead, beyond where the left
-  hand reaches from above, which pulling it back past its over-centre needs.
+  ``cup_release``, ``cup_retreat``, ``rest``. It does not close the lid: pulling
+  the open lid back past its over-centre needs a grip on its plate, 1.2 m up and
+  0.9 m ahead; a hand reaching down over the edge gets there, but the gripper
+  closing across the plate presses the lid onto its stop past the unsafe rule.
 """
 
 from __future__ import annotations

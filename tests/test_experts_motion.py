@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from dele_wbc.experts.motion import path_towards, rot_z
+from dele_wbc.experts.motion import chunk_towards, path_towards, rot_z
 
 
 def test_rot_z_is_a_rotation_about_z():
@@ -34,3 +34,25 @@ def test_path_respects_both_speeds_eases_and_rests_on_the_goal():
     # the cubic ease peaks at 1.5x the mean rate; the slower bound (rotation here) sets the duration
     assert turns.max() <= 1.5 * angular + 1e-6 and steps.max() <= 1.5 * speed + 1e-6
     assert steps[0] < 0.2 * steps.max() and np.all(np.diff(steps[:10]) > 0)  # a smooth start
+
+
+def test_chunk_towards_moves_both_hands_on_their_paths_and_holds_the_bits():
+    from types import SimpleNamespace
+
+    from dele_wbc.actions import ChunkAnchor
+    from dele_wbc.controller import chassis_pose
+
+    cfg = SimpleNamespace(horizon=20, action_rate=30.0, speed=0.3, angular_speed=0.8)
+    ee = np.stack([np.eye(4), np.eye(4)])
+    ee[0, :3, 3], ee[1, :3, 3] = [0.5, 0.2, 1.0], [0.5, -0.2, 1.0]
+    goals = ee.copy()
+    goals[0, :3, 3] += [0.1, 0.0, 0.0]
+    goals[1, :3, :3] = rot_z(0.3)
+    base = chassis_pose(np.array([0.1, -0.2, 0.05]))
+    chunk = chunk_towards(ee, goals, (1, 0), base, cfg)
+    assert chunk.horizon == 20 and np.array_equal(chunk.gripper, np.tile([1, 0], (20, 1)))
+    targets = chunk.to_targets(ChunkAnchor(ee_poses=ee, base_pose=base))
+    for arm in (0, 1):
+        want = path_towards(ee[arm], goals[arm], 20, 30.0, 0.3, 0.8)
+        # the deltas' round trip through the chassis frame: a few roundings of values near 1
+        np.testing.assert_allclose(targets[:, arm], want, atol=64 * np.finfo(float).eps, rtol=0)

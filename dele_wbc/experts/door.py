@@ -48,11 +48,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..actions import ActionChunk, chunk_from_poses
+from ..actions import ActionChunk
 from ..controller import chassis_pose
 from ..tasks.door.config import LEVER_RANGE, DoorConfig
 from ..tasks.door.scene import GRASP_OFFSET, LATCH_EDGE_Y, LEAF_THICKNESS
-from .motion import path_towards, rot_z
+from .motion import chunk_towards, rot_z
 
 PHASES = (
     "reach",
@@ -186,13 +186,7 @@ class DoorExpert:
         self._advance(t, door, ee, hinge, lever_turn)
         right_goal, grip = self._right_goal(door, hinge, base, lever_turn)
         left_goal = self._left_goal(door, hinge, base)
-        H = cfg.horizon
-        poses = np.empty((H + 1, 2, 4, 4))
-        poses[0] = ee
-        poses[1:, 0] = path_towards(ee[0], left_goal, H, cfg.action_rate, cfg.speed, cfg.angular_speed)
-        poses[1:, 1] = path_towards(ee[1], right_goal, H, cfg.action_rate, cfg.speed, cfg.angular_speed)
-        gripper = np.tile(np.array([0, grip], dtype=np.int8), (H, 1))
-        return chunk_from_poses(poses, base, gripper)
+        return chunk_towards(ee, (left_goal, right_goal), (0, grip), base, cfg)
 
     def _enter(self, phase: str, t: float) -> None:
         assert phase in PHASES, phase

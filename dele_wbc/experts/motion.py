@@ -12,7 +12,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
-__all__ = ["path_towards", "rot_z"]
+from ..actions import ActionChunk, chunk_from_poses
+
+__all__ = ["chunk_towards", "path_towards", "rot_z"]
 
 
 def rot_z(angle: float) -> np.ndarray:
@@ -36,3 +38,17 @@ def path_towards(
     out[:, :3, 3] = start[:3, 3] + s[:, None] * dp
     out[:, :3, :3] = Slerp([0.0, 1.0], rots)(s).as_matrix()
     return out
+
+
+def chunk_towards(ee: np.ndarray, goals, bits, base: np.ndarray, config) -> ActionChunk:
+    """The next chunk of an expert: both hands from ``ee`` (2, 4, 4) towards ``goals``
+    (left, right) on :func:`path_towards`, the gripper ``bits`` (left, right) held, in the
+    chassis frame ``base``; ``config`` gives the ``horizon``, ``action_rate``, ``speed``
+    and ``angular_speed``."""
+    H = config.horizon
+    poses = np.empty((H + 1, 2, 4, 4))
+    poses[0] = ee
+    for arm, goal in enumerate(goals):
+        poses[1:, arm] = path_towards(ee[arm], goal, H, config.action_rate, config.speed, config.angular_speed)
+    gripper = np.tile(np.asarray(bits, dtype=np.int8), (H, 1))
+    return chunk_from_poses(poses, base, gripper)

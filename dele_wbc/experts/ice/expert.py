@@ -43,7 +43,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ...actions import ActionChunk, chunk_from_poses
+from ...actions import ActionChunk
 from ...controller import chassis_pose
 from ...tasks.ice.scene import (
     BIN_OUTER,
@@ -57,7 +57,7 @@ from ...tasks.ice.scene import (
     bin_origin,
 )
 from ..microwave import tool_pose
-from ..motion import path_towards
+from ..motion import chunk_towards
 from .config import LEFT_PHASES, RIGHT_PHASES, IceExpertConfig
 
 __all__ = ["IceExpert"]
@@ -139,13 +139,7 @@ class IceExpert:
         self._advance_right(t, st, ee)
         left_goal, left_grip = self._left_goal(st, base)
         right_goal, right_grip = self._right_goal(st, base)
-        H = cfg.horizon
-        poses = np.empty((H + 1, 2, 4, 4))
-        poses[0] = ee
-        poses[1:, 0] = path_towards(ee[0], left_goal, H, cfg.action_rate, cfg.speed, cfg.angular_speed)
-        poses[1:, 1] = path_towards(ee[1], right_goal, H, cfg.action_rate, cfg.speed, cfg.angular_speed)
-        gripper = np.tile(np.array([left_grip, right_grip], dtype=np.int8), (H, 1))
-        return chunk_from_poses(poses, base, gripper)
+        return chunk_towards(ee, (left_goal, right_goal), (left_grip, right_grip), base, cfg)
 
     def _near(self, ee: np.ndarray, goal: np.ndarray, tol: float | None = None) -> bool:
         return float(np.linalg.norm(ee[:3, 3] - goal[:3, 3])) < (tol or self.config.reach_tolerance)

@@ -22,9 +22,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...actions import ActionChunk, chunk_from_poses
+from ...actions import ActionChunk
 from ...controller import chassis_pose
-from ..motion import path_towards
+from ..motion import chunk_towards
 from .config import PepsiExpertConfig
 from .grasps import backed, bar_pose, can_pose, edge_waypoint, grasp_pose, rail_pose, rot_z
 from .phases import PHASES
@@ -87,13 +87,7 @@ class PepsiExpert:
             if self.phase == before:
                 break
         (left_goal, left_grip), (right_goal, right_grip) = self._goals(state, fridge, ee)
-        H = cfg.horizon
-        poses = np.empty((H + 1, 2, 4, 4))
-        poses[0] = ee
-        poses[1:, 0] = path_towards(ee[0], left_goal, H, cfg.action_rate, cfg.speed, cfg.angular_speed)
-        poses[1:, 1] = path_towards(ee[1], right_goal, H, cfg.action_rate, cfg.speed, cfg.angular_speed)
-        gripper = np.tile(np.array([left_grip, right_grip], dtype=np.int8), (H, 1))
-        return chunk_from_poses(poses, base, gripper)
+        return chunk_towards(ee, (left_goal, right_goal), (left_grip, right_grip), base, cfg)
 
     def _enter(self, phase: str, t: float, goal: np.ndarray | None = None) -> None:
         assert phase in PHASES, phase

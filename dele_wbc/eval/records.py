@@ -6,9 +6,8 @@ task, with the per-task metrics
     Prog. = 100 / N * sum_i s_i / K,        Succ. = 100 / N * sum_i success_i,
     reach(k) = 100 / N * #{i : s_i >= k},   k = 1..K,
 
-with Succ.'s 95 % Wilson interval (:mod:`.interval`),
-
-``s_i`` the highest stage of trial i and K the task's number of stages, the mean
+``s_i`` the highest stage of trial i and K the task's number of stages, Succ.'s 95 %
+Wilson interval (:mod:`.interval`), the mean
 completion time over successful trials, and the latency of each chunk (median,
 90th percentile and mean over every chunk of every trial). :func:`macro_summary`
 averages Prog. and Succ. over tasks with equal weight.
@@ -219,15 +218,15 @@ def macro_summary(results: Sequence[EvalResult]) -> dict[str, Any]:
     """
     if not results:
         raise ValueError("macro_summary needs at least one EvalResult")
-    n_success, n_trials = sum(r.n_success for r in results), max(1, sum(r.n_trials for r in results))
+    n_success, n_trials = sum(r.n_success for r in results), sum(r.n_trials for r in results)
     return {
         "tasks": [r.task for r in results],
         "progress": {r.task: r.progress for r in results},
         "pc_success": {r.task: r.success_rate for r in results},
         "macro_progress": float(np.mean([r.progress for r in results])),
         "macro_success": float(np.mean([r.success_rate for r in results])),
-        "overall_success": 100.0 * n_success / n_trials,
-        "overall_success_ci95": [100.0 * x for x in wilson_interval(n_success, n_trials)],
+        "overall_success": 100.0 * n_success / max(1, n_trials),
+        "overall_success_ci95": [100.0 * x for x in wilson_interval(n_success, max(1, n_trials))],
         "pc_success_ci95": {r.task: list(r.success_interval) for r in results},
         "n_success": n_success,
         "n_trials": n_trials,

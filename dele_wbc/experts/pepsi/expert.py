@@ -8,8 +8,7 @@ leads the measured door angle by at most ``lead_angle``, so a door that does not
 follow (sealed, blocked) never builds up force.
 
 Every grasp of the right hand has the same roll (``bar_flip`` off), so that the
-hand never turns over between two of them (half a turn at the angular speed costs
-seconds, the path re-planned every chunk).
+hand never turns over between two of them.
 
 Recovery, because the QP stops at joint limits rather than fail: a retreat that
 has not cleared the released part after ``stall_time`` leaves upwards instead

@@ -8,7 +8,7 @@ from scipy.spatial.transform import Rotation
 
 from dele_wbc.actions import ActionChunk, ActionSpec
 from dele_wbc.experts import DoorExpert
-from dele_wbc.experts.door import path_towards
+from dele_wbc.experts.motion import path_towards
 from dele_wbc.tasks import make_env
 
 

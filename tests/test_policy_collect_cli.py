@@ -74,3 +74,24 @@ def test_workers_default_to_the_usable_cores_at_most_one_per_episode(tmp_path, m
     assert seen["workers"] == (usable_cores() if expected == "cores" else expected)
     assert main(["--episodes", "1", "--out", str(tmp_path / "d")]) == 2
     assert seen["workers"] == 1, "by default at most one worker per episode"
+
+
+def test_a_kill_stops_the_collection_as_ctrl_c_does_and_resume_is_passed_on(tmp_path, monkeypatch):
+    import os
+    import signal
+
+    import dele.collect.cli as cli
+
+    seen = {}
+
+    def killed_collect(task, episodes, out, **kwargs):
+        seen.update(kwargs)
+        os.kill(os.getpid(), signal.SIGTERM)  # what a session's end sends
+        raise AssertionError("the signal did not interrupt the collection")
+
+    monkeypatch.setattr(cli, "collect", killed_collect)
+    before = signal.getsignal(signal.SIGTERM)
+    with pytest.raises(KeyboardInterrupt, match="signal"):
+        main(["--episodes", "2", "--out", str(tmp_path / "d"), "--resume"])
+    assert seen["resume"] is True
+    assert signal.getsignal(signal.SIGTERM) is before, "the handler is the caller's again"

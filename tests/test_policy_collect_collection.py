@@ -186,11 +186,24 @@ def test_a_stopped_collection_resumes_where_it_stopped(tmp_path):
     def stop_at_the_second(meta, arrays):
         calls["n"] += 1
         if calls["n"] == 2:
+            # checkpointed after every episode: the first is a dataset on disk, marked unfinished
+            on_disk = LeRobotV3Dataset(out)
+            assert len(on_disk) == 1 and on_disk.info["dele"]["interrupted"].startswith("still running")
             raise KeyboardInterrupt
 
     out = tmp_path / "door"
     with pytest.raises(KeyboardInterrupt):
-        collect("door", 3, out, workers=1, image_size=16, max_chunks=1, progress=False, on_episode=stop_at_the_second)
+        collect(
+            "door",
+            3,
+            out,
+            workers=1,
+            image_size=16,
+            max_chunks=1,
+            progress=False,
+            on_episode=stop_at_the_second,
+            checkpoint_every=1,
+        )
     stopped = LeRobotV3Dataset(out)
     assert len(stopped) == 1 and "interrupted" in stopped.info["dele"]
     with pytest.raises(CollectError, match="not empty"):

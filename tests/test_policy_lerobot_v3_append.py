@@ -65,3 +65,36 @@ def test_appending_to_another_layout_or_to_nothing_is_refused(tmp_path):
         DatasetWriter(tmp_path / "ds", FEATURES, 15, "astribot_s1", append=True)
     with pytest.raises(DatasetError):
         DatasetWriter(tmp_path / "nothing", FEATURES, 30, "astribot_s1", append=True)
+
+
+def test_a_writer_that_dies_after_a_checkpoint_leaves_that_dataset(tmp_path):
+    eps = _episodes()
+    root = tmp_path / "ds"
+    writer = DatasetWriter(
+        root,
+        FEATURES,
+        30,
+        "astribot_s1",
+        episode_columns={"success": "bool", "seed": "int64"},
+        padded_by={"action": "action_is_pad"},
+        extra_info={"dele": {"delta_mode": "incremental"}},
+    )
+    writer.add_episode(eps[0])
+    writer.add_episode(eps[1])
+    writer.checkpoint()
+    writer.add_episode(eps[2])  # half-written files after the checkpoint ...
+    writer.abort()  # ... and no meta/ for them: the process died
+    died = LeRobotV3Dataset(root)
+    assert len(died) == 2 and died.episodes[1].data_file == (0, 0)
+    assert np.array_equal(died.video(CAMS[0], 1), eps[1].videos[CAMS[0]])
+    continued = _continue(root, eps[2:])  # overwrites the unreferenced files
+    once = write(tmp_path / "once", eps)
+    a, b = once.frames(success_only=False), continued.frames(success_only=False)
+    assert all(np.array_equal(a[k], b[k]) for k in a)
+    for e in range(4):
+        assert np.array_equal(once.video(CAMS[1], e), continued.video(CAMS[1], e))
+    assert json.loads((once.root / "meta" / "stats.json").read_text()) == json.loads(
+        (continued.root / "meta" / "stats.json").read_text()
+    )
+    with pytest.raises(DatasetError, match="closed"):
+        writer.checkpoint()

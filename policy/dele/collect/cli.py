@@ -8,6 +8,7 @@ seeds, a used folder, an unknown task), with the reason on stderr.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
@@ -21,6 +22,10 @@ from .perturb import Perturbation
 from .rehearse import MissRehearsal
 
 __all__ = ["main"]
+
+
+def _interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -83,6 +88,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--allow-eval-seeds", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    # a kill (SIGTERM) closes the collection as Ctrl-C does: the episodes so far stay a dataset
+    previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
         perturbation = None
         if args.perturb != 0.0:  # a negative or NaN P reaches Perturbation's range check
@@ -109,5 +116,7 @@ def main(argv: list[str] | None = None) -> int:
     except DatasetError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     print(result.summary())
     return 0

@@ -97,6 +97,7 @@ def collect(
     dagger: Dagger | None = None,
     on_episode: Callable[[dict[str, Any], dict[str, np.ndarray]], None] | None = None,
     resume: bool = False,
+    checkpoint_every: int = 10,
 ) -> CollectResult:
     """Run the task's expert for ``episodes`` trials and write them as a LeRobot v3.0 dataset at ``out``.
 
@@ -127,6 +128,9 @@ def collect(
             the same arguments: the seeds it did not reach run and are appended
             (``DatasetWriter(append=True)``); ``info["dele"]["resumed"]`` lists the
             seeds each resumption started at.
+        checkpoint_every: every this many merged episodes ``out`` is made a readable
+            dataset on disk (``DatasetWriter.checkpoint``), marked interrupted until the
+            collection closes, so a process killed outright loses at most that many.
 
     A collection that stops early (an error, Ctrl-C) still closes ``out`` as
     a dataset of the episodes merged so far, with the reason in
@@ -143,6 +147,8 @@ def collect(
         raise CollectError(f"unknown task {task!r}; collectable: {sorted(TASKS)}")
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise CollectError(f"episodes must be a positive int, got {episodes!r}")
+    if isinstance(checkpoint_every, bool) or not isinstance(checkpoint_every, int) or checkpoint_every < 1:
+        raise CollectError(f"checkpoint_every must be a positive int, got {checkpoint_every!r}")
     check_seeds(start_seed, episodes, allow_eval_seeds)
     if sum(x is not None for x in (perturbation, rehearsal, dagger)) > 1:
         raise CollectError("perturbation, rehearsal and dagger are separate collections: give one of them")
@@ -233,6 +239,10 @@ def collect(
                 writer.add_episode(episode_buffer(meta, arrays))
                 state["successes"] += bool(meta["success"])
                 shutil.rmtree(done.recorded["directory"], ignore_errors=True)
+                if state["next"] % checkpoint_every == 0:
+                    writer.extra_info["dele"]["skipped"] = [list(s) for s in skipped]
+                    writer.extra_info["dele"]["interrupted"] = "still running at its last checkpoint"
+                    writer.checkpoint()
 
     t0 = time.perf_counter()
     try:
@@ -245,6 +255,7 @@ def collect(
         if not writer.episodes:
             raise CollectError(f"no trial recorded any step: {skipped}")
         writer.extra_info["dele"]["skipped"] = [list(s) for s in skipped]
+        writer.extra_info["dele"].pop("interrupted", None)
         writer.close()
     except BaseException as exc:
         # what was merged stays a readable dataset; nothing merged leaves no folder

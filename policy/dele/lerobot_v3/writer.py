@@ -286,6 +286,30 @@ class DatasetWriter:
 
     # -- closing --
 
+    def checkpoint(self) -> None:
+        """Make what is written so far a readable dataset on disk: close the open data and
+        video files (the next episode opens new ones) and write ``meta/`` for the
+        episodes so far. If the process dies later, the folder is this dataset, with
+        unreferenced files after it that a continuation (``append``) overwrites.
+
+        Raises:
+            DatasetError: the writer is closed, or no episode was added.
+        """
+        if self.closed:
+            raise DatasetError("checkpoint on a closed DatasetWriter")
+        if not self.episodes:
+            raise DatasetError(f"{self.root}: no episode to checkpoint")
+        if self._data_writer is not None:
+            self._data_writer.close()
+            self._data_writer = None
+            self._data_file = self._next(self._data_file)
+        for key, video in self._videos.items():
+            if video is not None:
+                video.close()
+                self._videos[key] = None
+                self._video_file[key] = self._next(self._video_file[key])
+        self._write_meta()
+
     def close(self) -> Path:
         """Finish the files and write ``meta/``; returns the dataset folder.
 

@@ -27,13 +27,14 @@ from dele_wbc.tasks.safety import (
     unsafe_reason,
 )
 
-TASKS = ("door", "pepsi", "microwave")
+TASKS = ("door", "pepsi", "microwave")  # the tasks whose experts drive the hand tests below
+EVERY_TASK = (*TASKS, "ice")
 CONFIG = SafetyConfig()
 
 
 @pytest.fixture(scope="module")
 def envs(robot):
-    made = {t: make_env(t, seed=0, robot=robot, image_size=None) for t in TASKS}
+    made = {t: make_env(t, seed=0, robot=robot, image_size=None) for t in EVERY_TASK}
     yield made
     for env in made.values():
         env.close()
@@ -114,17 +115,18 @@ STRIKES = {  # a forearm into the latch jamb, the fridge's door, the counter
     "door": ("astribot_arm_right_link_5_collision", "door_frame_latch_jamb"),
     "pepsi": ("astribot_arm_right_link_5_collision", "pepsi_door_panel"),
     "microwave": ("astribot_arm_right_link_5_collision", "microwave_counter"),
+    "ice": ("astribot_arm_right_link_5_collision", "ice_counter"),
 }
 
 
-@pytest.mark.parametrize("env", TASKS, indirect=True)
+@pytest.mark.parametrize("env", EVERY_TASK, indirect=True)
 def test_the_scene_at_rest_breaks_no_rule(env):
     reading = safety_reading(env.model, env.data, ids_of(env))
     assert reading.strike is None and reading.hands == () and reading.on_floor is None
     assert unsafe_reason(reading, CONFIG) is None and verdict(env) is None
 
 
-@pytest.mark.parametrize("env", TASKS, indirect=True)
+@pytest.mark.parametrize("env", EVERY_TASK, indirect=True)
 def test_a_link_struck_into_the_scene_ends_the_trial(env):
     link, part = STRIKES[env.task.name]
     force, status = push(env, link, part, until=400.0)
@@ -134,7 +136,7 @@ def test_a_link_struck_into_the_scene_ends_the_trial(env):
     assert CONFIG.strike_force < force < 400.0
 
 
-@pytest.mark.parametrize("env", TASKS, indirect=True)
+@pytest.mark.parametrize("env", EVERY_TASK, indirect=True)
 def test_a_link_grazing_the_scene_does_not(env):
     link, part = STRIKES[env.task.name]
     force, status = push(env, link, part, until=0.5 * CONFIG.strike_force, speed=0.01)
@@ -366,11 +368,12 @@ def test_the_package_set_down_upright_is_safe(env):
 
 
 def test_every_free_object_of_the_scenes_is_read(envs):
-    names = {t: [o.name for o in ids_of(envs[t]).objects] for t in TASKS}
+    names = {t: [o.name for o in ids_of(envs[t]).objects] for t in EVERY_TASK}
     assert names == {
         "door": [],
         "pepsi": ["pepsi_can_target", "pepsi_can_back", "pepsi_can_right"],
         "microwave": ["microwave_package"],
+        "ice": ["ice_scoop", "ice_cup"],  # the cubes have the task's own spill rule
     }
 
 
@@ -410,7 +413,7 @@ def test_thresholds_override_and_are_checked():
         check_below_max_force("X", SafetyConfig(slam_force=500.0), 400.0)
 
 
-@pytest.mark.parametrize("task", TASKS)
+@pytest.mark.parametrize("task", EVERY_TASK)
 def test_every_monitor_takes_the_shared_thresholds(robot, task):
     strict = SafetyConfig(strike_force=10.0)
     env = make_env(task, seed=0, robot=robot, image_size=None, monitor_overrides={"safety": strict})

@@ -17,19 +17,7 @@ def _episodes():
 
 
 def _continue(root, episodes):
-    with DatasetWriter(
-        root,
-        FEATURES,
-        30,
-        "astribot_s1",
-        episode_columns={"success": "bool", "seed": "int64"},
-        padded_by={"action": "action_is_pad"},
-        extra_info={"dele": {"delta_mode": "incremental"}},
-        append=True,
-    ) as writer:
-        for ep in episodes:
-            writer.add_episode(ep)
-    return LeRobotV3Dataset(root)
+    return write(root, episodes, append=True)  # the helper's writer, continuing the dataset at root
 
 
 def test_two_goes_give_the_dataset_of_one(tmp_path):

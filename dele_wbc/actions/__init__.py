@@ -37,6 +37,7 @@ Modules, one concept each (the math is in each one's docstring):
 - ``anchor``: ``ChunkAnchor``, the EE and chassis poses at chunk start.
 - ``targets``: ``chunk_to_targets``, the ``DeltaMode`` recursions.
 - ``from_poses``: ``chunk_from_poses``, their inverse (dataset labels).
+- ``prefix``: ``ChunkPrefix``, the steps that still run while the next chunk is computed.
 - ``_read``, ``_rigid``: private input readers (arrays, gripper bits, rigid
   4x4 poses), every failure an ``ActionError``.
 """
@@ -56,6 +57,7 @@ from .layout import (
     ROTATION,
     TRANSLATION,
 )
+from .prefix import ChunkPrefix
 from .spec import ActionSpec, DeltaMode
 from .targets import chunk_to_targets
 
@@ -72,6 +74,7 @@ __all__ = [
     "ActionChunk",
     "ActionSpec",
     "ChunkAnchor",
+    "ChunkPrefix",
     "DeltaMode",
     "chunk_from_poses",
     "chunk_to_targets",

@@ -26,7 +26,7 @@ environment) and never imports Ray unless trials are sent to it.
 """
 
 from .pool import usable_cores
-from .protocol import ChunkPolicy, EnvFactory, EvalEnv, TrialContext, TrialObserver, run_trial
+from .protocol import ChunkPolicy, EnvFactory, EvalEnv, PrefixChunkPolicy, TrialContext, TrialObserver, run_trial
 from .records import END_REASONS, LATENCY_KEYS, EvalResult, TrialRecord, macro_summary
 from .report import TIMING_FIELDS, without_timings
 from .runner import check_workers, evaluate, run_rollouts
@@ -39,6 +39,7 @@ __all__ = [
     "LATENCY_KEYS",
     "TIMING_FIELDS",
     "ChunkPolicy",
+    "PrefixChunkPolicy",
     "EnvFactory",
     "EnvSpec",
     "EvalEnv",

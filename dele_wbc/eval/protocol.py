@@ -30,7 +30,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from ..actions import ActionChunk
+from ..actions import ActionChunk, ChunkPrefix
 from ..errors import ActionError
 from .records import LATENCY_KEYS, TrialRecord
 
@@ -38,6 +38,7 @@ __all__ = [
     "ChunkPolicy",
     "EnvFactory",
     "EvalEnv",
+    "PrefixChunkPolicy",
     "TrialContext",
     "TrialObserver",
     "TrialRun",
@@ -64,6 +65,18 @@ class ChunkPolicy(Protocol):
 
     def act(self, obs: dict, info: dict | None) -> ActionChunk | np.ndarray:
         """The next chunk: an :class:`ActionChunk` or an (H, 14) array."""
+
+
+@runtime_checkable
+class PrefixChunkPolicy(ChunkPolicy, Protocol):
+    """A ``ChunkPolicy`` that can also be told what will still run while it computes
+    (asynchronous execution; real-time chunking uses it). A runner calls
+    ``act_with_prefix`` when the policy has it and ``act`` otherwise.
+    """
+
+    def act_with_prefix(self, obs: dict, info: dict | None, prefix: ChunkPrefix) -> ActionChunk | np.ndarray:
+        """The next chunk, anchored at ``obs``; its first ``prefix.delay`` rows are
+        replaced by ``prefix.actions[:prefix.delay]`` when it is executed."""
 
 
 class EvalEnv(Protocol):

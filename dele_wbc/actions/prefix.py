@@ -1,0 +1,55 @@
+"""``ChunkPrefix``: what the robot will still execute while the next chunk is computed.
+
+In asynchronous execution the next chunk is requested from an observation taken
+while the current chunk still runs. The policy is told the ``m`` action steps of
+the current chunk that were not executed when the observation was taken,
+re-expressed as the first ``m`` rows of a chunk anchored at that observation
+(same layout and ``DeltaMode`` as any chunk; see ``targets``), and the delay
+``d`` (``0 <= d <= m``): the number of those steps that will have run when the
+new chunk takes over. Real-time chunking freezes the new chunk's first ``d``
+steps to ``actions[:d]`` and guides the steps after them towards the rest.
+
+Errors: ``ActionError`` for a bad array or delay.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ActionError
+from ._read import _as_real_array, _readonly
+from .layout import ACTION_DIM
+
+
+@dataclass(frozen=True, eq=False)
+class ChunkPrefix:
+    """The current chunk's unexecuted steps, anchored at the new observation.
+
+    Attributes:
+        actions: (m, 14) float64 rows in the action layout, read-only; ``m >= 0``.
+        delay: ``d``, the number of leading rows that will be executed before the
+            new chunk takes over, ``0 <= d <= m``.
+    """
+
+    actions: np.ndarray
+    delay: int
+
+    def __post_init__(self) -> None:
+        actions = _as_real_array(self.actions, "ChunkPrefix.actions")
+        if actions.ndim != 2 or actions.shape[1] != ACTION_DIM:
+            raise ActionError(f"ChunkPrefix.actions has shape {actions.shape}, expected (m, {ACTION_DIM})")
+        if not np.isfinite(actions).all():
+            raise ActionError("ChunkPrefix.actions has a non-finite value")
+        if isinstance(self.delay, bool) or not isinstance(self.delay, (int, np.integer)):
+            raise ActionError(f"ChunkPrefix.delay must be an int, got {type(self.delay).__name__}")
+        if not 0 <= int(self.delay) <= actions.shape[0]:
+            raise ActionError(f"ChunkPrefix.delay is {self.delay}, expected 0 <= delay <= {actions.shape[0]}")
+        object.__setattr__(self, "actions", _readonly(actions))
+        object.__setattr__(self, "delay", int(self.delay))
+
+    @classmethod
+    def empty(cls) -> ChunkPrefix:
+        """No prefix: the synchronous case (nothing runs while the chunk is computed)."""
+        return cls(np.zeros((0, ACTION_DIM)), 0)

@@ -98,3 +98,57 @@ def test_a_bad_noise_scale_is_a_config_error(checkpoint, scale):
 
     with pytest.raises(PolicyConfigError, match="noise_scale"):
         DeleChunkPolicy(checkpoint, noise_scale=scale)
+
+
+def _observation(seed: int) -> dict:
+    from dele.inference import VIEWS
+
+    rng = np.random.default_rng(seed)
+    return {
+        "images": {v: rng.integers(0, 256, size=(96, 96, 3), dtype=np.uint8) for v in VIEWS},
+        "q": rng.normal(size=23),
+        "gripper": np.zeros(2),
+        "instruction": "open the door",
+    }
+
+
+@pytest.mark.parametrize("guidance", ["identity", "vjp"])
+def test_act_with_prefix_runs_the_prefix_during_the_delay_and_guides_the_rest(checkpoint, guidance):
+    """The first d rows are the prefix's, exactly; the sampled chunk (before those rows are set)
+    lies closer to the prefix there than the unguided one; an empty prefix gives ``act``'s chunk."""
+    from dele_wbc.actions import ChunkPrefix
+
+    policy = DeleChunkPolicy(checkpoint, rtc={"guidance": guidance})
+    obs = _observation(0)
+    policy.reset(4)
+    plain = policy.act(obs, None).to_array()
+    policy.reset(4)
+    np.testing.assert_array_equal(policy.act_with_prefix(obs, None, ChunkPrefix.empty()).to_array(), plain)
+    d = 4
+    rows = plain[:30].copy()
+    rows[:, :6] = np.clip(rows[:, :6] + 0.01, -0.05, 0.05)  # a neighbouring chunk's tail
+    rows[:, 7:13] = np.clip(rows[:, 7:13] - 0.01, -0.05, 0.05)
+    prefix = ChunkPrefix(rows, d)
+    policy.reset(4)
+    chunk = policy.act_with_prefix(obs, None, prefix)
+    assert isinstance(chunk, ActionChunk)
+    np.testing.assert_array_equal(chunk.to_array()[:d], rows[:d])
+    # the sample itself, before the delay's rows are replaced
+    policy.reset(4)
+    sampled = policy.policy.predict(
+        obs["images"], policy_state(obs), obs["instruction"], policy._generator, prefix=prefix, rtc=policy.rtc
+    )
+    assert np.linalg.norm(sampled[:d] - rows[:d]) < np.linalg.norm(plain[:d] - rows[:d])
+
+
+def policy_state(obs: dict) -> np.ndarray:
+    from dele.inference import observation_state
+
+    return observation_state(obs)
+
+
+def test_a_bad_rtc_setting_is_a_config_error(checkpoint):
+    from dele.errors import PolicyConfigError
+
+    with pytest.raises(PolicyConfigError, match="beta"):
+        DeleChunkPolicy(checkpoint, rtc={"beta": -1})

@@ -15,7 +15,8 @@ Inference (``sample_actions``): ``A <- A + (1 / n) u_a(A, tau_k)``,
 action tokens only. With ``cache=True`` the condition stream runs once and its
 per-block keys and values are reused at every step (``model.ConditionCache``),
 and the steps' time conditioning, which depends on the step count only, is
-computed once per policy (``model.StepSchedule``).
+computed once per policy (``model.StepSchedule``). With ``guidance`` (real-time
+chunking, ``rtc``) each step's velocity is ``guidance.velocity``'s instead.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import torch
 from torch import Tensor
 
 from .model import DeleModel, StepSchedule
+from .rtc import PrefixGuidance
 
 
 def flow_matching_loss(
@@ -84,6 +86,7 @@ def sample_actions(
     generator: torch.Generator | None = None,
     future_tokens: Tensor | None = None,
     schedule: StepSchedule | None = None,
+    guidance: PrefixGuidance | None = None,
 ) -> Tensor:
     """Euler integration of u_a from tau = 0 (noise) to tau = 1: normalised actions (B, H, A).
 
@@ -97,6 +100,9 @@ def sample_actions(
             actions unchanged (a test of that).
         schedule: the cached path's time conditioning (``model.step_schedule``;
             computed here when None); its step count wins over ``steps``.
+        guidance: steer the sample towards a prefix (``rtc.PrefixGuidance``);
+            None: plain Euler steps. Its ``vjp`` mode needs inputs (and a
+            ``schedule``, when given) made outside ``torch.inference_mode``.
     """
     cfg = model.cfg
     n = cfg.euler_steps if steps is None else int(steps)
@@ -112,9 +118,16 @@ def sample_actions(
         cond = model.encode_condition(text, text_mask, vision, state, schedule)
         n = schedule.steps
         for k in range(n):
-            x = x + model.scheduled_velocity(cond, x, schedule, k) / n
+            if guidance is None:
+                x = x + model.scheduled_velocity(cond, x, schedule, k) / n
+            else:
+                x = x + guidance.velocity(lambda a, k=k: model.scheduled_velocity(cond, a, schedule, k), x, k / n) / n
         return x
     for k in range(n):
         tau = torch.full((b,), k / n, dtype=x.dtype, device=x.device)
-        x = x + model(text, text_mask, vision, state, x, tau, future_tokens).action_velocity / n
+        if guidance is None:
+            x = x + model(text, text_mask, vision, state, x, tau, future_tokens).action_velocity / n
+        else:
+            velocity = lambda a, tau=tau: model(text, text_mask, vision, state, a, tau, future_tokens).action_velocity  # noqa: E731
+            x = x + guidance.velocity(velocity, x, k / n) / n
     return x

@@ -8,6 +8,8 @@ statistics and the frozen encoders the checkpoint names. ``predict`` then
 3. normalises q_t and the vision features with the checkpoint's statistics,
 4. integrates the action velocity with Euler steps (condition K/V cached per
    chunk, the steps' time conditioning once per policy: ``StepSchedule``),
+   With a ``prefix`` (real-time chunking, ``rtc``) the steps are guided
+   towards the prefix, normalised as the labels are,
 5. decodes: continuous dimensions unnormalised (clamped to the data's range
    when the config says so), gripper bits thresholded to exactly 0 or 1.
 
@@ -27,6 +29,8 @@ from typing import Any
 import numpy as np
 import torch
 
+from dele_wbc.actions import ChunkPrefix
+
 from .checkpoint import load_checkpoint
 from .config import DeleConfig
 from .encoders import TextEncoder, VisionEncoder
@@ -34,6 +38,7 @@ from .errors import EncoderError
 from .flow import sample_actions
 from .model import DeleModel, StepSchedule
 from .normalize import PolicyStats, decode_actions
+from .rtc import RtcConfig, prefix_guidance
 
 VIEWS = ("head", "left_wrist", "right_wrist")
 """Camera views in the order of the vision tokens (the door task's ``obs["images"]`` keys)."""
@@ -119,7 +124,6 @@ class DelePolicy:
             self.instruction_cache[instruction] = self.text.encode([instruction], tokens=self.config.text_tokens)
         return self.instruction_cache[instruction]
 
-    @torch.inference_mode()
     def predict(
         self,
         images: Mapping[str, np.ndarray] | np.ndarray,
@@ -127,8 +131,22 @@ class DelePolicy:
         instruction: str,
         generator: torch.Generator | None = None,
         cache: bool = True,
+        prefix: ChunkPrefix | None = None,
+        rtc: RtcConfig | None = None,
     ) -> np.ndarray:
-        """One action chunk (H, 14) float64 for one observation (see the module docstring)."""
+        """One action chunk (H, 14) float64 for one observation (see the module docstring).
+
+        ``prefix`` (its rows in the action layout, anchored at this observation)
+        guides the sampler as ``rtc`` says (default ``RtcConfig()``); the chunk's
+        first ``prefix.delay`` rows are left as sampled (the caller replaces them).
+        """
+        rtc = RtcConfig() if rtc is None else rtc
+        vjp = prefix is not None and rtc.guidance == "vjp"
+        # the backward pass of vjp guidance cannot run on tensors made in inference mode
+        with torch.no_grad() if vjp else torch.inference_mode():
+            return self._predict(images, state, instruction, generator, cache, prefix, rtc, vjp)
+
+    def _predict(self, images, state, instruction, generator, cache, prefix, rtc, vjp) -> np.ndarray:
         cfg = self.config
         text, text_mask = self.encode_instruction(instruction)
         vision = self.vision(stack_views(images, cfg.views))
@@ -137,6 +155,11 @@ class DelePolicy:
         q = torch.as_tensor(np.asarray(state, dtype=np.float64).reshape(1, -1), dtype=dtype, device=self.device)
         noise = torch.randn((1, cfg.horizon, cfg.action_dim), generator=generator, dtype=dtype)
         noise = (self.noise_scale * noise).to(self.device)
+        guidance = None
+        if prefix is not None:
+            target = self.stats.actions.normalize(prefix.actions)
+            guidance = prefix_guidance(target, prefix.delay, cfg.horizon, rtc, like=noise)
+        schedule = None if not cache or (vjp and guidance is not None) else self.step_schedule()
         y = sample_actions(
             self.model,
             text.to(self.device, dtype),
@@ -146,7 +169,8 @@ class DelePolicy:
             steps=self.steps,
             cache=cache,
             noise=noise,
-            schedule=self.step_schedule() if cache else None,
+            schedule=schedule,
+            guidance=guidance,
         )
         return decode_actions(
             y[0], self.stats.actions, cfg.gripper_dims, cfg.gripper_threshold, clamp=cfg.clamp_to_data_range

@@ -16,6 +16,11 @@ validate (non-finite values) is handed on as the raw array, so the environment
 rejects it, holds the robot and records the fault: the control loop never dies
 on it.
 
+``act_with_prefix`` (asynchronous execution: ``dele_wbc.eval.PrefixChunkPolicy``)
+samples the chunk with real-time chunking (``rtc``: guided towards the
+prefix's rows) and returns it with its first ``prefix.delay`` rows set to the
+prefix's, the steps the robot executes while the chunk is computed.
+
 Determinism: the Euler sampler's noise comes from a generator seeded by
 ``reset(seed)``, so a trial gives the same chunks on every executor. torch runs
 on ``threads`` threads (1 by default: beside the MuJoCo loop more threads only
@@ -26,16 +31,19 @@ contend with it; ``benchmarks/bench_policy.py`` measures a chunk's time).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
 
-from dele_wbc.actions import ACTION_DIM, ARM_DIM, ROTATION, TRANSLATION, ActionChunk, ActionSpec
+from dele_wbc.actions import ACTION_DIM, ARM_DIM, ROTATION, TRANSLATION, ActionChunk, ActionSpec, ChunkPrefix
 from dele_wbc.errors import ActionError
 
 from .config import check_real
 from .inference import DelePolicy, observation_state
+from .rtc import RtcConfig
 
 # the action layout's translation and rotation columns of both arms
 _COLUMNS = np.arange(ACTION_DIM).reshape(-1, ARM_DIM)
@@ -55,10 +63,13 @@ class DeleChunkPolicy:
         threads: torch CPU threads.
         steps: Euler steps per chunk (default: the checkpoint's config).
         noise_scale: scale of the sampler's starting noise (``DelePolicy.noise_scale``).
+        rtc: real-time chunking's settings for ``act_with_prefix`` (an
+            ``RtcConfig`` or a mapping of its fields; default ``RtcConfig()``).
 
     Raises:
         dele.errors.CheckpointError: the checkpoint is missing or broken (the message names the file).
-        dele.errors.PolicyConfigError: a ``noise_scale`` outside [0, 1000] (negative, NaN, infinite, not a number).
+        dele.errors.PolicyConfigError: a ``noise_scale`` outside [0, 1000] (negative, NaN, infinite, not a
+            number), or a bad ``rtc`` field.
     """
 
     privileged = False
@@ -70,8 +81,10 @@ class DeleChunkPolicy:
         threads: int = 1,
         steps: int | None = None,
         noise_scale: float = 1.0,
+        rtc: RtcConfig | Mapping[str, Any] | None = None,
     ):
         check_real("DeleChunkPolicy", "noise_scale", noise_scale, 0.0, 1e3)
+        self.rtc = rtc if isinstance(rtc, RtcConfig) else RtcConfig.from_dict(rtc or {})
         torch.set_num_threads(int(threads))
         self.checkpoint = Path(checkpoint) if checkpoint is not None else DEFAULT_CHECKPOINT
         self.policy = DelePolicy.from_checkpoint(self.checkpoint, device=device)
@@ -89,10 +102,32 @@ class DeleChunkPolicy:
 
     def act(self, obs: dict, info: dict | None = None) -> ActionChunk | np.ndarray:
         """The next chunk from the observation alone (``info`` is ignored)."""
-        chunk = self.policy.predict(
-            obs["images"], observation_state(obs), obs["instruction"], generator=self._generator
-        )
+        return self._validated(self.chunk(obs["images"], observation_state(obs), obs["instruction"]))
+
+    def act_with_prefix(self, obs: dict, info: dict | None, prefix: ChunkPrefix) -> ActionChunk | np.ndarray:
+        """The next chunk, sampled with real-time chunking towards ``prefix`` (rows anchored at ``obs``);
+        its first ``prefix.delay`` rows are ``prefix.actions[:prefix.delay]``."""
+        return self._validated(self.chunk(obs["images"], observation_state(obs), obs["instruction"], prefix))
+
+    def chunk(
+        self,
+        images: Mapping[str, np.ndarray] | np.ndarray,
+        state: np.ndarray,
+        instruction: str,
+        prefix: ChunkPrefix | None = None,
+        generator: torch.Generator | None = None,
+    ) -> np.ndarray:
+        """The (H, 14) float64 chunk ``act`` (no prefix) or ``act_with_prefix`` validates, limited to the
+        interface's bounds; ``generator`` defaults to the one ``reset`` seeded."""
+        generator = self._generator if generator is None else generator
+        chunk = self.policy.predict(images, state, instruction, generator=generator, prefix=prefix, rtc=self.rtc)
         chunk = limit_to_bounds(chunk, self.spec)
+        if prefix is not None and prefix.delay:
+            d = min(prefix.delay, chunk.shape[0])
+            chunk[:d] = prefix.actions[:d]
+        return chunk
+
+    def _validated(self, chunk: np.ndarray) -> ActionChunk | np.ndarray:
         try:
             return ActionChunk.from_array(chunk, self.spec)
         except ActionError:

@@ -22,6 +22,11 @@ Modules (one concept each):
 - ``train``: ``python -m dele.train --data DIR --out CKPT``.
 - ``inference``: ``DelePolicy``, a checkpoint and its encoders: raw
   observation (three views, q_t, instruction) -> one (H, 14) chunk.
+- ``rtc``: real-time chunking (the sampler guided towards the steps that
+  still run while it computes).
+- ``runner``: ``DeleChunkPolicy``, the evaluation's chunk interface.
+- ``serve``: ``python -m dele.serve --checkpoint CKPT --port 8000``, the
+  policy behind openpi's websocket protocol.
 
 ``dele_wbc`` never imports this package (nor torch); the chunks this package
 emits are what ``dele_wbc.actions.ActionChunk.from_array`` validates.
@@ -43,6 +48,7 @@ _HOMES = {
     "DelePolicyError": "errors",
     "EncoderError": "errors",
     "PolicyConfigError": "errors",
+    "RequestError": "errors",
 }
 
 __all__ = [
@@ -53,6 +59,7 @@ __all__ = [
     "DelePolicyError",
     "EncoderError",
     "PolicyConfigError",
+    "RequestError",
     "TrainConfig",
     "named_config",
 ]

@@ -24,6 +24,10 @@ class DatasetError(DelePolicyError, ValueError):
     """A training dataset is missing, malformed or does not match the config."""
 
 
+class RequestError(DelePolicyError, ValueError):
+    """A request to the policy server is malformed: the message names the key and the problem."""
+
+
 class FileProblem:
     """Mixin of the errors about one file: ``"<path>: <problem>"``.
 

@@ -44,6 +44,8 @@ CLI_FILES = (
     "policy/dele/collect/cli.py",
     "policy/dele/lerobot_v3/__init__.py",
     "policy/dele/lerobot_v3/__main__.py",
+    "policy/dele/serve/__init__.py",
+    "policy/dele/serve/__main__.py",
     *sorted(str(p.relative_to(ROOT)) for p in (ROOT / "benchmarks").glob("*.py")),
 )
 """Each CLI's module, and the package docstrings that their help texts start with."""

@@ -79,7 +79,8 @@ def _images(message: Mapping, views: int) -> np.ndarray:
         arrays = [_image(images[v], f"images[{v!r}]") for v in names]
         shapes = {a.shape for a in arrays}
         if len(shapes) != 1:
-            raise RequestError(f"'images' views differ in shape: {dict(zip(names, [a.shape for a in arrays]))}")
+            by_view = {v: a.shape for v, a in zip(names, arrays, strict=True)}
+            raise RequestError(f"'images' views differ in shape: {by_view}")
         return np.stack(arrays)
     if not isinstance(images, np.ndarray):
         raise RequestError(f"'images' is a map of views or a (V, H, W, 3) array, got {type(images).__name__}")

@@ -39,7 +39,7 @@ class DeleService:
         cfg = policy.policy.config
         self.metadata: dict[str, Any] = {
             "policy": policy.name,
-            "checkpoint": str(policy.checkpoint),
+            "checkpoint": policy.checkpoint.name,
             "action_horizon": cfg.horizon,
             "action_dim": ACTION_DIM,
             "views": list(VIEWS[: cfg.views]),

@@ -1,13 +1,16 @@
 """``round_trip_overhead``: what the server adds to a chunk on the loopback.
 
 One policy answers both ways, alternately on the same observation: in-process
-(``DeleChunkPolicy.act``) and through a ``PolicyServer`` on 127.0.0.1 driven
-by ``dele_wbc.remote.RemotePolicy`` (the server in a thread of this process).
-Per remote chunk the overhead is the client's round trip less the policy's
-own computation (the reply's ``policy_timing.infer_ms``): encoding, the
-websocket, the hand-over to the worker thread, the request's checks,
-decoding. The medians are reported; the first ``warmup`` chunks of each way
-are left out (caches, first allocations).
+(``DeleChunkPolicy.chunk``, what ``act`` computes before validating) and
+through a ``PolicyServer`` on 127.0.0.1 driven by
+``dele_wbc.remote.RemotePolicy.infer`` (the server in a thread of this
+process; the client's validation, which ``act`` does either way, is left
+out). Per remote chunk the overhead is the client's round trip less the
+policy's own computation (the reply's ``policy_timing.infer_ms``): encoding,
+the websocket, the hand-overs between the event loop and the worker thread,
+the request's checks, decoding. The medians are reported; the first
+``warmup`` chunks of each way are left out (caches, first allocations). On a
+loaded CPU each hand-over also waits for the scheduler.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ import numpy as np
 
 from dele_wbc.remote import RemotePolicy
 
-from ..inference import VIEWS
+from ..inference import VIEWS, observation_state
 from ..runner import DeleChunkPolicy
 from .server import PolicyServer
 from .service import DeleService
@@ -33,8 +36,8 @@ class RoundTrip:
 
     Attributes:
         chunks: chunks measured each way.
-        in_process_ms: ``act`` in process.
-        remote_ms: the client's round trip through the server.
+        in_process_ms: the chunk in process.
+        remote_ms: the client's round trip through the server (encoding to decoding).
         policy_ms: the policy's computation inside the server.
         overhead_ms: round trip less the policy's computation, per chunk.
     """
@@ -79,13 +82,12 @@ def round_trip_overhead(
     with PolicyServer(DeleService(policy), host="127.0.0.1", port=0) as server:
         with RemotePolicy(server.url) as client:
             policy.reset(0)
-            client.reset(0)
             for i in range(warmup + chunks):
                 start = time.perf_counter()
-                policy.act(obs, None)
+                policy.chunk(obs["images"], observation_state(obs), obs["instruction"])
                 local_ms = (time.perf_counter() - start) * 1e3
                 start = time.perf_counter()
-                client.act(obs, None)
+                client.infer(dict(obs))
                 remote_ms = (time.perf_counter() - start) * 1e3
                 if i >= warmup:
                     policy_ms = float(client.last_reply["policy_timing"]["infer_ms"])

@@ -141,6 +141,22 @@ def test_act_with_prefix_runs_the_prefix_during_the_delay_and_guides_the_rest(ch
     assert np.linalg.norm(sampled[:d] - rows[:d]) < np.linalg.norm(plain[:d] - rows[:d])
 
 
+def test_guidance_weight_zero_gives_act_s_chunk(checkpoint):
+    """beta = 0 and no delay: act_with_prefix's chunk is act's (same seed), whatever the prefix."""
+    from dele_wbc.actions import ChunkPrefix
+    from dele_wbc.eval.protocol import PrefixChunkPolicy
+
+    policy = DeleChunkPolicy(checkpoint, rtc={"beta": 0.0})
+    assert isinstance(policy, PrefixChunkPolicy)
+    obs = _observation(1)
+    policy.reset(2)
+    plain = policy.act(obs, None).to_array()
+    policy.reset(2)
+    rows = np.full((30, 14), 0.01)
+    rows[:, [6, 13]] = 1.0
+    np.testing.assert_array_equal(policy.act_with_prefix(obs, None, ChunkPrefix(rows, 0)).to_array(), plain)
+
+
 def policy_state(obs: dict) -> np.ndarray:
     from dele.inference import observation_state
 

@@ -28,7 +28,7 @@ sample, ``v = u_a(A^tau, tau)``, ``n`` steps) becomes::
 
 ``guidance="vjp"`` computes ``J^T`` with a backward pass through the model
 (the paper's pseudo-inverse guidance); ``guidance="identity"`` (the default,
-as LeRobot does on the CPU) takes ``J = I``, so ``g`` is the weighted error
+as LeRobot's RTC does) takes ``J = I``, so ``g`` is the weighted error
 itself and no backward pass runs. With ``beta = 0`` every step is the
 unguided one, bit for bit. After decoding, the chunk's first ``d`` rows are
 replaced by the prefix's: those steps are the ones the robot executes

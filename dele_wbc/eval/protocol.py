@@ -4,7 +4,11 @@ A trial resets the environment and the policy on its seed, then alternates
 ``policy.act`` and ``env.step`` until the environment reports the trial
 ``terminated`` (full success or unsafe execution) or ``truncated`` (the 180 s
 budget). It records the highest stage reached in order, success, completion
-time, the unsafe flag and the latency of each chunk.
+time, the unsafe flag and the latency of each chunk. An asynchronous environment
+(one whose ``info`` carries a ``prefix``, :class:`~dele_wbc.actions.ChunkPrefix`)
+has each chunk requested with ``policy.act_with_prefix(obs, info, prefix)`` when the
+policy is a :class:`PrefixChunkPolicy`, and is told the policy's wall-clock time
+(``env.note_policy_time``, the measured latency mode's input) when it has that method.
 
 Failures of the policy. The environment itself holds the robot on a chunk it
 cannot use (a malformed or out-of-bounds chunk) and the trial goes on; the
@@ -166,6 +170,14 @@ def _ending(info: dict, terminated: bool) -> str:
     return "terminated" if terminated else "budget"
 
 
+def _request(policy: ChunkPolicy, obs: dict, info: dict | None, prefix: Any) -> Any:
+    """The next chunk: ``act_with_prefix`` when the environment runs asynchronously (its
+    ``info["prefix"]``) and the policy has it, else ``act``."""
+    if isinstance(prefix, ChunkPrefix) and callable(getattr(policy, "act_with_prefix", None)):
+        return policy.act_with_prefix(obs, info, prefix)
+    return policy.act(obs, info)
+
+
 def run_trial(
     policy: ChunkPolicy,
     env: EvalEnv,
@@ -215,17 +227,20 @@ def run_trial(
         end, error = "policy_error", f"reset: {describe(exc)}"
     if observer is not None:
         observer.start(TrialContext(episode_ix, seed, directory, policy, env), obs, info)
+    note_policy_time = getattr(env, "note_policy_time", None)  # an asynchronous env's measured latency
     while end is None:
         if max_chunks is not None and n_chunks >= max_chunks:
             end = "max_chunks"
             break
         t = time.perf_counter()
         try:
-            chunk = policy.act(obs, info if privileged else None)
+            chunk = _request(policy, obs, info if privileged else None, info.get("prefix"))
         except Exception as exc:
             end, error = "policy_error", describe(exc)
             break
         policy_ms = 1e3 * (time.perf_counter() - t)
+        if note_policy_time is not None:
+            note_policy_time(policy_ms)
         try:
             obs, reward, terminated, truncated, info = env.step(chunk)
         except ActionError as exc:

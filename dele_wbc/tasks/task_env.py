@@ -27,6 +27,14 @@ policy. ``video_fps`` records ``render_frame()`` at that rate into
 ``info["frames"]``; ``record_steps`` records at every executed action step the
 observation, the commanded EE targets and gripper bits into ``info["steps"]``
 (dicts with ``time``, ``observation``, ``target_poses`` (2, 4, 4), ``gripper_command`` (2,)).
+
+``execution`` (an :class:`~dele_wbc.realtime.AsyncExecution`) runs the chunks
+asynchronously instead (:class:`~dele_wbc.realtime.AsyncChunkPipeline`, seeded
+with the episode's seed): ``step(chunk)`` switches the chunk in behind the
+running trajectory and returns at the next request point, and ``info`` adds
+``prefix`` (the :class:`~dele_wbc.actions.ChunkPrefix` for the next request),
+``delay_steps``, ``switch_step`` and ``join``. None (the default) is the
+synchronous execution above.
 """
 
 from __future__ import annotations
@@ -47,6 +55,7 @@ from ..controller.config import BACKENDS
 from ..controller.obstacles import obstacles_from_model
 from ..errors import ConfigError, DeleWbcError
 from ..execution import MujocoRobot
+from ..realtime import AsyncChunkPipeline, AsyncExecution
 from ..robot import RobotModel, load_robot
 from .physics import add_floor, add_look_at_camera, configure_physics
 from .rendering import SceneRenderer
@@ -74,6 +83,7 @@ def _check_arguments(**args: Any) -> None:
         "video_fps": OrNone(Real(0.0, 100.0, open_low=True, unit="Hz")),
         "record_steps": Flag(),
         "render_mode": OrNone(Choice(tuple(TaskEnv.metadata["render_modes"]))),
+        "execution": OrNone(InstanceOf(AsyncExecution)),
     }
     for name, rule in rules.items():
         check_value(f"TaskEnv.{name}", args[name], rule)
@@ -82,6 +92,8 @@ def _check_arguments(**args: Any) -> None:
         raise fail("TaskEnv.horizon", args["horizon"], f"exceeds action_spec.max_horizon = {max_horizon}")
     if args["n_exec"] > args["horizon"]:
         raise fail("TaskEnv.n_exec", args["n_exec"], f"exceeds horizon = {args['horizon']}")
+    if args["execution"] is not None and args["record_steps"]:
+        raise fail("TaskEnv.record_steps", True, "is for synchronous execution (execution = None)")
 
 
 class TaskEnv(gym.Env):
@@ -115,6 +127,7 @@ class TaskEnv(gym.Env):
         video_fps: float | None = None,
         record_steps: bool = False,
         render_mode: str | None = None,
+        execution: AsyncExecution | None = None,
         **task_overrides: Any,
     ):
         _check_arguments(
@@ -132,6 +145,7 @@ class TaskEnv(gym.Env):
             video_fps=video_fps,
             record_steps=record_steps,
             render_mode=render_mode,
+            execution=execution,
         )
         self.task = task
         self.robot = load_robot() if robot is None else robot
@@ -149,6 +163,9 @@ class TaskEnv(gym.Env):
         self.video_fps = video_fps
         self.record_steps = bool(record_steps)
         self.render_mode = render_mode
+        self.execution = execution
+        if execution is not None:
+            execution.check(n_exec, horizon, self.action_rate)
         # one frame per step plays the episode in real time (gymnasium's video wrappers read it)
         self.metadata = {**type(self).metadata, "render_fps": self.action_rate / n_exec}
         self._overrides = dict(task_overrides)
@@ -187,15 +204,21 @@ class TaskEnv(gym.Env):
         q0 = self.robot.home.copy()
         q0[self.robot.group_index("chassis")] = self.task.robot_start(self.config)
         self.sim.reset(q0)
-        self.pipeline = ChunkPipeline(
-            self.robot,
-            self.controller,
-            self.sim,
-            action_spec=self.action_spec,
-            horizon=self.horizon,
-            n_exec=self.n_exec,
-            action_rate=self.action_rate,
-        )
+        options = dict(action_spec=self.action_spec, horizon=self.horizon, n_exec=self.n_exec)
+        if self.execution is None:
+            self.pipeline = ChunkPipeline(
+                self.robot, self.controller, self.sim, **options, action_rate=self.action_rate
+            )
+        else:
+            self.pipeline = AsyncChunkPipeline(
+                self.robot,
+                self.controller,
+                self.sim,
+                **options,
+                action_rate=self.action_rate,
+                execution=self.execution,
+                seed=self._seed,
+            )
         self.gripper_command = np.zeros(2, dtype=np.int8)
         self.robot_geoms = self.robot.geom_ids(self.model)
         self.task_ids = None if self.task.resolve_ids is None else self.task.resolve_ids(self)
@@ -208,10 +231,20 @@ class TaskEnv(gym.Env):
         if self.model is None:
             raise DeleWbcError("call reset() before step()")
         stage_before = self._status.stage
-        on_waypoint = self._take_step if self.record_steps else None
-        outcome = self.pipeline.run(action, on_step=self._on_step(), on_waypoint=on_waypoint)
+        if self.execution is None:
+            on_waypoint = self._take_step if self.record_steps else None
+            outcome = self.pipeline.run(action, on_step=self._on_step(), on_waypoint=on_waypoint)
+        else:
+            outcome = self.pipeline.run(action, on_step=self._on_step())
         reward = (self._status.stage - stage_before) / self.num_stages
         extra: dict[str, Any] = {"latency": outcome.latency, "fault": outcome.fault}
+        if self.execution is not None:
+            extra.update(
+                prefix=outcome.prefix,
+                delay_steps=outcome.delay_steps,
+                switch_step=outcome.switch_step,
+                join=outcome.join,
+            )
         if self.video_fps is not None:
             extra["frames"], self._frames = self._frames, []
         if self.record_steps:
@@ -220,6 +253,12 @@ class TaskEnv(gym.Env):
             extra["plan"] = outcome.plan
             extra["plan_reached"] = outcome.plan_reached
         return self._observe(), reward, self._status.terminated, self._status.truncated, self._info(extra)
+
+    def note_policy_time(self, ms: float) -> None:
+        """The policy's wall-clock time for the chunk of the next ``step`` [ms]: the measured
+        latency mode's input (the trial loop tells it; ignored in the other modes)."""
+        if self.execution is not None and self.model is not None:
+            self.pipeline.note_policy_time(ms)
 
     @property
     def stage_names(self) -> tuple[str, ...]:

@@ -4,6 +4,7 @@
     python examples/run_task.py --task pepsi --workers 2    # trials on 2 local worker processes
     python examples/run_task.py --task all                  # every registered task, then the macro table
     python examples/run_task.py --task door --policy expert # the door's scripted expert
+    python examples/run_task.py --task door --async --latency-ms 200  # chunks switched in while the robot moves
 
 The options are ``run_door.py``'s (it stays, for the door alone). Each trial runs
 the chunk interface end to end (60-step chunks, whole-body QP, TOPP-RA, MuJoCo,
@@ -21,11 +22,19 @@ an unwritable ``--json`` or ``--video`` path and a checkpoint that does not load
 stop it before the first trial (status 2); an evaluation that ran exits 0
 whatever its success rate (``--fail-under`` for a gate); Ctrl-C writes the
 record of the trials that finished and exits 130 (``--help`` lists the statuses).
+
+``--async`` executes the chunks asynchronously (docs/realtime.md): the next chunk
+is requested while the current one runs and switches in ``--latency-ms`` later
+(plus a seeded ``--latency-jitter-ms``, or the measured wall-clock time of the
+policy, the controller and the retimer with ``--latency-measured``), in simulated
+time. The fixed and seeded latencies give the same record serially, on workers and
+on Ray; the measured one depends on the machine.
 """
 
 from __future__ import annotations
 
 import argparse
+import inspect
 import os
 import sys
 import tempfile
@@ -51,10 +60,13 @@ from run_support import (  # noqa: E402 (examples/: the script's own folder is o
     write_record,
 )
 
+from dele_wbc.controller import ControllerConfig  # noqa: E402
 from dele_wbc.errors import ConfigError, DeleWbcError, RolloutInterrupted  # noqa: E402
 from dele_wbc.eval import EnvSpec, EvalResult, Factory, evaluate, macro_summary  # noqa: E402
 from dele_wbc.eval.seeds import NAMED as SEED_SETS  # noqa: E402
+from dele_wbc.realtime import AsyncExecution, LatencyModel  # noqa: E402
 from dele_wbc.tasks import expert_path, make_env, task_names  # noqa: E402
+from dele_wbc.tasks.task_env import TaskEnv  # noqa: E402
 
 POLICIES = ("expert", "dele")
 DELE_POLICY = "dele.runner:DeleChunkPolicy"
@@ -126,6 +138,7 @@ def run_one(task: str, args, video: Path | None) -> EvalResult:
         backend=args.backend,
         image_size=(args.image_size, args.image_size),
         video_fps=VIDEO_FPS if video else None,
+        execution=args.execution,
     )
     video_dir = Path(tempfile.mkdtemp(prefix="dele_wbc_video_")) if video else None
     try:
@@ -144,6 +157,16 @@ def run_one(task: str, args, video: Path | None) -> EvalResult:
     finally:
         if video_dir is not None:
             args.problems += move_videos(video_dir, video, args.trials)
+
+
+def describe_latency(latency: LatencyModel) -> str:
+    """``"latency 200 ms"``, ``"latency 100 ms + U[0, 50) ms seeded"``, ``"... + measured"``."""
+    text = f"latency {latency.fixed_ms:g} ms"
+    if latency.jitter_ms:
+        text += f" + U[0, {latency.jitter_ms:g}) ms seeded"
+    if latency.measured:
+        text += " + measured"
+    return text
 
 
 def macro_table(results: list[EvalResult]) -> str:
@@ -258,6 +281,37 @@ def build_parser(task: str | None = None, description: str | None = None) -> arg
     )
     parser.add_argument("--max-chunks", type=positive_int, help="stop each trial after this many chunks (smoke tests)")
     parser.add_argument(
+        "--async",
+        dest="async_execution",
+        action="store_true",
+        help="execute the chunks asynchronously: the next chunk is requested while the current one runs "
+        "and switches in after the latency (docs/realtime.md); without it, synchronously",
+    )
+    parser.add_argument(
+        "--latency-ms", type=float, default=None, metavar="MS", help="with --async: the fixed latency [ms] (default 0)"
+    )
+    parser.add_argument(
+        "--latency-jitter-ms",
+        type=float,
+        default=None,
+        metavar="MS",
+        help="with --async: add a seeded random latency, uniform in [0, MS) per chunk (reproducible)",
+    )
+    parser.add_argument(
+        "--latency-measured",
+        action="store_true",
+        help="with --async: add the measured wall-clock time of the previous request (policy, controller, "
+        "retimer); the records then depend on the machine",
+    )
+    parser.add_argument(
+        "--request-steps",
+        type=int,
+        default=None,
+        metavar="R",
+        help="with --async: request the next chunk when R steps of the current one's window remain "
+        "(default: the delay, so every chunk executes --n-exec steps)",
+    )
+    parser.add_argument(
         "--fail-under",
         type=rate,
         metavar="RATE",
@@ -288,6 +342,10 @@ def checked_run(parser: argparse.ArgumentParser, args, task: str | None) -> int:
         args.seed, args.trials = seeds.start, len(seeds)
     args.seed = 0 if args.seed is None else args.seed
     args.trials = 20 if args.trials is None else args.trials
+    try:
+        args.execution = execution_from(args)
+    except ConfigError as exc:
+        parser.error(str(exc))
     chosen = task or args.task
     tasks = task_names() if chosen == "all" else (chosen,)
     several = len(tasks) > 1 or chosen == "all"
@@ -312,6 +370,35 @@ def checked_run(parser: argparse.ArgumentParser, args, task: str | None) -> int:
                 parser.error(problem)
     args.problems = 0  # outputs that could not go where asked (written elsewhere)
     return run(parser, args, tasks, several, videos)
+
+
+def execution_from(args) -> AsyncExecution | None:
+    """The ``--async`` options as an :class:`AsyncExecution` (None without ``--async``),
+    checked against ``--n-exec`` and the environment's chunk length.
+
+    Raises:
+        ConfigError: a latency option without ``--async``, or a bad value (named).
+    """
+    latency_options = {
+        "--latency-ms": args.latency_ms is not None,
+        "--latency-jitter-ms": args.latency_jitter_ms is not None,
+        "--latency-measured": args.latency_measured,
+        "--request-steps": args.request_steps is not None,
+    }
+    if not args.async_execution:
+        given = [name for name, set_ in latency_options.items() if set_]
+        if given:
+            raise ConfigError(f"{', '.join(given)} requires --async (synchronous execution has no latency)")
+        return None
+    latency = LatencyModel(
+        fixed_ms=0.0 if args.latency_ms is None else args.latency_ms,
+        jitter_ms=0.0 if args.latency_jitter_ms is None else args.latency_jitter_ms,
+        measured=args.latency_measured,
+    )
+    execution = AsyncExecution(latency=latency, request_steps=args.request_steps)
+    horizon = inspect.signature(TaskEnv).parameters["horizon"].default
+    execution.check(args.n_exec, horizon, ControllerConfig().action_rate)
+    return execution
 
 
 def video_for(video: Path, task: str, several: bool) -> Path:
@@ -347,6 +434,8 @@ def run(parser: argparse.ArgumentParser, args, tasks: tuple[str, ...], several: 
     how = "serially" if args.workers == 1 else f"on {args.workers} worker processes"
     if args.ray:
         how = "on Ray" + ("" if args.ray is True else f" ({args.ray})")
+    if args.execution is not None:
+        how += f", asynchronous ({describe_latency(args.execution.latency)})"
     print(f"Wall time {wall:.1f} s {how}")
     written = None
     if args.json and results:

@@ -122,6 +122,8 @@ class EnvSpec:
             for an expert that does not look).
         image_size: camera resolution (height, width), positive ints, when ``images``.
         video_fps: the environment records video frames at this rate during execution.
+        execution: an :class:`~dele_wbc.realtime.AsyncExecution` to run the chunks
+            asynchronously (None: synchronously).
 
     Raises:
         UnknownTaskError: an unknown task.
@@ -135,8 +137,10 @@ class EnvSpec:
     images: bool = True
     image_size: tuple[int, int] | None = None
     video_fps: float | None = None
+    execution: Any = None
 
     def __post_init__(self) -> None:
+        from ..realtime import AsyncExecution
         from ..tasks import TASKS
 
         if self.task not in TASKS:
@@ -144,6 +148,8 @@ class EnvSpec:
         if not isinstance(self.overrides, Mapping):
             raise ConfigError(f"overrides must be a mapping, got {type(self.overrides).__name__}")
         _positive_int("n_exec", self.n_exec, optional=True)
+        if self.execution is not None and not isinstance(self.execution, AsyncExecution):
+            raise ConfigError(f"execution must be an AsyncExecution or None, got {type(self.execution).__name__}")
         if self.image_size is not None:
             try:
                 size = tuple(self.image_size)
@@ -166,6 +172,8 @@ class EnvSpec:
             out["image_size"] = self.image_size
         if self.video_fps is not None:
             out["video_fps"] = self.video_fps
+        if self.execution is not None:
+            out["execution"] = self.execution
         return out
 
     def build(self) -> Any:

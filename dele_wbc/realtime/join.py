@@ -9,29 +9,30 @@ new observation's anchor ``A_o`` (:func:`prefix_at`):
     prefix = chunk_from_poses([T_ee(A_o), W^k_s, ..., W^k_{H-1}], T_b(A_o))
 
 in the chunk's own ``DeltaMode``, so ``chunk_to_targets(prefix, A_o)`` gives back
-``W^k_s..`` to round-off. The ``d`` rows the robot executes while chunk k + 1
-is computed are the prefix's first ``d``; the chunk that arrives is **spliced**
-(:func:`splice`): its rows ``0..d-1`` become the prefix's, the rest stay, and
-its targets are the spliced chunk's, ``W^{k+1} = chunk_to_targets(splice, A_o)``.
-What the rows after ``d`` mean therefore follows the mode:
-
-    INCREMENTAL     W_j = W_{j-1} (+) dp_j, dR_j: steps from the pose the prefix reached
-    CHUNK_RELATIVE  W_j = T_b P_0 (+) dp_j, dR_j: offsets from the observed pose, the prefix aside
-    EE_FRAME        W_j = W_{j-1} (x) (dp_j, dR_j) in the tool frame of the pose the prefix reached
-
-(the translation steps and offsets are in the observed chassis frame). The
-controller plans from the state the trajectory reaches at the switch, ``S``
-(its anchor ``A_s``, the tool poses of the commanded joint positions), so the
-rows after ``d`` are **re-anchored** there (:func:`reanchor`):
+``W^k_s..`` to round-off. The robot executes the prefix's first ``d`` rows
+while chunk k + 1 is computed; chunk k + 1 (anchored at ``A_o``, the anchor the
+policy saw) takes over at row ``d``, with the targets it asked for from its
+observation, ``W^{k+1}_j = chunk_to_targets(chunk, A_o)[j]``, ``j >= d``. The
+controller plans from the state ``S`` the trajectory reaches at the switch (its
+anchor ``A_s``: the tool poses of the commanded joint positions), so these rows
+are **re-anchored** there (:func:`reanchor`):
 
     chunk_s = chunk_from_poses([T_ee(A_s), W^{k+1}_d, ..., W^{k+1}_{H-1}], T_b(A_s)).
 
-Row 0 of ``chunk_s`` goes from the pose reached to the target of row ``d``:
-in ``INCREMENTAL`` ``dp_0 = p_d - p_s`` (with ``p`` in the switch's chassis
-frame), in ``CHUNK_RELATIVE`` every row becomes an offset from ``p_s`` and
-``R_s``, in ``EE_FRAME`` row 0 is expressed in the tool frame at ``S``; the
-later rows keep their targets exactly. The targets are what the policy asked
-for from its observation; only their expression changes.
+The targets stay; only their expression changes. Per ``DeltaMode`` (``p``, ``R``
+in the switch's chassis frame, ``s`` the pose reached; row ``j`` of ``chunk_s``
+is row ``d + j`` of the chunk):
+
+    INCREMENTAL     dp'_0 = p_d - p_s,          R(d'_0) = R_d R_s^T;       later rows: the chunk's steps
+    CHUNK_RELATIVE  dp'_j = p_{d+j} - p_s,      R(d'_j) = R_{d+j} R_s^T   (every row: offsets from s)
+    EE_FRAME        dp'_0 = R_s^T (p_d - p_s),  R(d'_0) = R_s^T R_d;       later rows: the chunk's steps
+
+(the later rows are the chunk's own to round-off when the chassis frame at the
+switch is the observation's; otherwise rotated into it). Keeping the increments
+instead of the targets would drop the motion of the chunk's first ``d`` rows:
+a chunk that reaches its goal within ``d`` rows would never reach it. A policy
+that chunks in real time makes its first ``d`` rows the prefix's
+(:func:`splice`, the executed chunk), and then both readings agree.
 
 :class:`JoinFigures` measures a join: the jumps of the commanded joint
 position, velocity and acceleration between the old trajectory at the switch
@@ -71,7 +72,8 @@ def prefix_at(targets: np.ndarray, gripper: np.ndarray, anchor: ChunkAnchor, spe
 
 
 def splice(chunk: ActionChunk, prefix: ChunkPrefix) -> ActionChunk:
-    """``chunk`` with its first ``prefix.delay`` rows replaced by the prefix's (unclipped).
+    """``chunk`` with its first ``prefix.delay`` rows replaced by the prefix's (unclipped):
+    the chunk as it is executed, the old trajectory running its first ``d`` rows.
 
     Raises:
         ActionError: the chunk is not longer than the delay.

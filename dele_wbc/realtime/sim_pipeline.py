@@ -5,9 +5,9 @@ The asynchronous counterpart of :class:`~dele_wbc.chunk_pipeline.ChunkPipeline`
 :meth:`~AsyncChunkPipeline.run` takes the chunk requested at the last
 observation and
 
-1. plans it: with delay ``d > 0`` the chunk is spliced behind the prefix and
-   re-anchored at the state ``S`` the running trajectory reaches at the switch
-   (:mod:`~dele_wbc.realtime.join`), planned from ``S`` (commanded joint
+1. plans it: with delay ``d > 0`` the chunk's rows after the first ``d`` (their
+   targets, from the observation's anchor) are re-anchored at the state ``S``
+   the running trajectory reaches at the switch (:mod:`~dele_wbc.realtime.join`), planned from ``S`` (commanded joint
    positions, the velocity the next retiming starts from) and retimed from
    ``qd(S)``; with ``d = 0`` the switch is at the observation and the chunk is
    planned from the measured state, exactly as the synchronous pipeline does;
@@ -45,7 +45,7 @@ from ..retiming import retime
 from ..robot import RobotModel
 from ..state import RobotState
 from .config import AsyncExecution
-from .join import JoinFigures, prefix_at, reanchor, splice
+from .join import JoinFigures, prefix_at, reanchor
 from .latency import LatencyStream
 
 __all__ = ["AsyncChunkPipeline", "AsyncOutcome"]
@@ -248,9 +248,8 @@ class AsyncChunkPipeline:
                 gripper = np.broadcast_to(self._bits, (rows, 2)).copy()
                 planned = ActionChunk.hold(rows, gripper=tuple(self._bits), spec=self.action_spec)
             else:
-                spliced = splice(chunk, request[1])
-                targets = spliced.to_targets(request[0])[delay:]
-                gripper = np.asarray(spliced.gripper[delay:])
+                targets = chunk.to_targets(request[0])[delay:]  # what the policy asked for
+                gripper = np.asarray(chunk.gripper[delay:])
                 planned = reanchor(targets, gripper, switch_anchor, chunk.spec)
         latency = {"controller_ms": 0.0, "retiming_ms": 0.0, "physics_ms": 0.0}
         plan = None

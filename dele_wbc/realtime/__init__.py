@@ -17,6 +17,7 @@ See docs/realtime.md.
 from .config import AsyncExecution
 from .join import JoinFigures, prefix_at, reanchor, splice
 from .latency import LatencyModel, LatencyStream, delay_steps
+from .robot_runner import RunReport, ThreadedRunner, WallClockRobot
 from .sim_pipeline import AsyncChunkPipeline, AsyncOutcome
 
 __all__ = [
@@ -26,6 +27,9 @@ __all__ = [
     "JoinFigures",
     "LatencyModel",
     "LatencyStream",
+    "RunReport",
+    "ThreadedRunner",
+    "WallClockRobot",
     "delay_steps",
     "prefix_at",
     "reanchor",

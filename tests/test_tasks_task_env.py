@@ -10,8 +10,10 @@ from config_helpers import ANY_VALUES, NOTHING_VALID, TYPICAL_BAD, anything, ass
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from dele_wbc.actions import ChunkPrefix
 from dele_wbc.controller import ControllerConfig
 from dele_wbc.errors import ConfigError
+from dele_wbc.realtime import AsyncExecution, LatencyModel
 from dele_wbc.tasks.door.env import DOOR_TASK
 from dele_wbc.tasks.stages import Stage, StageMonitor
 from dele_wbc.tasks.task_env import TaskEnv
@@ -83,6 +85,7 @@ def env_arguments(robot):
         "video_fps": None,
         "record_steps": False,
         "render_mode": None,
+        "execution": None,
     }
 
 
@@ -113,6 +116,32 @@ def test_any_value_of_any_argument_is_accepted_or_a_config_error_naming_it(robot
 def test_n_exec_beyond_the_horizon_names_both():
     with pytest.raises(ConfigError, match=r"^TaskEnv\.n_exec = 30 exceeds horizon = 20$"):
         TaskEnv(closing_task(), horizon=20)
+
+
+def test_asynchronous_execution_records_no_steps_and_must_fit_the_chunks(robot):
+    with pytest.raises(ConfigError, match=r"^TaskEnv\.record_steps = True is for synchronous execution"):
+        TaskEnv(closing_task(), robot=robot, execution=AsyncExecution(), record_steps=True)
+    with pytest.raises(ConfigError, match=r"^AsyncExecution\.latency = .* more than n_exec = 15"):
+        TaskEnv(closing_task(), robot=robot, n_exec=15, execution=AsyncExecution(LatencyModel(fixed_ms=600.0)))
+
+
+def test_an_asynchronous_step_reports_its_join_and_the_next_prefix(robot):
+    env = TaskEnv(
+        closing_task(),
+        robot=robot,
+        controller_config=STILL,
+        image_size=None,
+        n_exec=15,
+        execution=AsyncExecution(LatencyModel(fixed_ms=100.0)),
+    )
+    env.reset(seed=0)
+    _, _, _, _, first = env.step(np.zeros((60, 14)))
+    _, _, _, _, second = env.step(np.zeros((60, 14)))
+    env.close()
+    assert first["join"] is None and first["delay_steps"] == 0
+    assert isinstance(first["prefix"], ChunkPrefix) and first["prefix"].delay == 3  # 100 ms at 30 Hz
+    assert second["delay_steps"] == 3 and second["switch_step"] > 0
+    assert second["join"].position_jump == 0.0
 
 
 def test_the_chassis_starts_where_the_config_says(robot):

@@ -18,7 +18,8 @@ from eval_fakes import (
     Recorder,
 )
 
-from dele_wbc.eval import END_REASONS, ChunkPolicy, evaluate, run_trial
+from dele_wbc.actions import ChunkPrefix
+from dele_wbc.eval import END_REASONS, ChunkPolicy, PrefixChunkPolicy, evaluate, run_trial
 
 
 def run(policy=None, factory=None, **kwargs):
@@ -173,3 +174,41 @@ def test_held_chunks_are_counted_as_faults():
     assert all(t.n_faults == t.n_chunks > 0 for t in bad.trials)
     assert all(t["n_faults"] == t["n_chunks"] for t in bad.to_json()["per_episode"])
     assert f"faults {sum(t.n_chunks for t in bad.trials)} of" in bad.table()
+
+
+class PrefixedEnv(FakeEnv):
+    """A FakeEnv that reports a prefix after every step (an asynchronous env) and is told
+    the policy's time."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.policy_ms = []
+
+    def step(self, chunk):
+        obs, reward, terminated, truncated, info = super().step(chunk)
+        info["prefix"] = ChunkPrefix(np.zeros((4, 14)), 2)
+        return obs, reward, terminated, truncated, info
+
+    def note_policy_time(self, ms):
+        self.policy_ms.append(ms)
+
+
+class PrefixPolicy(Policy):
+    def __init__(self):
+        super().__init__()
+        self.prefixes = []
+
+    def act_with_prefix(self, obs, info, prefix):
+        self.prefixes.append(prefix)
+        return self.act(obs, info)
+
+
+def test_an_asynchronous_env_has_chunks_requested_with_the_prefix():
+    env, policy = PrefixedEnv(), PrefixPolicy()
+    run_ = run_trial(policy, env, seed=0, episode_ix=0)
+    n = run_.record.n_chunks
+    assert isinstance(policy, PrefixChunkPolicy) and len(policy.prefixes) == n - 1  # the first has none
+    assert all(p.delay == 2 for p in policy.prefixes)
+    assert len(env.policy_ms) == n and all(ms >= 0.0 for ms in env.policy_ms)
+    plain = run_trial(Policy(), PrefixedEnv(), seed=0, episode_ix=0).record  # asked with act
+    assert (plain.n_chunks, plain.success) == (n, run_.record.success)

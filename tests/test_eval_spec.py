@@ -11,6 +11,7 @@ from eval_fakes import FakeFactory, Policy, fake_env
 from dele_wbc.errors import ConfigError, UnknownTaskError
 from dele_wbc.eval import EnvSpec, Factory, RolloutSpec, check_picklable, episode_dir
 from dele_wbc.experts import DoorExpert
+from dele_wbc.realtime import AsyncExecution, LatencyModel
 from dele_wbc.tasks import make_env
 
 
@@ -54,6 +55,10 @@ def test_env_spec_options():
         "video_fps": 15.0,
     }
     assert EnvSpec("door", images=False, image_size=(8, 8)).options() == {"image_size": None}
+    execution = AsyncExecution(LatencyModel(fixed_ms=100.0))
+    assert EnvSpec("door", execution=execution).options() == {"execution": execution}
+    with pytest.raises(ConfigError, match="execution must be an AsyncExecution"):
+        EnvSpec("door", execution=LatencyModel())
     with pytest.raises(UnknownTaskError, match="window"):
         EnvSpec("window")
     with pytest.raises(ConfigError, match="n_exec"):

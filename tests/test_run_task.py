@@ -307,3 +307,75 @@ def test_an_error_in_a_later_task_still_writes_what_ran(fake_evaluate, tmp_path,
     assert run_task.main(["--task", "all", "--policy", "expert", "--json", str(out)]) == 1
     assert list(json.loads(out.read_text())["tasks"]) == ["door"]
     assert capsys.readouterr().err.strip().splitlines()[-1].startswith("error: RolloutError: ")
+
+
+# -- asynchronous execution --
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        (["--latency-ms", "100"], "--latency-ms requires --async"),
+        (["--request-steps", "3", "--latency-measured"], "--latency-measured, --request-steps requires --async"),
+        (["--async", "--latency-ms", "-5"], "LatencyModel.fixed_ms = -5.0 is outside its range"),
+        (["--async", "--latency-jitter-ms", "nan"], "LatencyModel.jitter_ms = nan"),
+        (["--async", "--latency-measured", "--latency-jitter-ms", "5"], "LatencyModel.jitter_ms = 5.0 must be 0"),
+        (["--async", "--request-steps", "15"], "AsyncExecution.request_steps = 15 must be below n_exec = 15"),
+        (["--async", "--latency-ms", "900"], "AsyncExecution.latency = "),
+    ],
+)
+def test_bad_latency_options_are_usage_errors_naming_the_field(fake_evaluate, capsys, options, message):
+    with pytest.raises(SystemExit) as info:
+        run_task.main([*EXPERT, *options])
+    assert info.value.code == 2 and message in capsys.readouterr().err
+    assert fake_evaluate["n"] == 0
+
+
+def test_async_options_reach_the_environment(monkeypatch, capsys):
+    seen = {}
+
+    def evaluate(policy, env, **kwargs):
+        seen["env"] = env
+        return _result("door", 4, [4], [True])
+
+    monkeypatch.setattr(run_task, "evaluate", evaluate)
+    assert run_task.main([*EXPERT, "--trials", "1", "--async", "--latency-ms", "100", "--latency-jitter-ms", "50"]) == 0
+    latency = seen["env"].execution.latency
+    assert (latency.fixed_ms, latency.jitter_ms, latency.measured) == (100.0, 50.0, False)
+    assert "asynchronous (latency 100 ms + U[0, 50) ms seeded)" in capsys.readouterr().out
+    assert run_task.main([*EXPERT, "--trials", "1"]) == 0
+    assert seen["env"].execution is None
+
+
+@pytest.fixture(scope="module")
+def ray_local():
+    ray = pytest.importorskip("ray")
+    from eval_fakes import ray_runtime_env
+
+    if ray.is_initialized():
+        ray.shutdown()
+    ray.init(num_cpus=2, include_dashboard=False, runtime_env=ray_runtime_env(), logging_level="warning")
+    yield ray
+    ray.shutdown()
+
+
+@pytest.mark.slow
+def test_async_records_are_the_same_serially_on_workers_and_on_ray(tmp_path, ray_local, capsys):
+    """The deterministic latency modes: a fixed part and a seeded random part."""
+    from dele_wbc.eval.report import without_timings
+
+    short = [*EXPERT[:-2], "--trials", "2", "--max-chunks", "4", "--image-size", "32"]
+    late = ["--async", "--latency-ms", "100", "--latency-jitter-ms", "150"]
+    records = {}
+    for label, options in (
+        ("serial", [*late, "--workers", "1"]),
+        ("workers", [*late, "--workers", "2"]),
+        ("ray", [*late, "--ray"]),
+        ("sync", ["--workers", "1"]),
+    ):
+        path = tmp_path / f"{label}.json"
+        assert run_task.main([*short, *options, "--json", str(path)]) == 0, capsys.readouterr().err
+        records[label] = without_timings(json.loads(path.read_text()))
+    assert records["serial"]["per_episode"][1]["n_chunks"] == 4
+    assert records["serial"] == records["workers"] == records["ray"]
+    assert records["serial"] != records["sync"], "the latency moved the switches"

@@ -49,7 +49,7 @@ def test_the_servo_loop_never_waits_for_the_policy_and_the_joins_are_continuous(
 
     def observe():
         state = wall.read_state()
-        return {"q": state.q, "qd": state.qd, "ee_poses": wall.ee_poses()}
+        return {"q": state.q, "qd": state.qd, "ee_poses": wall.ee_poses()}, None
 
     runner = ThreadedRunner(robot, WholeBodyController(robot), wall, policy, observe, latency_ms=150.0)
     t0 = time.perf_counter()

@@ -75,6 +75,10 @@ class WallClockRobot:
         with self.lock:
             self.sim.command_gripper(bits)
 
+    def read_scene(self, bodies: tuple[str, ...]):
+        with self.lock:
+            return self.sim.read_scene(bodies)
+
     def advance(self) -> None:
         with self.lock:
             self.sim.advance()
@@ -135,7 +139,8 @@ class ThreadedRunner:
         controller: a ``WholeBodyController``.
         robot: a ``RobotInterface`` whose ``advance`` keeps the servo period.
         policy: a ``ChunkPolicy`` (``act_with_prefix`` used when it has it).
-        observe: the policy's observation now (called in the planner thread).
+        observe: ``(obs, info)`` now (called in the planner thread); ``info`` is the
+            privileged state an expert reads, None for a learned policy.
         action_spec, horizon, n_exec, action_rate: as for the chunk pipeline.
         latency_ms: the delay expected before any request was measured.
     """
@@ -146,7 +151,7 @@ class ThreadedRunner:
         controller,
         robot,
         policy,
-        observe: Callable[[], dict],
+        observe: Callable[[], tuple[dict, dict | None]],
         *,
         action_spec: ActionSpec | None = None,
         horizon: int = 60,
@@ -264,7 +269,7 @@ class ThreadedRunner:
             if not self._wait_for(request_tick):
                 return
             active = self._active
-            obs = self.observe()
+            obs, info = self.observe()
             measured = self.robot.read_state()
             anchor = self.controller.anchor(measured)
             t0 = time.perf_counter()
@@ -280,7 +285,7 @@ class ThreadedRunner:
                 switch_tick = active.start_tick + int(np.ceil(active.trajectory.waypoint_times[switch_wp] / dt))
                 prefix = prefix_at(active.targets[reached:], active.gripper[reached:], anchor, self.action_spec, delay)
             act = getattr(self.policy, "act_with_prefix", None)
-            raw = act(obs, None, prefix) if callable(act) and active is not None else self.policy.act(obs, None)
+            raw = act(obs, info, prefix) if callable(act) and active is not None else self.policy.act(obs, info)
             report.policy_ticks.append(self._tick - tick0)
             chunk = raw if isinstance(raw, ActionChunk) else ActionChunk.from_array(raw, self.action_spec)
             targets = chunk.to_targets(anchor)[delay:]
@@ -293,7 +298,7 @@ class ThreadedRunner:
                 planned = reanchor(targets, gripper, self.controller.anchor(start), chunk.spec)
                 v0 = qd_s
             try:
-                plan = self.controller.plan(planned, start)
+                plan = self.controller.plan(planned, start, self._read_scene())
                 trajectory = retime(plan, self.robot_model.limits, self.action_rate, start_velocity=v0)
             except DeleWbcError:
                 request_tick = self._tick  # ask again at once; the active trajectory runs on
@@ -312,6 +317,11 @@ class ThreadedRunner:
             window = min(self.n_exec, trajectory.horizon)
             lead = min(window, delay_steps(self._expected_ms, self.action_rate) + 1)
             request_tick = start_tick + int(round(trajectory.waypoint_times[window - lead] / dt))
+
+    def _read_scene(self):
+        bodies = getattr(self.controller, "tracked_bodies", ())
+        read_scene = getattr(self.robot, "read_scene", None)
+        return read_scene(bodies) if bodies and read_scene is not None else None
 
 
 def _state(trajectory, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

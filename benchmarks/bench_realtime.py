@@ -1,12 +1,13 @@
 """Real-time execution on the door: the robot's idle time per chunk and the chunk joins, for
 synchronous execution, asynchronous execution without real-time chunking and with it, at
-0, 100, 200 and 300 ms of latency; and the policy server's round trip beside in-process inference.
+latencies of 0, 100, 200 and 300 milliseconds; and the policy server's round trip beside
+in-process inference.
 
 Two measurements, both on the door from ``--seed``, ``--chunks`` chunks per setting:
 
 - **joins**, in simulated time (deterministic): ``TaskEnv(execution=AsyncExecution(
-  LatencyModel(L)))``; synchronous is the same environment at 0 ms (which reproduces the
-  synchronous record exactly). Per setting the largest jump at a join of the commanded
+  LatencyModel(L)))``; synchronous is the same environment at zero latency (which reproduces
+  the synchronous record exactly). Per setting the largest jump at a join of the commanded
   joint position, velocity (``|dqd_i| / v_i``) and acceleration (``|dqdd_i| / a_i``),
   against the robot's limits (1 = the limit);
 - **idle time**, on the wall clock: asynchronous rows run the
@@ -25,7 +26,7 @@ Policies: ``--policy expert`` (the door's scripted expert, privileged, no RTC) o
 
     realtime idle_ms_sync=X idle_ms_async=Y join_jump_ratio=Z server_overhead_ms=W
 
-X: synchronous idle time per chunk at 0 ms; Y: the largest asynchronous idle time per chunk
+X: synchronous idle time per chunk at zero latency; Y: the largest asynchronous idle time per chunk
 over every latency, with and without RTC; Z: the largest commanded-velocity jump at an
 asynchronous join against the velocity limits; W: the server's median overhead per chunk
 on the loopback (round trip less the policy's own time).

@@ -160,7 +160,7 @@ def run_one(task: str, args, video: Path | None) -> EvalResult:
 
 
 def describe_latency(latency: LatencyModel) -> str:
-    """``"latency 200 ms"``, ``"latency 100 ms + U[0, 50) ms seeded"``, ``"... + measured"``."""
+    """The latency in words: the fixed part, then the seeded range and ``measured`` where set."""
     text = f"latency {latency.fixed_ms:g} ms"
     if latency.jitter_ms:
         text += f" + U[0, {latency.jitter_ms:g}) ms seeded"

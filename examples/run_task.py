@@ -34,7 +34,6 @@ on Ray; the measured one depends on the machine.
 from __future__ import annotations
 
 import argparse
-import inspect
 import os
 import sys
 import tempfile
@@ -46,6 +45,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
+from run_async import add_async_options, describe_latency, execution_from  # noqa: E402 (examples/ is on sys.path)
 from run_support import (  # noqa: E402 (examples/: the script's own folder is on sys.path)
     EXIT_STATUSES,
     check_checkpoint,
@@ -60,13 +60,10 @@ from run_support import (  # noqa: E402 (examples/: the script's own folder is o
     write_record,
 )
 
-from dele_wbc.controller import ControllerConfig  # noqa: E402
 from dele_wbc.errors import ConfigError, DeleWbcError, RolloutInterrupted  # noqa: E402
 from dele_wbc.eval import EnvSpec, EvalResult, Factory, evaluate, macro_summary  # noqa: E402
 from dele_wbc.eval.seeds import NAMED as SEED_SETS  # noqa: E402
-from dele_wbc.realtime import AsyncExecution, LatencyModel  # noqa: E402
 from dele_wbc.tasks import expert_path, make_env, task_names  # noqa: E402
-from dele_wbc.tasks.task_env import TaskEnv  # noqa: E402
 
 POLICIES = ("expert", "dele")
 DELE_POLICY = "dele.runner:DeleChunkPolicy"
@@ -157,16 +154,6 @@ def run_one(task: str, args, video: Path | None) -> EvalResult:
     finally:
         if video_dir is not None:
             args.problems += move_videos(video_dir, video, args.trials)
-
-
-def describe_latency(latency: LatencyModel) -> str:
-    """The latency in words: the fixed part, then the seeded range and ``measured`` where set."""
-    text = f"latency {latency.fixed_ms:g} ms"
-    if latency.jitter_ms:
-        text += f" + U[0, {latency.jitter_ms:g}) ms seeded"
-    if latency.measured:
-        text += " + measured"
-    return text
 
 
 def macro_table(results: list[EvalResult]) -> str:
@@ -280,37 +267,7 @@ def build_parser(task: str | None = None, description: str | None = None) -> arg
         "HOST:PORT, on that cluster (needs pip install 'dele-wbc[ray]')",
     )
     parser.add_argument("--max-chunks", type=positive_int, help="stop each trial after this many chunks (smoke tests)")
-    parser.add_argument(
-        "--async",
-        dest="async_execution",
-        action="store_true",
-        help="execute the chunks asynchronously: the next chunk is requested while the current one runs "
-        "and switches in after the latency (docs/realtime.md); without it, synchronously",
-    )
-    parser.add_argument(
-        "--latency-ms", type=float, default=None, metavar="MS", help="with --async: the fixed latency [ms] (default 0)"
-    )
-    parser.add_argument(
-        "--latency-jitter-ms",
-        type=float,
-        default=None,
-        metavar="MS",
-        help="with --async: add a seeded random latency, uniform in [0, MS) per chunk (reproducible)",
-    )
-    parser.add_argument(
-        "--latency-measured",
-        action="store_true",
-        help="with --async: add the measured wall-clock time of the previous request (policy, controller, "
-        "retimer); the records then depend on the machine",
-    )
-    parser.add_argument(
-        "--request-steps",
-        type=int,
-        default=None,
-        metavar="R",
-        help="with --async: request the next chunk when R steps of the current one's window remain "
-        "(default: the delay, so every chunk executes --n-exec steps)",
-    )
+    add_async_options(parser)
     parser.add_argument(
         "--fail-under",
         type=rate,
@@ -370,35 +327,6 @@ def checked_run(parser: argparse.ArgumentParser, args, task: str | None) -> int:
                 parser.error(problem)
     args.problems = 0  # outputs that could not go where asked (written elsewhere)
     return run(parser, args, tasks, several, videos)
-
-
-def execution_from(args) -> AsyncExecution | None:
-    """The ``--async`` options as an :class:`AsyncExecution` (None without ``--async``),
-    checked against ``--n-exec`` and the environment's chunk length.
-
-    Raises:
-        ConfigError: a latency option without ``--async``, or a bad value (named).
-    """
-    latency_options = {
-        "--latency-ms": args.latency_ms is not None,
-        "--latency-jitter-ms": args.latency_jitter_ms is not None,
-        "--latency-measured": args.latency_measured,
-        "--request-steps": args.request_steps is not None,
-    }
-    if not args.async_execution:
-        given = [name for name, set_ in latency_options.items() if set_]
-        if given:
-            raise ConfigError(f"{', '.join(given)} requires --async (synchronous execution has no latency)")
-        return None
-    latency = LatencyModel(
-        fixed_ms=0.0 if args.latency_ms is None else args.latency_ms,
-        jitter_ms=0.0 if args.latency_jitter_ms is None else args.latency_jitter_ms,
-        measured=args.latency_measured,
-    )
-    execution = AsyncExecution(latency=latency, request_steps=args.request_steps)
-    horizon = inspect.signature(TaskEnv).parameters["horizon"].default
-    execution.check(args.n_exec, horizon, ControllerConfig().action_rate)
-    return execution
 
 
 def video_for(video: Path, task: str, several: bool) -> Path:

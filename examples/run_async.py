@@ -1,0 +1,94 @@
+"""The command line of asynchronous execution, shared by ``run_task.py`` and ``run_door.py``.
+
+``--async`` runs the chunks asynchronously (docs/realtime.md); ``--latency-ms``,
+``--latency-jitter-ms``, ``--latency-measured`` and ``--request-steps`` configure it and
+need it. :func:`execution_from` turns them into an
+:class:`~dele_wbc.realtime.AsyncExecution`, checked against ``--n-exec`` and the
+environment's chunk length before any trial runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import inspect
+
+from dele_wbc.controller import ControllerConfig
+from dele_wbc.errors import ConfigError
+from dele_wbc.realtime import AsyncExecution, LatencyModel
+from dele_wbc.tasks.task_env import TaskEnv
+
+__all__ = ["add_async_options", "describe_latency", "execution_from"]
+
+
+def add_async_options(parser: argparse.ArgumentParser) -> None:
+    """``--async`` and the latency options."""
+    parser.add_argument(
+        "--async",
+        dest="async_execution",
+        action="store_true",
+        help="execute the chunks asynchronously: the next chunk is requested while the current one runs "
+        "and switches in after the latency (docs/realtime.md); without it, synchronously",
+    )
+    parser.add_argument(
+        "--latency-ms", type=float, default=None, metavar="MS", help="with --async: the fixed latency [ms] (default 0)"
+    )
+    parser.add_argument(
+        "--latency-jitter-ms",
+        type=float,
+        default=None,
+        metavar="MS",
+        help="with --async: add a seeded random latency, uniform in [0, MS) per chunk (reproducible)",
+    )
+    parser.add_argument(
+        "--latency-measured",
+        action="store_true",
+        help="with --async: add the measured wall-clock time of the previous request (policy, controller, "
+        "retimer); the records then depend on the machine",
+    )
+    parser.add_argument(
+        "--request-steps",
+        type=int,
+        default=None,
+        metavar="R",
+        help="with --async: request the next chunk when R steps of the current one's window remain "
+        "(default: the delay, so every chunk executes --n-exec steps)",
+    )
+
+
+def execution_from(args) -> AsyncExecution | None:
+    """The ``--async`` options as an :class:`AsyncExecution` (None without ``--async``),
+    checked against ``--n-exec`` and the environment's chunk length.
+
+    Raises:
+        ConfigError: a latency option without ``--async``, or a bad value (named).
+    """
+    latency_options = {
+        "--latency-ms": args.latency_ms is not None,
+        "--latency-jitter-ms": args.latency_jitter_ms is not None,
+        "--latency-measured": args.latency_measured,
+        "--request-steps": args.request_steps is not None,
+    }
+    if not args.async_execution:
+        given = [name for name, set_ in latency_options.items() if set_]
+        if given:
+            raise ConfigError(f"{', '.join(given)} requires --async (synchronous execution has no latency)")
+        return None
+    latency = LatencyModel(
+        fixed_ms=0.0 if args.latency_ms is None else args.latency_ms,
+        jitter_ms=0.0 if args.latency_jitter_ms is None else args.latency_jitter_ms,
+        measured=args.latency_measured,
+    )
+    execution = AsyncExecution(latency=latency, request_steps=args.request_steps)
+    horizon = inspect.signature(TaskEnv).parameters["horizon"].default
+    execution.check(args.n_exec, horizon, ControllerConfig().action_rate)
+    return execution
+
+
+def describe_latency(latency: LatencyModel) -> str:
+    """The latency in words: the fixed part, then the seeded range and ``measured`` where set."""
+    text = f"latency {latency.fixed_ms:g} ms"
+    if latency.jitter_ms:
+        text += f" + U[0, {latency.jitter_ms:g}) ms seeded"
+    if latency.measured:
+        text += " + measured"
+    return text

@@ -26,12 +26,13 @@ HOMES = {
     "anchor": ["ChunkAnchor"],
     "targets": ["chunk_to_targets"],
     "from_poses": ["chunk_from_poses"],
+    "prefix": ["ChunkPrefix"],
 }
 
 
 def test_every_public_name_is_reexported_from_its_module():
     names = [name for group in HOMES.values() for name in group]
-    assert sorted(actions.__all__) == sorted(names) and len(names) == 17
+    assert sorted(actions.__all__) == sorted(names) and len(names) == 18
     for module, group in HOMES.items():
         home = importlib.import_module(f"dele_wbc.actions.{module}")
         for name in group:

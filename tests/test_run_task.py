@@ -361,7 +361,8 @@ def ray_local():
 
 @pytest.mark.slow
 def test_async_records_are_the_same_serially_on_workers_and_on_ray(tmp_path, ray_local, capsys):
-    """The deterministic latency modes: a fixed part and a seeded random part."""
+    """The deterministic latency modes (a fixed part and a seeded random part); and a zero
+    latency gives the synchronous record."""
     from dele_wbc.eval.report import without_timings
 
     short = [*EXPERT[:-2], "--trials", "2", "--max-chunks", "4", "--image-size", "32"]
@@ -372,6 +373,7 @@ def test_async_records_are_the_same_serially_on_workers_and_on_ray(tmp_path, ray
         ("workers", [*late, "--workers", "2"]),
         ("ray", [*late, "--ray"]),
         ("sync", ["--workers", "1"]),
+        ("zero", ["--async", "--latency-ms", "0", "--workers", "1"]),
     ):
         path = tmp_path / f"{label}.json"
         assert run_task.main([*short, *options, "--json", str(path)]) == 0, capsys.readouterr().err
@@ -379,3 +381,4 @@ def test_async_records_are_the_same_serially_on_workers_and_on_ray(tmp_path, ray
     assert records["serial"]["per_episode"][1]["n_chunks"] == 4
     assert records["serial"] == records["workers"] == records["ray"]
     assert records["serial"] != records["sync"], "the latency moved the switches"
+    assert records["zero"] == records["sync"], "a zero delay is synchronous execution"

@@ -17,41 +17,52 @@ THINK_S = 0.1
 
 
 class SlowPolicy:
-    """Moves the right hand forward; each chunk takes ``THINK_S`` of wall-clock time."""
+    """Moves the right hand forward; each chunk (``rows`` steps) takes ``think_s`` of wall-clock
+    time; the requests in ``bad`` get a chunk of NaN."""
 
     name = "slow"
     privileged = False
 
-    def __init__(self):
+    def __init__(self, think_s=THINK_S, rows=60, bad=()):
         self.prefixes = []
+        self.think_s, self.rows, self.bad, self.calls = think_s, rows, set(bad), 0
 
     def reset(self, seed):
         pass
 
     def act(self, obs, info):
-        time.sleep(THINK_S)
-        a = np.zeros((60, 14))
+        time.sleep(self.think_s)
+        self.calls += 1
+        a = np.zeros((self.rows, 14))
         a[:, 7] = 0.002
         a[:, 9] = 0.001
-        return a
+        return np.full_like(a, np.nan) if self.calls in self.bad else a
 
     def act_with_prefix(self, obs, info, prefix):
         self.prefixes.append(prefix)
         return self.act(obs, info)
 
 
-@pytest.mark.slow
-def test_the_servo_loop_never_waits_for_the_policy_and_the_joins_are_continuous(robot):
+def wall_clock_robot(robot) -> WallClockRobot:
     sim = MujocoRobot(robot)
     sim.reset()
-    wall = WallClockRobot(sim)
-    policy = SlowPolicy()
+    return WallClockRobot(sim)
 
-    def observe():
+
+def observe(wall: WallClockRobot):
+    def read():
         state = wall.read_state()
         return {"q": state.q, "qd": state.qd, "ee_poses": wall.ee_poses()}, None
 
-    runner = ThreadedRunner(robot, WholeBodyController(robot), wall, policy, observe, latency_ms=150.0)
+    return read
+
+
+@pytest.mark.slow
+def test_the_servo_loop_never_waits_for_the_policy_and_the_joins_are_continuous(robot):
+    wall = wall_clock_robot(robot)
+    policy = SlowPolicy()
+
+    runner = ThreadedRunner(robot, WholeBodyController(robot), wall, policy, observe(wall), latency_ms=150.0)
     t0 = time.perf_counter()
     report = runner.run(n_chunks=4, timeout_s=60.0)
     elapsed = time.perf_counter() - t0
@@ -72,3 +83,21 @@ def test_the_servo_loop_never_waits_for_the_policy_and_the_joins_are_continuous(
     bound = 1.5 * robot.limits.acceleration * wall.servo_dt + float_tol(qd, terms=32)
     for tick in report.switch_ticks[1:]:
         assert np.all(np.abs(qd[tick - 1] - qd[tick - 2]) <= bound)
+
+
+@pytest.mark.slow
+def test_a_bad_chunk_or_a_chunk_too_late_never_stops_the_robot(robot):
+    """Chunks of 20 steps (two thirds of a second) that take half a second each, first expected
+    at once: a successor comes late (dropped, or after the old trajectory came to rest, and then
+    starts from there); the third request's chunk is NaN and the robot goes on with the one it has."""
+    wall = wall_clock_robot(robot)
+    policy = SlowPolicy(think_s=0.5, rows=20, bad={3})
+    controller = WholeBodyController(robot)
+    runner = ThreadedRunner(robot, controller, wall, policy, observe(wall), horizon=20, latency_ms=0.0)
+    report = runner.run(n_chunks=4, timeout_s=60.0)
+    assert report.chunks == 4
+    assert any(f.startswith("ActionError: step 0") for f in report.faults)
+    assert report.idle_ticks > 0, "the robot waited at rest for the late chunk's successor"
+    qd = np.array(report.qd_cmd)
+    for join in report.joins:
+        assert join.position_jump == 0.0 and join.velocity_jump <= float_tol(qd, terms=32)

@@ -17,7 +17,8 @@ Two threads share one robot:
   reaches at its switch tick (:mod:`~dele_wbc.realtime.join`), from that
   state's velocity. A trajectory that is posted after its switch tick has
   passed is dropped (``late``) and the next request made at once, with the
-  delay it took.
+  delay it took; one whose switch lies past the active trajectory's end starts
+  from that end, at rest, as soon as it comes.
 
 The expected delay starts at ``latency_ms`` and follows the measured request
 times (their maximum so far, plus one step of margin). The servo thread runs
@@ -108,6 +109,7 @@ class RunReport:
         qd_cmd, qdd_cmd: (ticks, n) commanded joint velocities and accelerations.
         switch_ticks: the tick at which each switch happened.
         policy_ticks: per request, the servo ticks that passed while the policy ran.
+        faults: requests whose chunk, plan or retiming failed (the active trajectory ran on).
     """
 
     ticks: int = 0
@@ -121,6 +123,7 @@ class RunReport:
     qdd_cmd: list[np.ndarray] = field(default_factory=list)
     switch_ticks: list[int] = field(default_factory=list)
     policy_ticks: list[int] = field(default_factory=list)
+    faults: list[str] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -129,6 +132,7 @@ class _Active:
     start_tick: int
     targets: np.ndarray  # (rows, 2, 4, 4) world targets of waypoints 1..
     gripper: np.ndarray
+    from_rest: bool = False  # starts where the robot rests: on time whenever it comes
 
 
 class ThreadedRunner:
@@ -219,7 +223,7 @@ class ThreadedRunner:
             pending = self._pending
             if pending is not None and tick >= pending.start_tick:
                 self._pending = None
-                if tick == pending.start_tick or self._active is None:
+                if tick == pending.start_tick or pending.from_rest:
                     old = self._active
                     self._active = pending
                     report.chunks += 1
@@ -280,35 +284,44 @@ class ThreadedRunner:
                 t_req = (tick0 - active.start_tick) * dt
                 reached = int(np.searchsorted(active.trajectory.waypoint_times[1:], t_req, side="right"))
                 rows = len(active.targets)
-                delay = min(delay_steps(self._expected_ms, self.action_rate) + 1, rows - reached)
+                # the rows the old trajectory still runs, leaving the new chunk one at least
+                delay = min(delay_steps(self._expected_ms, self.action_rate) + 1, rows - reached, self.horizon - 1)
                 switch_wp = min(reached + delay, active.trajectory.horizon)
-                switch_tick = active.start_tick + int(np.ceil(active.trajectory.waypoint_times[switch_wp] / dt))
+                t_switch = float(active.trajectory.waypoint_times[switch_wp])
+                if t_switch >= active.trajectory.duration:  # it will have come to rest: start from there
+                    switch_tick, t_switch = None, active.trajectory.duration
+                else:
+                    switch_tick = active.start_tick + int(np.ceil(t_switch / dt))
+                    t_switch = (switch_tick - active.start_tick) * dt
                 prefix = prefix_at(active.targets[reached:], active.gripper[reached:], anchor, self.action_spec, delay)
             act = getattr(self.policy, "act_with_prefix", None)
             raw = act(obs, info, prefix) if callable(act) and active is not None else self.policy.act(obs, info)
             report.policy_ticks.append(self._tick - tick0)
-            chunk = raw if isinstance(raw, ActionChunk) else ActionChunk.from_array(raw, self.action_spec)
-            targets = chunk.to_targets(anchor)[delay:]
-            gripper = np.asarray(chunk.gripper[delay:])
-            if active is None:
-                start, v0, planned = measured, None, chunk
-            else:
-                q_s, qd_s, _ = _state(active.trajectory, (switch_tick - active.start_tick) * dt)
-                start = RobotState(q=q_s, qd=qd_s, gripper=measured.gripper, time=measured.time, robot=measured.robot)
-                planned = reanchor(targets, gripper, self.controller.anchor(start), chunk.spec)
-                v0 = qd_s
-            try:
+            try:  # a bad chunk, plan or retiming: the active trajectory runs on, and the next request comes now
+                chunk = raw if isinstance(raw, ActionChunk) else ActionChunk.from_array(raw, self.action_spec)
+                targets = chunk.to_targets(anchor)[delay:]
+                gripper = np.asarray(chunk.gripper[delay:])
+                if active is None:
+                    start, v0, planned = measured, None, chunk
+                else:
+                    q_s, qd_s, _ = _state(active.trajectory, t_switch)
+                    start = RobotState(
+                        q=q_s, qd=qd_s, gripper=measured.gripper, time=measured.time, robot=measured.robot
+                    )
+                    planned = reanchor(targets, gripper, self.controller.anchor(start), chunk.spec)
+                    v0 = qd_s
                 plan = self.controller.plan(planned, start, self._read_scene())
                 trajectory = retime(plan, self.robot_model.limits, self.action_rate, start_velocity=v0)
-            except DeleWbcError:
-                request_tick = self._tick  # ask again at once; the active trajectory runs on
+            except DeleWbcError as exc:
+                report.faults.append(f"{type(exc).__name__}: {exc}")
+                request_tick = self._tick
                 continue
             wall_ms = 1e3 * (time.perf_counter() - t0)
             report.request_ms.append(wall_ms)
             self._expected_ms = max(self._expected_ms, wall_ms)
             start_tick = self._tick + 1 if switch_tick is None else switch_tick
             late_before = report.late
-            self._pending = _Active(trajectory, start_tick, targets, gripper)
+            self._pending = _Active(trajectory, start_tick, targets, gripper, from_rest=switch_tick is None)
             if not self._wait_for(start_tick + 1):
                 return
             if report.late > late_before:  # dropped: request again now, expecting the delay it took

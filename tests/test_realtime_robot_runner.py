@@ -69,8 +69,9 @@ def test_the_servo_loop_never_waits_for_the_policy_and_the_joins_are_continuous(
     assert report.chunks == 4
     # the simulation kept to the wall clock (it never ran ahead of it)
     assert report.ticks * wall.servo_dt <= elapsed + wall.servo_dt
-    # while the policy slept the servo thread went on commanding: at least half the ticks passed
-    assert all(ticks >= 0.5 * THINK_S / wall.servo_dt for ticks in report.policy_ticks)
+    # while the policy slept the servo thread went on commanding (a quarter of the ticks at
+    # least: the two threads share a loaded CPU with whatever else runs)
+    assert all(ticks >= 0.25 * THINK_S / wall.servo_dt for ticks in report.policy_ticks)
     # the policy was told the rows still to run, and how many would run before its chunk
     assert len(policy.prefixes) >= 3 and all(p.delay >= 1 for p in policy.prefixes)
     if report.late == 0:

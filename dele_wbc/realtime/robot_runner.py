@@ -10,7 +10,9 @@ Two threads share one robot:
   controller or the retimer. A trajectory that ends before its successor
   arrives holds its last waypoint at rest: those ticks are the robot's **idle**
   time;
-- the **planner thread** waits for the request tick (``r`` steps before the
+- the **planner**, the thread that calls :meth:`ThreadedRunner.run` (so the policy's
+  and the observation's thread-bound resources, a GL context, stay where they were made),
+  waits for the request tick (``r`` steps before the
   active chunk's ``n_exec``-step window ends, ``r`` the delay it expects),
   takes the observation and the prefix, asks the policy, and plans and retimes
   the rows after the delay, re-anchored at the state the active trajectory
@@ -143,7 +145,7 @@ class ThreadedRunner:
         controller: a ``WholeBodyController``.
         robot: a ``RobotInterface`` whose ``advance`` keeps the servo period.
         policy: a ``ChunkPolicy`` (``act_with_prefix`` used when it has it).
-        observe: ``(obs, info)`` now (called in the planner thread); ``info`` is the
+        observe: ``(obs, info)`` now (called in the thread of :meth:`run`); ``info`` is the
             privileged state an expert reads, None for a learned policy.
         action_spec, horizon, n_exec, action_rate: as for the chunk pipeline.
         latency_ms: the delay expected before any request was measured.
@@ -191,15 +193,12 @@ class ThreadedRunner:
         interval = sys.getswitchinterval()
         sys.setswitchinterval(min(interval, 2e-4))
         servo = threading.Thread(target=self._guard, args=(self._servo,), name="servo", daemon=True)
-        planner = threading.Thread(target=self._guard, args=(self._planner, n_chunks), name="planner", daemon=True)
         try:
             servo.start()
-            planner.start()
-            planner.join(timeout_s)
-            self._stop.set()
-            planner.join(5.0)
-            servo.join(5.0)
+            self._guard(self._planner, n_chunks, time.perf_counter() + timeout_s)
         finally:
+            self._stop.set()
+            servo.join(5.0)
             sys.setswitchinterval(interval)
         if self._error is not None:
             raise DeleWbcError(f"the threaded runner failed: {self._error}") from self._error
@@ -265,11 +264,11 @@ class ThreadedRunner:
             time.sleep(0.25 * self.robot.servo_dt)
         return True
 
-    def _planner(self, n_chunks: int) -> None:
+    def _planner(self, n_chunks: int, deadline: float) -> None:
         report = self.report
         dt = self.robot.servo_dt
         request_tick = 0
-        while report.chunks < n_chunks and not self._stop.is_set():
+        while report.chunks < n_chunks and not self._stop.is_set() and time.perf_counter() < deadline:
             if not self._wait_for(request_tick):
                 return
             active = self._active

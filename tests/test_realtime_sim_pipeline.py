@@ -185,3 +185,14 @@ def test_seeded_delays_vary_from_chunk_to_chunk_and_repeat_with_the_seed(robot, 
 def test_a_latency_that_does_not_fit_the_chunks_is_a_config_error(robot, controller):
     with pytest.raises(ConfigError, match=r"^AsyncExecution\.latency = "):
         make(robot, controller, LatencyModel(fixed_ms=600.0))
+
+
+def test_the_measured_latency_follows_the_requests_wall_clock_time(robot, controller):
+    pipe, _ = make(robot, controller, LatencyModel(fixed_ms=10.0, measured=True))
+    pipe.note_policy_time(250.0)  # the policy's time for the chunk about to run
+    first = pipe.run(moving_chunk())
+    # 10 ms + 250 ms + the controller's and the retimer's own: 8 steps at least at 30 Hz
+    assert 8 <= first.prefix.delay <= N_EXEC
+    pipe.note_policy_time(5_000.0)  # longer than a window: clipped to it
+    second = pipe.run(moving_chunk())
+    assert second.prefix.delay == N_EXEC and second.fault is None

@@ -14,8 +14,9 @@ Two measurements, both on the door from ``--seed``, ``--chunks`` chunks per sett
   :class:`~dele_wbc.realtime.ThreadedRunner` on the door's MuJoCo model advanced by the
   wall clock, the latency injected as a sleep added to each request; the idle time is the
   servo time spent at rest at a trajectory's end waiting for the next (the first chunk's
-  start aside). Synchronous execution waits for every request: its idle time per chunk is
-  the measured policy, controller and retimer time plus the injected latency.
+  start aside), and the peaks of the commanded joint velocity and acceleration over every
+  servo sample, against the limits. Synchronous execution waits for every request: its idle
+  time per chunk is the measured policy, controller and retimer time plus the injected latency.
 
 "With RTC" needs a policy with ``act_with_prefix`` (the DELE policy's real-time chunking);
 "without RTC" asks the same policy with ``act``. Rows a policy cannot give print ``n/a``.
@@ -138,7 +139,8 @@ def sim_time_joins(policy, name: str, latency_ms: float, chunks: int, seed: int)
 
 
 def wall_clock_idle(policy, name: str, latency_ms: float, chunks: int, seed: int):
-    """``(idle ms per chunk, late chunks, median request ms)`` of the threaded runner on the wall clock."""
+    """``(idle ms per chunk, late chunks, median request ms, peak |qd| / v, peak |qdd| / a)`` of the
+    threaded runner on the wall clock (the peaks over every commanded servo sample)."""
     env = make_env("door", n_exec=15, **env_options(name))
     try:
         env.reset(seed=seed)
@@ -167,7 +169,11 @@ def wall_clock_idle(policy, name: str, latency_ms: float, chunks: int, seed: int
     finally:
         env.close()
     idle_ms = 1e3 * report.idle_ticks * wall.servo_dt / max(1, report.chunks - 1)
-    return idle_ms, report.late, float(np.median(report.request_ms)) if report.request_ms else float("nan")
+    request = float(np.median(report.request_ms)) if report.request_ms else float("nan")
+    limits = env.robot.limits
+    peak_v = float((np.abs(np.array(report.qd_cmd)) / limits.velocity).max())
+    peak_a = float((np.abs(np.array(report.qdd_cmd)) / limits.acceleration).max())
+    return idle_ms, report.late, request, peak_v, peak_a
 
 
 def server_overhead(chunks: int):
@@ -199,10 +205,13 @@ def main() -> None:
     print(f"door, policy {args.policy}, seed {args.seed}, {args.chunks} chunks per setting")
     header = (
         f"{'mode':<10} {'latency':>8} {'idle/chunk':>11} {'late':>5} {'request':>8} "
-        f"{'pos jump':>9} {'vel jump':>9} {'acc jump':>9}"
+        f"{'pos jump':>9} {'vel jump':>9} {'acc jump':>9} {'peak vel':>9} {'peak acc':>9}"
     )
     print(header)
-    print(f"{'':<10} {'[ms]':>8} {'[ms]':>11} {'':>5} {'[ms]':>8} {'[rad|m]':>9} {'/ limit':>9} {'/ limit':>9}")
+    print(
+        f"{'':<10} {'[ms]':>8} {'[ms]':>11} {'':>5} {'[ms]':>8} {'[rad|m]':>9} {'/ limit':>9} {'/ limit':>9} "
+        f"{'/ limit':>9} {'/ limit':>9}"
+    )
 
     (sync_pos, sync_vel, sync_acc), sync_run = sim_time_joins(
         WithoutRTC(policy), args.policy, 0.0, args.chunks, args.seed
@@ -213,20 +222,23 @@ def main() -> None:
     for latency in args.latencies:
         print(
             f"{'sync':<10} {latency:8.0f} {sync_compute + latency:11.1f} {'-':>5} {sync_compute:8.1f} "
-            f"{sync_pos:9.2e} {sync_vel:9.2e} {sync_acc:9.3f}"
+            f"{sync_pos:9.2e} {sync_vel:9.2e} {sync_acc:9.3f} {'-':>9} {'-':>9}"
         )
     idle_async, vel_async = [], []
     for mode, asked in modes.items():
         for latency in args.latencies:
             if asked is None:
-                print(f"{mode:<10} {latency:8.0f} {'n/a':>11} {'n/a':>5} {'n/a':>8} {'n/a':>9} {'n/a':>9} {'n/a':>9}")
+                print(f"{mode:<10} {latency:8.0f} {'n/a':>11} {'n/a':>5} {'n/a':>8}" + f" {'n/a':>9}" * 5)
                 continue
             (pos, vel, acc), _ = sim_time_joins(asked, args.policy, latency, args.chunks, args.seed)
-            idle, late, request = wall_clock_idle(asked, args.policy, latency, args.chunks, args.seed)
+            idle, late, request, peak_v, peak_a = wall_clock_idle(asked, args.policy, latency, args.chunks, args.seed)
             idle_async.append(idle)
             if not np.isnan(vel):
                 vel_async.append(vel)
-            print(f"{mode:<10} {latency:8.0f} {idle:11.1f} {late:5d} {request:8.1f} {pos:9.2e} {vel:9.2e} {acc:9.3f}")
+            print(
+                f"{mode:<10} {latency:8.0f} {idle:11.1f} {late:5d} {request:8.1f} {pos:9.2e} {vel:9.2e} {acc:9.3f} "
+                f"{peak_v:9.3f} {peak_a:9.3f}"
+            )
 
     server = server_overhead(args.server_chunks)
     if server is None:

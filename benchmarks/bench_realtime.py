@@ -22,8 +22,8 @@ Two measurements, both on the door from ``--seed``, ``--chunks`` chunks per sett
 "without RTC" asks the same policy with ``act``. Rows a policy cannot give print ``n/a``.
 The server row needs ``dele.serve`` (``round_trip_overhead``); without it, ``n/a``.
 
-Policies: ``--policy expert`` (the door's scripted expert, privileged, no RTC) or
-``--policy dele`` (the committed DELE door checkpoint, torch on one thread). Last line::
+Policies: ``--policy dele`` (the default: the committed DELE door checkpoint, torch on one
+thread) or ``--policy expert`` (the door's scripted expert, privileged, no RTC). Last line::
 
     realtime idle_ms_sync=X idle_ms_async=Y join_jump_ratio=Z server_overhead_ms=W
 
@@ -192,7 +192,7 @@ def fmt(x: float | None, digits: int = 2) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--policy", choices=("expert", "dele"), default="expert")
+    parser.add_argument("--policy", choices=("expert", "dele"), default="dele")
     parser.add_argument("--chunks", type=int, default=4, help="chunks per setting (default 4)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--latencies", type=float, nargs="+", default=list(LATENCIES), metavar="MS")

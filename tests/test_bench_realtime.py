@@ -33,7 +33,7 @@ def test_the_wrappers_hide_or_keep_act_with_prefix():
 
 @pytest.mark.slow
 def test_a_short_run_prints_every_setting_and_the_last_line(monkeypatch, capsys):
-    monkeypatch.setattr(sys, "argv", ["bench_realtime.py", "--chunks", "2", "--latencies", "100"])
+    monkeypatch.setattr(sys, "argv", ["bench_realtime.py", "--policy", "expert", "--chunks", "2", "--latencies", "100"])
     bench_realtime.main()
     lines = capsys.readouterr().out.strip().splitlines()
     assert any(line.startswith("sync ") for line in lines) and any(line.startswith("async ") for line in lines)

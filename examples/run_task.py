@@ -4,6 +4,7 @@
     python examples/run_task.py --task pepsi --workers 2    # trials on 2 local worker processes
     python examples/run_task.py --task all                  # every registered task, then the macro table
     python examples/run_task.py --task door --policy expert # the door's scripted expert
+    python examples/run_task.py --task door --async --latency-ms 200  # chunks switched in while the robot moves
 
 The options are ``run_door.py``'s (it stays, for the door alone). Each trial runs
 the chunk interface end to end (60-step chunks, whole-body QP, TOPP-RA, MuJoCo,
@@ -21,6 +22,13 @@ an unwritable ``--json`` or ``--video`` path and a checkpoint that does not load
 stop it before the first trial (status 2); an evaluation that ran exits 0
 whatever its success rate (``--fail-under`` for a gate); Ctrl-C writes the
 record of the trials that finished and exits 130 (``--help`` lists the statuses).
+
+``--async`` executes the chunks asynchronously (docs/realtime.md): the next chunk
+is requested while the current one runs and switches in ``--latency-ms`` later
+(plus a seeded ``--latency-jitter-ms``, or the measured wall-clock time of the
+policy, the controller and the retimer with ``--latency-measured``), in simulated
+time. The fixed and seeded latencies give the same record serially, on workers and
+on Ray; the measured one depends on the machine.
 """
 
 from __future__ import annotations
@@ -37,6 +45,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
+from run_async import add_async_options, describe_latency, execution_from  # noqa: E402 (examples/ is on sys.path)
 from run_support import (  # noqa: E402 (examples/: the script's own folder is on sys.path)
     EXIT_STATUSES,
     check_checkpoint,
@@ -126,6 +135,7 @@ def run_one(task: str, args, video: Path | None) -> EvalResult:
         backend=args.backend,
         image_size=(args.image_size, args.image_size),
         video_fps=VIDEO_FPS if video else None,
+        execution=args.execution,
     )
     video_dir = Path(tempfile.mkdtemp(prefix="dele_wbc_video_")) if video else None
     try:
@@ -257,6 +267,7 @@ def build_parser(task: str | None = None, description: str | None = None) -> arg
         "HOST:PORT, on that cluster (needs pip install 'dele-wbc[ray]')",
     )
     parser.add_argument("--max-chunks", type=positive_int, help="stop each trial after this many chunks (smoke tests)")
+    add_async_options(parser)
     parser.add_argument(
         "--fail-under",
         type=rate,
@@ -288,6 +299,10 @@ def checked_run(parser: argparse.ArgumentParser, args, task: str | None) -> int:
         args.seed, args.trials = seeds.start, len(seeds)
     args.seed = 0 if args.seed is None else args.seed
     args.trials = 20 if args.trials is None else args.trials
+    try:
+        args.execution = execution_from(args)
+    except ConfigError as exc:
+        parser.error(str(exc))
     chosen = task or args.task
     tasks = task_names() if chosen == "all" else (chosen,)
     several = len(tasks) > 1 or chosen == "all"
@@ -347,6 +362,8 @@ def run(parser: argparse.ArgumentParser, args, tasks: tuple[str, ...], several: 
     how = "serially" if args.workers == 1 else f"on {args.workers} worker processes"
     if args.ray:
         how = "on Ray" + ("" if args.ray is True else f" ({args.ray})")
+    if args.execution is not None:
+        how += f", asynchronous ({describe_latency(args.execution.latency)})"
     print(f"Wall time {wall:.1f} s {how}")
     written = None
     if args.json and results:

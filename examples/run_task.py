@@ -65,8 +65,9 @@ from dele_wbc.eval import EnvSpec, EvalResult, Factory, evaluate, macro_summary 
 from dele_wbc.eval.seeds import NAMED as SEED_SETS  # noqa: E402
 from dele_wbc.tasks import expert_path, make_env, task_names  # noqa: E402
 
-POLICIES = ("expert", "dele")
+POLICIES = ("expert", "dele", "remote")
 DELE_POLICY = "dele.runner:DeleChunkPolicy"
+REMOTE_POLICY = "dele_wbc.remote:RemotePolicy"
 DEFAULT_POLICY = {"door": "dele"}
 """A task's default policy where it is not the scripted expert: the door's committed
 DELE checkpoint (its success rate on held-out seeds is in docs/benchmarks.md)."""
@@ -84,10 +85,21 @@ PAPER_MACRO = (81.3, 62.5)
 
 
 def policy_factory(
-    name: str | None, task: str, checkpoint: Path | None = None, euler_steps: int | None = None
+    name: str | None,
+    task: str,
+    checkpoint: Path | None = None,
+    euler_steps: int | None = None,
+    server: str | None = None,
 ) -> Factory:
-    """The policy ``name`` for ``task`` (None: the task's default, ``DEFAULT_POLICY`` or its expert)."""
-    name = DEFAULT_POLICY.get(task, "expert") if name is None else name
+    """The policy ``name`` for ``task`` (None: the task's default, ``DEFAULT_POLICY`` or its
+    expert; ``remote``: the policy server at ``server``)."""
+    name = ("remote" if server is not None else DEFAULT_POLICY.get(task, "expert")) if name is None else name
+    if (name == "remote") != (server is not None):
+        raise ConfigError("--policy remote and --server ws://HOST:PORT go together")
+    if name == "remote":
+        if checkpoint is not None or euler_steps is not None:
+            raise ConfigError("--checkpoint and --euler-steps are the server's (python -m dele.serve)")
+        return Factory(REMOTE_POLICY, {"url": server})
     if name == "dele":
         if euler_steps is not None and euler_steps < 1:
             raise ConfigError(f"--euler-steps must be a positive int, got {euler_steps}")
@@ -110,7 +122,7 @@ def run_viewer(task: str, args) -> None:
     import mujoco.viewer
 
     env = make_env(task, image_size=None, n_exec=args.n_exec, backend=args.backend)
-    policy = policy_factory(args.policy, task, args.checkpoint, args.euler_steps).build()
+    policy = policy_factory(args.policy, task, args.checkpoint, args.euler_steps, args.server).build()
     obs, info = env.reset(seed=args.seed)
     policy.reset(args.seed)
     with mujoco.viewer.launch_passive(env.model, env.data) as viewer:
@@ -140,7 +152,7 @@ def run_one(task: str, args, video: Path | None) -> EvalResult:
     video_dir = Path(tempfile.mkdtemp(prefix="dele_wbc_video_")) if video else None
     try:
         return evaluate(
-            policy_factory(args.policy, task, args.checkpoint, args.euler_steps),
+            policy_factory(args.policy, task, args.checkpoint, args.euler_steps, args.server),
             env,
             n_trials=args.trials,
             start_seed=args.seed,
@@ -207,7 +219,12 @@ def build_parser(task: str | None = None, description: str | None = None) -> arg
         default=None,
         choices=POLICIES,
         help="policy to run (default: dele, the learned DELE-w0.5, for the door; the task's scripted "
-        "expert for the others)",
+        "expert for the others; remote: a policy server, see --server)",
+    )
+    parser.add_argument(
+        "--server",
+        metavar="ws://HOST:PORT",
+        help="run the policy served there (python -m dele.serve, or any server of openpi's websocket protocol)",
     )
     parser.add_argument(
         "--checkpoint",
@@ -318,7 +335,7 @@ def checked_run(parser: argparse.ArgumentParser, args, task: str | None) -> int:
             parser.error(problem)
     for t in tasks:
         try:
-            policy_factory(args.policy, t, args.checkpoint, args.euler_steps)
+            policy_factory(args.policy, t, args.checkpoint, args.euler_steps, args.server)
         except ConfigError as exc:
             parser.error(str(exc))
         if (args.policy or DEFAULT_POLICY.get(t, "expert")) == "dele":

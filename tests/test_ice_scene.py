@@ -9,14 +9,13 @@ import mujoco
 import numpy as np
 import pytest
 
-from dele_wbc.tasks.ice.config import IceConfig
+from dele_wbc.tasks.ice.config import RANGES, IceConfig
 from dele_wbc.tasks.ice.scene import (
     BOWL_INNER,
     BOWL_SIDE,
     BOWL_WALL,
     CUBE_COUNT,
     CUP_INNER,
-    LID_STOP,
     cube_name,
     cube_starts,
     ice_scene_spec,
@@ -153,16 +152,27 @@ def test_a_tipped_scoop_pours_and_a_tilted_one_holds(seed):
     assert _in_bowl(model, data, cubes) == 0
 
 
-@pytest.mark.parametrize("seed", SEEDS)
-def test_the_lid_rests_open_past_its_over_centre_and_falls_shut_below_it(seed):
-    config, model, data = _scene(seed)
+# the lids at the ends of their ranges: the heaviest on the weakest stay, the lightest on the strongest
+LIDS = (
+    {"lid_mass": RANGES["lid_mass"].high, "lid_frictionloss": RANGES["lid_frictionloss"].low},
+    {"lid_mass": RANGES["lid_mass"].low, "lid_frictionloss": RANGES["lid_frictionloss"].high},
+    {},
+)
+
+
+@pytest.mark.parametrize("lid", LIDS)
+def test_the_lid_stays_where_it_is_let_go_when_open_and_falls_shut_below_its_stay(lid):
+    """The expert lets go at 80 degrees and pulls the lid back to 37 before it lets it fall."""
+    config = IceConfig.sample(0, **lid)
+    model = ice_scene_spec(config).compile()
+    data = mujoco.MjData(model)
     hinge = model.joint("ice_lid_hinge")
-    for start, end in ((95.0, LID_STOP), (80.0, 0.0), (45.0, 0.0)):
+    for start, end in ((95.0, 95.0), (80.0, 80.0), (40.0, 0.0)):
         data.qpos[:] = model.qpos0
         data.qvel[:] = 0.0
         data.qpos[hinge.qposadr[0]] = math.radians(start)
         _run(model, data, 3.0)
-        assert data.qpos[hinge.qposadr[0]] == pytest.approx(end, abs=math.radians(1.0)), start
+        assert data.qpos[hinge.qposadr[0]] == pytest.approx(math.radians(end), abs=math.radians(1.0)), start
 
 
 @pytest.mark.parametrize("seed", SEEDS)

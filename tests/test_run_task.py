@@ -86,6 +86,33 @@ def test_the_door_defaults_to_the_learned_policy_and_the_other_tasks_to_their_ex
     assert run_task.policy_factory("expert", "door").target == expert_path("door")
 
 
+def test_remote_runs_the_policy_served_at_the_url_and_only_with_one():
+    factory = run_task.policy_factory(None, "pepsi", server="ws://127.0.0.1:8000")
+    assert factory.target == run_task.REMOTE_POLICY and factory.kwargs == {"url": "ws://127.0.0.1:8000"}
+    assert run_task.policy_factory("remote", "door", server="ws://h:1").target == run_task.REMOTE_POLICY
+    with pytest.raises(ConfigError, match="go together"):
+        run_task.policy_factory("remote", "door")
+    with pytest.raises(ConfigError, match="go together"):
+        run_task.policy_factory("expert", "door", server="ws://h:1")
+    with pytest.raises(ConfigError, match="the server's"):
+        run_task.policy_factory("remote", "door", Path("ck"), server="ws://h:1")
+
+
+@pytest.mark.slow
+def test_a_served_checkpoint_runs_a_trial_through_the_command(tmp_path):
+    """``--server``: the committed door checkpoint behind ``dele.serve`` drives a short trial."""
+    from dele.runner import DeleChunkPolicy
+    from dele.serve.server import PolicyServer
+    from dele.serve.service import DeleService
+
+    out = tmp_path / "remote.json"
+    with PolicyServer(DeleService(DeleChunkPolicy()), host="127.0.0.1", port=0) as server:
+        args = ["--task", "door", "--server", server.url, "--trials", "1", "--max-chunks", "2", "--workers", "1"]
+        assert run_task.main([*args, "--json", str(out)]) in (0, 1)  # 1: the trial did not succeed in 2 chunks
+    episode = json.loads(out.read_text())["per_episode"]
+    assert len(episode) == 1 and episode[0]["n_chunks"] == 2, episode
+
+
 # -- exit statuses and what is written, with the evaluation replaced by a fake (no trial runs) --
 
 EXPERT = ["--task", "door", "--policy", "expert", "--workers", "1"]

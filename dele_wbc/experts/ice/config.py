@@ -10,7 +10,7 @@ RIGHT_PHASES = ("reach", "approach", "grasp", "lift", "over_bin", "dip", "drag",
                 "to_cup", "tilt", "pour", "unpour", "return", "lower", "release", "retreat", "rest")  # fmt: skip
 LEFT_PHASES = ("under_lip", "lift_lid", "back_off", "cup_above", "cup_reach", "cup_approach", "cup_grasp", "cup_lift",
                "cup_hold", "cup_out", "cup_in", "cup_wait", "cup_back", "cup_down", "cup_release", "cup_retreat",
-               "rest")  # fmt: skip
+               "lid_side", "lid_over", "lid_hook", "lid_pull", "lid_leave", "rest")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -28,8 +28,12 @@ class IceExpertConfig:
     scoop_lift: float = 0.20  # the scoop's origin above the counter once picked up [m]
     lip_clearance: float = 0.006  # the fingertips below the lid's lip before lifting [m]
     tip_reach: float = 0.03  # the fingertips beyond the tool site [m]
-    lead_angle: float = 0.2  # lid-following targets lead the lid by this [rad]
-    lid_open_angle: float = 1.70  # the lid pushed to 97 degrees, past its over-centre (86)
+    lead_angle: float = 0.4  # lid-following targets lead the lid by this [rad]
+    lid_open_angle: float = 1.40  # the lid pushed to 80 degrees, where its friction stay holds every seed's lid
+    lid_release_angle: float = 0.65  # the lid pulled back to 37 degrees, below every seed's stay, then let fall
+    hook_depth: float = 0.05  # the hooking fingertips behind the lid's edge, along its top face [m]
+    hook_press: float = 0.006  # the pulling target this far into the lid's top face [m]
+    hook_clearance: float = 0.035  # the fingers off the lid's top face while they move in beside its bar [m]
     cup_pregrasp: float = 0.10
     cup_grasp_height: float = 0.06  # the tool site above the cup's bottom [m]
     cup_carry: float = 0.06  # the cup's bottom above the counter while held [m]
@@ -37,10 +41,10 @@ class IceExpertConfig:
     cup_pour_y: float = -0.10  # ... and left of the bin's middle [m] (right: nearer the scooping hand)
     cup_pour_height: float = 0.02  # the cup's bottom above the counter for the pour [m]
     dip_pitch: float = 0.25  # the bowl's nose down while it enters the bin [rad]
-    dip_x: float = 0.10  # the lip behind the bin's inside front face when it goes down [m]
-    lip_above_floor: float = 0.003  # the lip above the bin's floor while it drags [m]
-    drag_distance: float = 0.09  # the lip dragged this far on, to 1 cm from the back wall [m]
-    scoopful: int = 4  # fewer cubes than this in the raised bowl: scoop again
+    dip_x: float = 0.106  # the lip behind the bin's inside front face when it goes down [m]: the bowl's back clear of it
+    lip_above_floor: float = 0.004  # the lip above the bin's floor while it drags [m]: the ramp's edge 0.5 mm into it
+    drag_distance: float = 0.065  # the lip dragged this far on, the ramp's edge to 1 cm from the back wall [m]
+    scoopful: int = 3  # fewer cubes than this in the raised bowl: scoop again
     # each attempt's furrow, left of the bin's middle [m]: along one column of the pile (their
     # pitch is 65 mm), so the bowl takes the column whole and brushes none beside it
     scoop_offsets: tuple[float, ...] = (-0.0325, 0.0325, -0.0975)

@@ -52,8 +52,11 @@ from ...tasks.ice.scene import (
     BOWL_WALL,
     CUP_HEIGHT,
     HANDLE,
+    LID_BAR,
     LID_GAP,
     LID_LIP,
+    LID_OVERHANG,
+    LID_THICKNESS,
     bin_origin,
 )
 from ..microwave import tool_pose
@@ -61,6 +64,8 @@ from ..motion import chunk_towards
 from .config import LEFT_PHASES, RIGHT_PHASES, IceExpertConfig
 
 __all__ = ["IceExpert"]
+
+FINGER_HALF = 0.014  # half the closed fingers' extent across the closing direction [m] (the pads' width)
 
 
 def _pitch(pose: np.ndarray, angle: float) -> np.ndarray:
@@ -118,6 +123,10 @@ class IceExpert:
         lip = np.array([origin[0] - LID_LIP, origin[1] + 0.05, self._rim + LID_GAP])
         site = lip + [LID_LIP - 0.008 - cfg.tip_reach, 0.0, -0.0135 - cfg.lip_clearance]
         self._under_lip = tool_pose(site, [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], ee[0])
+        # left, to close: the closed fingertips down, hooked over the lid's edge beside its bar
+        self._hook_y = origin[1] + LID_BAR[1] / 2 + 0.03
+        self._beside_lid = origin[1] + BIN_OUTER[1] / 2 + LID_OVERHANG + 0.08
+        self._hook_down = tool_pose(np.zeros(3), [0.0, 0.0, -1.0], [0.0, 1.0, 0.0], ee[0])
         # left: the cup from the front, closing across it
         cup = np.asarray(st.cup_pose)
         self._cup0 = cup
@@ -159,7 +168,8 @@ class IceExpert:
         cfg, phase, dwell, hand = self.config, self.left, t - self.left_start, ee[0]
         goal, _ = self._left_goal(st, np.eye(4))
         done = {
-            "under_lip": self._near(hand, goal, 0.01),
+            # the controller keeps the fingertips 12 mm short of the goal: lift from there
+            "under_lip": self._near(hand, goal, 0.015),
             "lift_lid": st.lid_angle >= cfg.lid_open_angle - 0.05,
             "back_off": self._near(hand, goal, 0.02),
             "cup_above": self._near(hand, goal, 0.03),
@@ -176,6 +186,11 @@ class IceExpert:
             "cup_down": self._near(hand, goal, 0.006) or st.cup_on_counter,
             "cup_release": dwell >= cfg.release_time,
             "cup_retreat": self._near(hand, goal, 0.02),
+            "lid_side": self._near(hand, goal, 0.03),
+            "lid_over": self._near(hand, goal, 0.02),
+            "lid_hook": abs(hand[1, 3] - goal[1, 3]) < 0.015,  # over the lid's top face: the pull presses it there
+            "lid_pull": st.lid_angle < cfg.lid_release_angle,
+            "lid_leave": self._near(hand, goal, 0.03),
         }.get(phase, False)
         if phase == "back_off" and done and st.lid_angle < cfg.lid_open_angle - 0.15:
             self._enter_left("under_lip", t)  # the lid fell back short of its over-centre: lift it again
@@ -199,7 +214,7 @@ class IceExpert:
             "over_bin": self._near(hand, goal, 0.015),
             "dip": self._near(hand, goal, 0.012),
             "drag": self._near(hand, goal, 0.012),
-            "level": self._near(hand, goal, 0.012),
+            "level": self._near(hand, goal, 0.012) or dwell >= 1.5,
             "raise": self._near(hand, goal, 0.015),
             "stage": (self._near(hand, goal, 0.015) or late) and cup_placed,
             "to_cup": self._near(hand, goal, 0.012),
@@ -305,7 +320,31 @@ class IceExpert:
             T = self._cup_grasp.copy()
             T[:3, 3] += cfg.cup_pregrasp * T[:3, 1]
             return T, 0
+        if phase in ("lid_side", "lid_over", "lid_hook", "lid_pull", "lid_leave"):
+            return self._hook(st.lid_angle, phase), 1
         return base @ self._rest[0], 0
+
+    def _hook(self, lid_angle: float, phase: str) -> np.ndarray:
+        """The left hand's closed fingertips down on the lid's top-face side near its front edge,
+        beside its bar: level with that place beside the lid and in front of it (``lid_side``),
+        then beside it (``lid_over``), moved in over the
+        lid (``lid_hook``), pulling it shut along its arc ahead of the measured angle
+        (``lid_pull``), and up and back once it falls (``lid_leave``)."""
+        cfg = self.config
+        angle = {"lid_pull": max(lid_angle - cfg.lead_angle, cfg.lid_release_angle - 0.1)}.get(phase, lid_angle)
+        if phase == "lid_leave":
+            angle = cfg.lid_release_angle
+        clear = FINGER_HALF + (-cfg.hook_press if phase == "lid_pull" else cfg.hook_clearance)
+        tip = np.array([-(BIN_OUTER[0] + LID_LIP) + cfg.hook_depth, 0.0, LID_THICKNESS + clear])
+        tip = self._hinge + Rotation.from_rotvec([0.0, angle, 0.0]).as_matrix() @ tip
+        tip[1] = self._beside_lid if phase in ("lid_side", "lid_over") else self._hook_y
+        if phase == "lid_side":
+            tip[0] -= 0.12
+        T = self._hook_down.copy()
+        T[:3, 3] = tip + [0.0, 0.0, cfg.tip_reach]
+        if phase == "lid_leave":
+            T[:3, 3] += [-0.08, 0.0, 0.10]
+        return T
 
     def _right_goal(self, st, base: np.ndarray) -> tuple[np.ndarray, int]:
         cfg, phase = self.config, self.right

@@ -42,8 +42,9 @@ class IceConfig:
         lid_mass: the lid's mass [kg] (a plastic ice-chest lid with its bar: 0.3-0.5 kg).
         lid_damping: viscous damping of the lid's hinge [N m s/rad]: a soft-close
             hinge, so a lid let go below vertical falls shut in about a second.
-        lid_frictionloss: dry friction of the lid's hinge [N m], below the lid's
-            weight moment everywhere but within a few degrees of vertical.
+        lid_frictionloss: dry friction of the lid's hinge [N m]: a friction stay,
+            so a lid let go above 45-76 degrees (where its weight's moment falls
+            below the friction) stays there, and one let go below falls shut.
         cube_size: the ice cubes' edge [m] (20-30 mm; one size per scene).
         cube_friction: sliding friction of ice on the scoop, cup, bin and counter
             [-] (wet ice on steel or plastic: 0.05-0.15).
@@ -65,7 +66,7 @@ class IceConfig:
     bin_y: float = param(0.0, -0.03, 0.03, "m")
     lid_mass: float = param(0.4, 0.3, 0.5, "kg")
     lid_damping: float = param(0.3, 0.2, 0.4, "N m s/rad")
-    lid_frictionloss: float = param(0.02, 0.01, 0.03, "N m")
+    lid_frictionloss: float = param(0.2, 0.15, 0.25, "N m")
     cube_size: float = param(0.025, 0.022, 0.028, "m")
     cube_friction: float = param(0.1, 0.05, 0.15, "-")
     scoop_setback: float = param(0.18, 0.16, 0.20, "m")

@@ -18,16 +18,14 @@ Lid (``ice_lid``, a child of the bin): a plate over the bin hinged along the
 bin's back top edge (:mod:`~dele_wbc.tasks.articulated.hinge`, axis +y, so a
 positive angle lifts its front edge), reaching ``LID_LIP`` beyond the bin's
 front face (a lip a hand lifts from below), with a bar on two posts near its
-front edge (a hand grasps it, or hooks it to pull an open lid back). Its range ends at ``LID_STOP`` (105
-degrees), past vertical: the lid's centre of mass (the bar stands on its top)
-crosses over the hinge at about 86 degrees; a lid lifted beyond that tips back
-onto its stop and stays open under its own weight; below it, its weight closes
-it (0.3-0.5 kg at 0.12 m: up to 0.6 N m, against 0.01-0.03 N m of friction, so
-only within a few degrees of the crossing does friction hold it), slowed by the
-soft-close damping. Open past the crossing, falls shut below it: a free hand
-lifts the lid once and lets go, the lid stays out of the scoop's way while both
-hands work (one holds the cup, the other the scoop), and it closes from a nudge
-back past the crossing. The 0 stop is the
+front edge. Its range ends at ``LID_STOP`` (105
+degrees), past vertical. The hinge is a friction stay (``lid_frictionloss``
+above the weight's moment near vertical): a lid lifted past 45-76 degrees (where
+its weight's moment, 0.3-0.6 N m shut, falls below the friction) stays where it
+is let go; below that its weight closes it, slowed by the soft-close damping. A
+free hand lifts the lid once and lets go, the lid stays out of the scoop's way
+while both hands work (one holds the cup, the other the scoop), and a hand
+closes it by pushing its top edge back past the stay. The 0 stop is the
 closed lid, 1 mm above the walls.
 
 Ice (``ice_cube_NN``, :data:`CUBE_COUNT` free boxes): edge ``cube_size``, ice's
@@ -124,6 +122,8 @@ BOWL_LIP = 0.010
 HANDLE = (0.15, 0.022, 0.018, 0.125)
 """The scoop's handle: length (x, from the back wall towards the robot), width (y),
 height (z), its axis above the scoop's origin [m]."""
+RAMP = (math.radians(25.0), 0.003)
+"""The ramp before the lip: its slope and thickness [rad, m]; pushed along a floor, it slides under cubes."""
 BOWL_DENSITY = 1500.0  # a polycarbonate scoop [kg/m^3]
 HANDLE_MASS = 0.03  # [kg]
 SCOOP_FRICTION = (0.5, 0.005, 0.0001)
@@ -293,6 +293,24 @@ def _add_scoop(spec: mujoco.MjSpec, c: IceConfig) -> None:
     ):
         mass = BOWL_DENSITY * _volume(xs, ys, zs)
         _box(body, name, xs, ys, zs, rgba, mass=mass, friction=list(SCOOP_FRICTION), **stiff)
+    # the ramp before the lip: its leading edge at the floor's bottom, its top meeting the lip's
+    slope, thick = RAMP
+    run = (BOWL_LIP - thick * math.cos(slope)) / math.sin(slope)
+    axis = np.array([math.cos(slope), 0.0, -math.sin(slope)])
+    normal = np.array([math.sin(slope), 0.0, math.cos(slope)])
+    edge = np.array([hx + t + run * math.cos(slope) + thick * math.sin(slope), 0.0, 0.0])
+    centre = edge - axis * run / 2 + normal * thick / 2
+    body.add_geom(
+        name="ice_scoop_ramp",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        pos=centre,
+        size=[run / 2, hy, thick / 2],
+        quat=[math.cos(slope / 2), 0.0, math.sin(slope / 2), 0.0],
+        rgba=rgba,
+        mass=BOWL_DENSITY * run * 2 * hy * thick,
+        friction=list(SCOOP_FRICTION),
+        **stiff,
+    )
     xs = (-hx - t - length, -hx - t)
     _box(
         body,

@@ -41,7 +41,7 @@ class IceExpertConfig:
     cup_pour_y: float = -0.10  # ... and left of the bin's middle [m] (right: nearer the scooping hand)
     cup_pour_height: float = 0.02  # the cup's bottom above the counter for the pour [m]
     dip_pitch: float = 0.25  # the bowl's nose down while it enters the bin [rad]
-    dip_x: float = 0.106  # the lip behind the bin's inside front face when it goes down [m]: the bowl's back clear of it
+    dip_x: float = 0.106  # the lip behind the bin's inside front face going down [m]: the bowl's back clear of it
     lip_above_floor: float = 0.004  # the lip above the bin's floor while it drags [m]: the ramp's edge 0.5 mm into it
     drag_distance: float = 0.065  # the lip dragged this far on, the ramp's edge to 1 cm from the back wall [m]
     scoopful: int = 3  # fewer cubes than this in the raised bowl: scoop again

@@ -1,7 +1,7 @@
 """The command line of asynchronous execution, shared by ``run_task.py`` and ``run_door.py``.
 
 ``--async`` runs the chunks asynchronously (docs/realtime.md); ``--latency-ms``,
-``--latency-jitter-ms``, ``--latency-measured`` and ``--request-steps`` configure it and
+``--latency-jitter-ms``, ``--latency-measured``, ``--request-steps`` and ``--no-rtc`` configure it and
 need it. :func:`execution_from` turns them into an
 :class:`~dele_wbc.realtime.AsyncExecution`, checked against ``--n-exec`` and the
 environment's chunk length before any trial runs.
@@ -53,6 +53,12 @@ def add_async_options(parser: argparse.ArgumentParser) -> None:
         help="with --async: request the next chunk when R steps of the current one's window remain "
         "(default: the delay, so every chunk executes --n-exec steps)",
     )
+    parser.add_argument(
+        "--no-rtc",
+        action="store_true",
+        help="with --async: ask the policy without telling it what runs while it computes "
+        "(no real-time chunking; the delay's rows are replaced all the same)",
+    )
 
 
 def execution_from(args) -> AsyncExecution | None:
@@ -67,6 +73,7 @@ def execution_from(args) -> AsyncExecution | None:
         "--latency-jitter-ms": args.latency_jitter_ms is not None,
         "--latency-measured": args.latency_measured,
         "--request-steps": args.request_steps is not None,
+        "--no-rtc": args.no_rtc,
     }
     if not args.async_execution:
         given = [name for name, set_ in latency_options.items() if set_]
@@ -78,7 +85,7 @@ def execution_from(args) -> AsyncExecution | None:
         jitter_ms=0.0 if args.latency_jitter_ms is None else args.latency_jitter_ms,
         measured=args.latency_measured,
     )
-    execution = AsyncExecution(latency=latency, request_steps=args.request_steps)
+    execution = AsyncExecution(latency=latency, request_steps=args.request_steps, share_prefix=not args.no_rtc)
     horizon = inspect.signature(TaskEnv).parameters["horizon"].default
     execution.check(args.n_exec, horizon, ControllerConfig().action_rate)
     return execution

@@ -13,17 +13,19 @@ RATE = 30.0
 
 def test_the_default_is_the_synchronous_cadence():
     execution = AsyncExecution()
-    assert execution.latency == LatencyModel() and execution.request_steps is None
+    assert execution.latency == LatencyModel() and execution.request_steps is None and execution.share_prefix
     execution.check(n_exec=15, horizon=60, action_rate=RATE)
 
 
-@pytest.mark.parametrize("name", ["latency", "request_steps"])
+@pytest.mark.parametrize("name", ["latency", "request_steps", "share_prefix"])
 def test_every_field_is_checked_and_named(name):
     def build(value):
         AsyncExecution(**{name: value})
 
     for value in TYPICAL_BAD:
         if name == "request_steps" and (value is None or (type(value) is int and value >= 0)):
+            continue
+        if name == "share_prefix" and type(value) is bool:
             continue
         assert assert_named(build, "AsyncExecution", name, value), value
 

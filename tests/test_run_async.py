@@ -31,11 +31,14 @@ def test_the_options_make_the_execution():
     assert execution.latency == LatencyModel(fixed_ms=100.0) and execution.request_steps == 4
     measured = run_async.execution_from(parse("--async", "--latency-measured"))
     assert measured.latency.measured and measured.latency.fixed_ms == 0.0
+    assert measured.share_prefix and not run_async.execution_from(parse("--async", "--no-rtc")).share_prefix
 
 
 def test_latency_options_need_async_and_fit_the_chunks():
     with pytest.raises(ConfigError, match=r"^--latency-jitter-ms requires --async"):
         run_async.execution_from(parse("--latency-jitter-ms", "5"))
+    with pytest.raises(ConfigError, match=r"^--no-rtc requires --async"):
+        run_async.execution_from(parse("--no-rtc"))
     with pytest.raises(ConfigError, match=r"^AsyncExecution\.latency = .* n_exec = 5$"):
         run_async.execution_from(parse("--async", "--latency-ms", "200", "--n-exec", "5"))
 

@@ -144,6 +144,27 @@ def test_an_asynchronous_step_reports_its_join_and_the_next_prefix(robot):
     assert second["join"].position_jump == 0.0
 
 
+def test_an_execution_that_keeps_its_prefix_tells_the_policy_nothing(robot):
+    """Asynchronous execution without real-time chunking: no prefix in ``info``, the same join."""
+    infos = []
+    for share in (True, False):
+        env = TaskEnv(
+            closing_task(),
+            robot=robot,
+            controller_config=STILL,
+            image_size=None,
+            n_exec=15,
+            execution=AsyncExecution(LatencyModel(fixed_ms=100.0), share_prefix=share),
+        )
+        env.reset(seed=0)
+        infos.append([env.step(np.zeros((60, 14)))[4] for _ in range(2)])
+        env.close()
+    shared, kept = infos
+    assert isinstance(shared[0]["prefix"], ChunkPrefix) and kept[0]["prefix"] is None
+    assert kept[1]["delay_steps"] == shared[1]["delay_steps"] == 3
+    assert kept[1]["switch_step"] == shared[1]["switch_step"]
+
+
 def test_the_chassis_starts_where_the_config_says(robot):
     env = TaskEnv(DOOR_TASK, robot=robot, image_size=None, robot_start_x=0.04, robot_start_yaw=-0.05)
     obs, _ = env.reset(seed=3)

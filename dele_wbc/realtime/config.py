@@ -28,6 +28,10 @@ class AsyncExecution:
         request_steps: ``r``, request the next chunk when ``r`` steps of the
             window remain (``0 <= r <= n_exec``); None: ``r = d``, the delay of
             that request.
+        share_prefix: tell the policy what runs while it computes (``info["prefix"]``,
+            which a real-time chunking policy is asked with); False: it is asked with
+            ``act`` alone, as a policy without real-time chunking is, and the rows it
+            gives for the delay are replaced all the same.
 
     Raises:
         ConfigError: a bad field, named ``AsyncExecution.<field> = value``.
@@ -35,6 +39,7 @@ class AsyncExecution:
 
     latency: LatencyModel = checked(InstanceOf(LatencyModel), LatencyModel())
     request_steps: int | None = checked(OrNone(Integer(0)), None)
+    share_prefix: bool = checked(InstanceOf(bool), True)
 
     def __post_init__(self) -> None:
         check_fields(self)

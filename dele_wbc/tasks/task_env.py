@@ -240,7 +240,7 @@ class TaskEnv(gym.Env):
         extra: dict[str, Any] = {"latency": outcome.latency, "fault": outcome.fault}
         if self.execution is not None:
             extra.update(
-                prefix=outcome.prefix,
+                prefix=outcome.prefix if self.execution.share_prefix else None,
                 delay_steps=outcome.delay_steps,
                 switch_step=outcome.switch_step,
                 join=outcome.join,

@@ -38,7 +38,7 @@ from .retiming import retime
 from .robot import RobotModel
 from .state import ScenePoses
 
-__all__ = ["ChunkOutcome", "ChunkPipeline", "Latency", "OnStep", "OnWaypoint"]
+__all__ = ["ChunkOutcome", "ChunkPipeline", "Latency", "OnStep", "OnWaypoint", "check_chunking"]
 
 OnStep = Callable[[float, np.ndarray], bool]
 """``on_step(t, gripper_bits) -> stop``: ``t`` [s] since the chunk's start, the (2,) int8
@@ -106,6 +106,23 @@ class ChunkOutcome:
     gripper_bits: np.ndarray
 
 
+def check_chunking(
+    action_spec: ActionSpec, horizon: int, n_exec: int, action_rate: float
+) -> tuple[ActionSpec, int, int, float]:
+    """The chunking arguments of a pipeline, checked: ``1 <= n_exec <= horizon <=
+    action_spec.max_horizon`` and ``action_rate > 0``; ConfigError names the argument
+    (``ChunkPipeline.<argument> = value``) and what it allows."""
+    action_spec = check_value("ChunkPipeline.action_spec", action_spec, InstanceOf(ActionSpec))
+    horizon = check_value("ChunkPipeline.horizon", horizon, Integer(1))
+    n_exec = check_value("ChunkPipeline.n_exec", n_exec, Integer(1))
+    if horizon > action_spec.max_horizon:
+        raise fail("ChunkPipeline.horizon", horizon, f"exceeds action_spec.max_horizon = {action_spec.max_horizon}")
+    if n_exec > horizon:
+        raise fail("ChunkPipeline.n_exec", n_exec, f"exceeds horizon = {horizon}")
+    action_rate = check_value("ChunkPipeline.action_rate", action_rate, Real(0.0, open_low=True, unit="Hz"))
+    return action_spec, horizon, n_exec, action_rate
+
+
 class ChunkPipeline:
     """Validate, plan, retime and execute action chunks on one robot; see the module docstring.
 
@@ -136,14 +153,7 @@ class ChunkPipeline:
         n_exec: int,
         action_rate: float,
     ) -> None:
-        action_spec = check_value("ChunkPipeline.action_spec", action_spec, InstanceOf(ActionSpec))
-        horizon = check_value("ChunkPipeline.horizon", horizon, Integer(1))
-        n_exec = check_value("ChunkPipeline.n_exec", n_exec, Integer(1))
-        if horizon > action_spec.max_horizon:
-            raise fail("ChunkPipeline.horizon", horizon, f"exceeds action_spec.max_horizon = {action_spec.max_horizon}")
-        if n_exec > horizon:
-            raise fail("ChunkPipeline.n_exec", n_exec, f"exceeds horizon = {horizon}")
-        action_rate = check_value("ChunkPipeline.action_rate", action_rate, Real(0.0, open_low=True, unit="Hz"))
+        action_spec, horizon, n_exec, action_rate = check_chunking(action_spec, horizon, n_exec, action_rate)
         self.robot = robot
         self.controller = controller
         self.sim = sim

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..actions import ActionChunk, ActionSpec, ChunkAnchor, ChunkPrefix
-from ..chunk_pipeline import ChunkOutcome, ChunkPipeline, Latency, OnStep
+from ..chunk_pipeline import ChunkOutcome, Latency, OnStep, check_chunking
 from ..errors import ActionError, DeleWbcError
 from ..execution import RobotInterface
 from ..retiming import retime
@@ -181,9 +181,7 @@ class AsyncChunkPipeline:
         execution: AsyncExecution,
         seed: int = 0,
     ) -> None:
-        ChunkPipeline(
-            robot, controller, sim, action_spec=action_spec, horizon=horizon, n_exec=n_exec, action_rate=action_rate
-        )  # the same argument checks
+        action_spec, horizon, n_exec, action_rate = check_chunking(action_spec, horizon, n_exec, action_rate)
         execution.check(n_exec, horizon, action_rate)
         self.robot = robot
         self.controller = controller

@@ -141,6 +141,22 @@ def test_act_with_prefix_runs_the_prefix_during_the_delay_and_guides_the_rest(ch
     assert np.linalg.norm(sampled[:d] - rows[:d]) < np.linalg.norm(plain[:d] - rows[:d])
 
 
+def test_a_prefix_past_the_bounds_still_gives_a_chunk(checkpoint):
+    """A prefix re-anchored at a lagging hand (a first row past the 0.05 m bound) gives a valid
+    chunk whose delay rows are the prefix's limited to the bounds, not a refused one."""
+    from dele_wbc.actions import ChunkPrefix
+
+    policy = DeleChunkPolicy(checkpoint)
+    rows = np.zeros((30, 14))
+    rows[0, 0], rows[0, 8] = 0.06, -0.07
+    policy.reset(1)
+    chunk = policy.act_with_prefix(_observation(2), None, ChunkPrefix(rows, 3))
+    assert isinstance(chunk, ActionChunk) and policy.faults == 0
+    expected = rows[:3].copy()
+    expected[0, 0], expected[0, 8] = 0.05, -0.05
+    np.testing.assert_array_equal(chunk.to_array()[:3], expected)
+
+
 def test_guidance_weight_zero_gives_act_s_chunk(checkpoint):
     """beta = 0 and no delay: act_with_prefix's chunk is act's (same seed), whatever the prefix."""
     from dele_wbc.actions import ChunkPrefix

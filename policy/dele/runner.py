@@ -106,7 +106,7 @@ class DeleChunkPolicy:
 
     def act_with_prefix(self, obs: dict, info: dict | None, prefix: ChunkPrefix) -> ActionChunk | np.ndarray:
         """The next chunk, sampled with real-time chunking towards ``prefix`` (rows anchored at ``obs``);
-        its first ``prefix.delay`` rows are ``prefix.actions[:prefix.delay]``."""
+        its first ``prefix.delay`` rows are ``prefix.actions[:prefix.delay]`` limited to the bounds."""
         return self._validated(self.chunk(obs["images"], observation_state(obs), obs["instruction"], prefix))
 
     def chunk(
@@ -117,15 +117,17 @@ class DeleChunkPolicy:
         prefix: ChunkPrefix | None = None,
         generator: torch.Generator | None = None,
     ) -> np.ndarray:
-        """The (H, 14) float64 chunk ``act`` (no prefix) or ``act_with_prefix`` validates, limited to the
-        interface's bounds; ``generator`` defaults to the one ``reset`` seeded."""
+        """The (H, 14) float64 chunk ``act`` (no prefix) or ``act_with_prefix`` validates, its first
+        ``prefix.delay`` rows the prefix's, every row limited to the interface's bounds;
+        ``generator`` defaults to the one ``reset`` seeded."""
         generator = self._generator if generator is None else generator
         chunk = self.policy.predict(images, state, instruction, generator=generator, prefix=prefix, rtc=self.rtc)
-        chunk = limit_to_bounds(chunk, self.spec)
         if prefix is not None and prefix.delay:
             d = min(prefix.delay, chunk.shape[0])
             chunk[:d] = prefix.actions[:d]
-        return chunk
+        # A prefix re-anchored at a hand that lags its commanded path can step past the bounds:
+        # limited like the rest, or the whole chunk would be refused (the runner replaces those rows).
+        return limit_to_bounds(chunk, self.spec)
 
     def _validated(self, chunk: np.ndarray) -> ActionChunk | np.ndarray:
         try:

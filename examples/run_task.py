@@ -70,7 +70,7 @@ DELE_POLICY = "dele.runner:DeleChunkPolicy"
 REMOTE_POLICY = "dele_wbc.remote:RemotePolicy"
 DEFAULT_POLICY = {"door": "dele"}
 """A task's default policy where it is not the scripted expert: the door's committed
-DELE checkpoint (its success rate on held-out seeds is in docs/benchmarks.md)."""
+DELE checkpoint (its success rate on the final set is in docs/experiments/)."""
 VIDEO_FPS = 15.0  # frames per simulated second in the videos
 
 PAPER_DELE = {  # DELE-w0.5 on the real robot (the paper's main table and completion times)

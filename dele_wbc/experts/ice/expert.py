@@ -26,16 +26,16 @@ other hand).
   ``release``, ``retreat``, ``rest``;
 - left: ``under_lip`` (the closed fingertips under the lid's lip), ``lift_lid``
   along the lid's arc (the target leads the measured lid angle by
-  ``lead_angle``) past the over-centre to ``lid_open_angle``, ``back_off`` (and
+  ``lead_angle``) to ``lid_open_angle``, where the stay holds it, ``back_off`` (and
   lift again if the lid fell back short of it); ``cup_above`` and ``cup_reach``
   10 cm in front of the cup, ``cup_approach``, ``cup_grasp``, ``cup_lift`` and
   ``cup_hold`` it where it stood (clear of the scooping arm) until the bowl is
   out of the bin; ``cup_out`` in front of the bin, ``cup_in`` to the pouring
   place, ``cup_wait`` for the pour; ``cup_back``, ``cup_down`` onto the counter,
-  ``cup_release``, ``cup_retreat``, ``rest``. It does not close the lid: pulling
-  the open lid back past its over-centre needs a grip on its plate, 1.2 m up and
-  0.9 m ahead; a hand reaching down over the edge gets there, but the gripper
-  closing across the plate presses the lid onto its stop past the unsafe rule.
+  ``cup_release``, ``cup_retreat``; then the lid (:meth:`IceExpert._hook`): ``lid_side``,
+  ``lid_over``, ``lid_hook`` (the closed fingertips behind its edge, beside the bar),
+  ``lid_pull`` it back to ``lid_release_angle``, below every lid's stay, ``lid_leave``
+  while it falls shut; ``rest``.
 """
 
 from __future__ import annotations
@@ -193,7 +193,7 @@ class IceExpert:
             "lid_leave": self._near(hand, goal, 0.03),
         }.get(phase, False)
         if phase == "back_off" and done and st.lid_angle < cfg.lid_open_angle - 0.15:
-            self._enter_left("under_lip", t)  # the lid fell back short of its over-centre: lift it again
+            self._enter_left("under_lip", t)  # the lid fell back short of its opening angle: lift it again
             return
         if phase == "cup_grasp" and done:
             self._cup_in_hand = np.linalg.inv(hand) @ np.asarray(st.cup_pose)
@@ -326,17 +326,18 @@ class IceExpert:
 
     def _hook(self, lid_angle: float, phase: str) -> np.ndarray:
         """The left hand's closed fingertips down on the lid's top-face side near its front edge,
-        beside its bar: level with that place beside the lid and in front of it (``lid_side``),
-        then beside it (``lid_over``), moved in over the
-        lid (``lid_hook``), pulling it shut along its arc ahead of the measured angle
-        (``lid_pull``), and up and back once it falls (``lid_leave``)."""
+        beside its bar: level with that place, beside the lid and in front of it (``lid_side``),
+        then beside it (``lid_over``); moved in over the lid (``lid_hook``); pulling it shut
+        along its arc ahead of the measured angle (``lid_pull``); up and back once it falls
+        (``lid_leave``)."""
         cfg = self.config
-        angle = {"lid_pull": max(lid_angle - cfg.lead_angle, cfg.lid_release_angle - 0.1)}.get(phase, lid_angle)
-        if phase == "lid_leave":
-            angle = cfg.lid_release_angle
+        angle = {
+            "lid_pull": max(lid_angle - cfg.lead_angle, cfg.lid_release_angle - 0.1),
+            "lid_leave": cfg.lid_release_angle,
+        }.get(phase, lid_angle)
         clear = FINGER_HALF + (-cfg.hook_press if phase == "lid_pull" else cfg.hook_clearance)
-        tip = np.array([-(BIN_OUTER[0] + LID_LIP) + cfg.hook_depth, 0.0, LID_THICKNESS + clear])
-        tip = self._hinge + Rotation.from_rotvec([0.0, angle, 0.0]).as_matrix() @ tip
+        shut = [-(BIN_OUTER[0] + LID_LIP) + cfg.hook_depth, 0.0, LID_THICKNESS + clear]  # in the lid's frame
+        tip = self._hinge + Rotation.from_rotvec([0.0, angle, 0.0]).as_matrix() @ np.asarray(shut)
         tip[1] = self._beside_lid if phase in ("lid_side", "lid_over") else self._hook_y
         if phase == "lid_side":
             tip[0] -= 0.12

@@ -1,7 +1,9 @@
-"""The scripted add-ice expert: strict-valid chunks, a closed loop to ice poured, and
-cubes thrown at the gripper that squeezes the scoop's handle."""
+"""The scripted add-ice expert: strict-valid chunks, a closed loop that adds ice and
+restores the scene, and cubes thrown at the gripper that squeezes the scoop's handle."""
 
 from __future__ import annotations
+
+import math
 
 import mujoco
 import numpy as np
@@ -29,23 +31,24 @@ def test_the_first_chunk_reaches_for_the_scoop_and_the_lid(robot):
 
 
 @pytest.mark.slow
-def test_closed_loop_reaches_ice_poured(robot):
-    """Seed 2 through the real controller: scoop, lid, cup, a scoopful, and ice in the cup."""
-    env = make_env("ice", robot=robot, image_size=None)
-    obs, info = env.reset(seed=2)
+def test_closed_loop_adds_ice_and_restores_the_scene(robot):
+    """Seed 0 through the real controller, as ``run_task.py`` runs it (``n_exec`` 15): scoop,
+    lid, cup, a scoopful, ice in the cup, everything put back and the lid closed."""
+    env = make_env("ice", robot=robot, image_size=None, n_exec=15)
+    obs, info = env.reset(seed=0)
     expert = IceExpert()
-    for _ in range(80):
+    for _ in range(250):
         chunk = expert.act(obs, info)
         assert not chunk.violations(), chunk.violations()
-        obs, _, terminated, _, info = env.step(chunk)
+        obs, _, terminated, truncated, info = env.step(chunk)
         assert info["fault"] is None
-        if info["stage"] >= 5 or terminated:
+        if terminated or truncated:
             break
     status = env.status
     env.close()
     assert not status.unsafe, status.unsafe_reason
-    assert status.stage >= 5, (status.stage_name, expert.left, expert.right)
-    assert status.stage_times[4] < 120.0  # ice poured within two minutes
+    assert status.success, (status.stage, expert.left, expert.right)
+    assert info["ice"].lid_angle < math.radians(3.0) and info["ice"].cubes_in_cup >= 2
 
 
 def _penetration(model, data, a: int, b: int) -> float:

@@ -325,11 +325,10 @@ class IceExpert:
         return base @ self._rest[0], 0
 
     def _hook(self, lid_angle: float, phase: str) -> np.ndarray:
-        """The left hand's closed fingertips down on the lid's top-face side near its front edge,
-        beside its bar: level with that place, beside the lid and in front of it (``lid_side``),
-        then beside it (``lid_over``); moved in over the lid (``lid_hook``); pulling it shut
-        along its arc ahead of the measured angle (``lid_pull``); up and back once it falls
-        (``lid_leave``)."""
+        """The left hand's closed fingertips down on the lid's top-face side by its front edge and
+        bar: level with that place beside the lid, in front of it (``lid_side``), then beside it
+        (``lid_over``); in over the lid (``lid_hook``); pulling it shut along its arc ahead of the
+        measured angle (``lid_pull``); up and back once it falls (``lid_leave``)."""
         cfg = self.config
         angle = {
             "lid_pull": max(lid_angle - cfg.lead_angle, cfg.lid_release_angle - 0.1),

@@ -45,7 +45,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-from run_async import add_async_options, describe_latency, execution_from  # noqa: E402 (examples/ is on sys.path)
+from run_async import add_async_options, describe_latency, execution_from, rtc_from  # noqa: E402 (examples/ is on sys.path)
 from run_support import (  # noqa: E402 (examples/: the script's own folder is on sys.path)
     EXIT_STATUSES,
     check_checkpoint,
@@ -90,12 +90,16 @@ def policy_factory(
     checkpoint: Path | None = None,
     euler_steps: int | None = None,
     server: str | None = None,
+    rtc: dict[str, object] | None = None,
 ) -> Factory:
     """The policy ``name`` for ``task`` (None: the task's default, ``DEFAULT_POLICY`` or its
-    expert; ``remote``: the policy server at ``server``)."""
+    expert; ``remote``: the policy server at ``server``); ``rtc``: the DELE sampler's
+    real-time chunking fields (``--rtc-*``), for ``dele`` only."""
     name = ("remote" if server is not None else DEFAULT_POLICY.get(task, "expert")) if name is None else name
     if (name == "remote") != (server is not None):
         raise ConfigError("--policy remote and --server ws://HOST:PORT go together")
+    if rtc and name != "dele":
+        raise ConfigError(f"the --rtc-* options set the DELE sampler; policy {name!r} has none here")
     if name == "remote":
         if checkpoint is not None or euler_steps is not None:
             raise ConfigError("--checkpoint and --euler-steps are the server's (python -m dele.serve)")
@@ -103,9 +107,8 @@ def policy_factory(
     if name == "dele":
         if euler_steps is not None and euler_steps < 1:
             raise ConfigError(f"--euler-steps must be a positive int, got {euler_steps}")
-        return Factory(
-            DELE_POLICY, {"checkpoint": None if checkpoint is None else str(checkpoint), "steps": euler_steps}
-        )
+        kwargs = {"checkpoint": None if checkpoint is None else str(checkpoint), "steps": euler_steps}
+        return Factory(DELE_POLICY, {**kwargs, "rtc": dict(rtc)} if rtc else kwargs)
     if checkpoint is not None or euler_steps is not None:
         raise ConfigError(f"--checkpoint and --euler-steps are for --policy dele, not {name!r}")
     path = expert_path(task)
@@ -122,7 +125,7 @@ def run_viewer(task: str, args) -> None:
     import mujoco.viewer
 
     env = make_env(task, image_size=None, n_exec=args.n_exec, backend=args.backend)
-    policy = policy_factory(args.policy, task, args.checkpoint, args.euler_steps, args.server).build()
+    policy = policy_factory(args.policy, task, args.checkpoint, args.euler_steps, args.server, args.rtc).build()
     obs, info = env.reset(seed=args.seed)
     policy.reset(args.seed)
     with mujoco.viewer.launch_passive(env.model, env.data) as viewer:
@@ -152,7 +155,7 @@ def run_one(task: str, args, video: Path | None) -> EvalResult:
     video_dir = Path(tempfile.mkdtemp(prefix="dele_wbc_video_")) if video else None
     try:
         return evaluate(
-            policy_factory(args.policy, task, args.checkpoint, args.euler_steps, args.server),
+            policy_factory(args.policy, task, args.checkpoint, args.euler_steps, args.server, args.rtc),
             env,
             n_trials=args.trials,
             start_seed=args.seed,
@@ -300,6 +303,7 @@ def main(argv: list[str] | None = None, task: str | None = None, description: st
     (``run_door.py`` is ``main(argv, task="door")``). Returns the exit status (``EXIT_STATUSES``)."""
     parser = build_parser(task, description)
     args = parser.parse_args(argv)
+    args.command = list(sys.argv[1:] if argv is None else argv)
     try:
         return checked_run(parser, args, task)
     except KeyboardInterrupt:  # outside the trials (their Ctrl-C is RolloutInterrupted, handled in run)
@@ -318,6 +322,7 @@ def checked_run(parser: argparse.ArgumentParser, args, task: str | None) -> int:
     args.trials = 20 if args.trials is None else args.trials
     try:
         args.execution = execution_from(args)
+        args.rtc = rtc_from(args)
     except ConfigError as exc:
         parser.error(str(exc))
     chosen = task or args.task
@@ -335,7 +340,7 @@ def checked_run(parser: argparse.ArgumentParser, args, task: str | None) -> int:
             parser.error(problem)
     for t in tasks:
         try:
-            policy_factory(args.policy, t, args.checkpoint, args.euler_steps, args.server)
+            policy_factory(args.policy, t, args.checkpoint, args.euler_steps, args.server, args.rtc)
         except ConfigError as exc:
             parser.error(str(exc))
         if (args.policy or DEFAULT_POLICY.get(t, "expert")) == "dele":
@@ -388,6 +393,7 @@ def run(parser: argparse.ArgumentParser, args, tasks: tuple[str, ...], several: 
             record = {"tasks": {r.task: r.to_json() for r in results}, "macro": macro_summary(results)}
         else:
             record = results[0].to_json()
+        record["command"] = args.command
         if interrupted is not None:
             record["interrupted"] = True
         written, problem = write_record(record, args.json)

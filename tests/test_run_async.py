@@ -48,3 +48,26 @@ def test_the_latency_in_words():
     seeded = run_async.describe_latency(LatencyModel(fixed_ms=100.0, jitter_ms=50.0))
     assert seeded == "latency 100 ms + U[0, 50) ms seeded"
     assert run_async.describe_latency(LatencyModel(measured=True)) == "latency 0 ms + measured"
+
+
+def test_the_rtc_options_are_the_sampler_fields_given():
+    assert run_async.rtc_from(parse("--async")) == {}
+    given = parse("--async", "--rtc-beta", "1", "--rtc-schedule", "zeros", "--rtc-execution-horizon", "39")
+    assert run_async.rtc_from(given) == {"beta": 1.0, "schedule": "zeros", "execution_horizon": 39}
+    assert run_async.rtc_from(parse("--async", "--rtc-guidance", "vjp")) == {"guidance": "vjp"}
+
+
+def test_the_rtc_options_need_async_and_real_time_chunking():
+    with pytest.raises(ConfigError, match=r"^--rtc-beta requires --async"):
+        run_async.execution_from(parse("--rtc-beta", "1"))
+    with pytest.raises(ConfigError, match=r"^--rtc-schedule and --no-rtc contradict each other$"):
+        run_async.execution_from(parse("--async", "--no-rtc", "--rtc-schedule", "ones"))
+    with pytest.raises(ConfigError, match=r"^--rtc-beta must be in \[0, 1000\], got -1\.0$"):
+        run_async.rtc_from(parse("--async", "--rtc-beta", "-1"))
+    with pytest.raises(ConfigError, match=r"^--rtc-execution-horizon must be >= 0, got -2$"):
+        run_async.rtc_from(parse("--async", "--rtc-execution-horizon", "-2"))
+
+
+def test_the_rtc_names_are_the_samplers():
+    rtc = pytest.importorskip("dele.rtc", reason="the policy package (torch) is not installed")
+    assert run_async.RTC_SCHEDULES == rtc.SCHEDULES and run_async.RTC_GUIDANCE == rtc.GUIDANCE

@@ -77,6 +77,16 @@ def test_euler_steps_reach_the_dele_policy_and_only_it():
         run_task.policy_factory("dele", "door", None, 0)
 
 
+def test_rtc_settings_reach_the_dele_policy_and_only_it():
+    factory = run_task.policy_factory("dele", "door", rtc={"beta": 1.0})
+    assert factory.kwargs["rtc"] == {"beta": 1.0}
+    assert "rtc" not in run_task.policy_factory("dele", "door", rtc={}).kwargs  # the sampler's defaults
+    with pytest.raises(ConfigError, match="policy 'expert' has none"):
+        run_task.policy_factory("expert", "door", rtc={"beta": 1.0})
+    with pytest.raises(ConfigError, match="policy 'remote' has none"):
+        run_task.policy_factory("remote", "door", server="ws://h:1", rtc={"schedule": "zeros"})
+
+
 def test_the_door_defaults_to_the_learned_policy_and_the_other_tasks_to_their_experts():
     door = run_task.policy_factory(None, "door")
     assert door.target == run_task.DELE_POLICY and door.kwargs["checkpoint"] is None  # the committed one
@@ -229,6 +239,7 @@ def test_ctrl_c_writes_the_finished_trials_and_exits_130(fake_evaluate, tmp_path
     assert captured.err.strip().splitlines() == [f"interrupted: 2 of 20 trials finished; its record is in {out}"]
     record = json.loads(out.read_text())
     assert record["interrupted"] is True and record["n_trials"] == 2 and "Traceback" not in captured.err
+    assert record["command"] == [*EXPERT, "--json", str(out)]  # the options the record was made with
     assert "Prog." in captured.out, "the finished trials' table"
     fake_evaluate["raise"] = RolloutInterrupted([], 20, None)
     assert run_task.main(EXPERT) == 130
@@ -405,6 +416,7 @@ def test_async_records_are_the_same_serially_on_workers_and_on_ray(tmp_path, ray
         path = tmp_path / f"{label}.json"
         assert run_task.main([*short, *options, "--json", str(path)]) == 0, capsys.readouterr().err
         records[label] = without_timings(json.loads(path.read_text()))
+        assert records[label].pop("command")[-2:] == ["--json", str(path)]  # the options, which differ here
     assert records["serial"]["per_episode"][1]["n_chunks"] == 4
     assert records["serial"] == records["workers"] == records["ray"]
     assert records["serial"] != records["sync"], "the latency moved the switches"

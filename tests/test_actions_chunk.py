@@ -24,6 +24,7 @@ from dele_wbc.actions import (
     ActionChunk,
     ActionSpec,
     DeltaMode,
+    chunk_or_raw,
 )
 from dele_wbc.errors import ActionError, DeleWbcError
 
@@ -333,3 +334,13 @@ def test_any_spec_argument_raises_only_action_error(spec):
         ActionChunk.from_array(raw(2), spec)
     except ActionError:
         assert not isinstance(spec, ActionSpec)
+
+
+def test_chunk_or_raw_is_the_chunk_or_the_array_the_environment_refuses():
+    ok = np.zeros((4, ACTION_DIM))
+    assert isinstance(chunk_or_raw(ok), ActionChunk)
+    bad = ok.copy()
+    bad[1, 0] = np.nan
+    assert chunk_or_raw(bad) is bad
+    wide = np.full((4, ACTION_DIM), 1.0)  # every delta past its bound
+    assert chunk_or_raw(wide, ActionSpec()) is wide

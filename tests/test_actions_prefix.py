@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from dele_wbc.actions import ACTION_DIM, ChunkPrefix
+from dele_wbc.actions import ACTION_DIM, ActionChunk, ActionSpec, ChunkPrefix, DeltaMode
 from dele_wbc.errors import ActionError
 
 
@@ -36,3 +36,28 @@ def test_the_empty_prefix_is_the_synchronous_case():
 def test_a_bad_prefix_is_an_action_error_that_names_it(actions, delay, names):
     with pytest.raises(ActionError, match=names):
         ChunkPrefix(actions, delay)
+
+
+def test_splice_writes_the_delay_rows_limited_to_the_bounds():
+    spec = ActionSpec()
+    rows = np.zeros((5, ACTION_DIM))
+    rows[:, 0] = 2 * spec.max_translation  # a lagging hand's re-anchored rows: past the bound
+    rows[:, 6] = 1.0  # the left gripper closes
+    chunk = np.zeros((8, ACTION_DIM))
+    chunk[:, [0, 7]] = 1e-3
+    out = ChunkPrefix(rows, delay=3).splice(chunk, spec)
+    assert out is not chunk and np.array_equal(chunk[:3, [0, 7]], np.full((3, 2), 1e-3))  # a copy
+    assert np.array_equal(out[:3, 0], [spec.max_translation] * 3) and np.array_equal(out[:3, 6], [1.0] * 3)
+    assert np.array_equal(out[:3, 1:6], np.zeros((3, 5))) and np.array_equal(out[3:], chunk[3:])
+    assert ActionChunk.from_array(out, spec).deltas.shape[0] == 8  # strict-valid: not refused for the prefix
+
+
+def test_splice_rate_limits_chunk_relative_rows_and_leaves_other_shapes_alone():
+    spec = ActionSpec(delta_mode=DeltaMode.CHUNK_RELATIVE)
+    rows = np.zeros((4, ACTION_DIM))
+    rows[:, 2] = np.arange(1, 5) * 2 * spec.max_translation  # offsets that grow twice as fast as allowed
+    out = ChunkPrefix(rows, delay=4).splice(np.zeros((6, ACTION_DIM)), spec)
+    assert np.allclose(out[:4, 2], np.arange(1, 5) * spec.max_translation, rtol=0, atol=8 * np.finfo(float).eps)
+    odd = np.zeros((6, 3))
+    assert np.array_equal(ChunkPrefix(rows, delay=4).splice(odd, spec), odd)
+    assert ChunkPrefix(rows, delay=4).splice(np.zeros((2, ACTION_DIM)), spec).shape == (2, ACTION_DIM)

@@ -33,17 +33,18 @@ Modules, one concept each (the math is in each one's docstring):
 - ``bounds``: finding bound violations and clipping to the bounds (per step,
   or on the step-to-step change in chunk-relative mode).
 - ``chunk``: ``ActionChunk`` (``from_array``, ``hold``, ``to_array``,
-  ``violations``, ``to_targets``).
+  ``violations``, ``to_targets``) and ``chunk_or_raw``.
 - ``anchor``: ``ChunkAnchor``, the EE and chassis poses at chunk start.
 - ``targets``: ``chunk_to_targets``, the ``DeltaMode`` recursions.
 - ``from_poses``: ``chunk_from_poses``, their inverse (dataset labels).
-- ``prefix``: ``ChunkPrefix``, the steps that still run while the next chunk is computed.
+- ``prefix``: ``ChunkPrefix``, the steps that still run while the next chunk is computed
+  (``splice`` writes them into a chunk).
 - ``_read``, ``_rigid``: private input readers (arrays, gripper bits, rigid
   4x4 poses), every failure an ``ActionError``.
 """
 
 from .anchor import ChunkAnchor
-from .chunk import ActionChunk
+from .chunk import ActionChunk, chunk_or_raw
 from .euler import euler_to_matrix, matrix_to_euler
 from .from_poses import chunk_from_poses
 from .layout import (
@@ -77,6 +78,7 @@ __all__ = [
     "ChunkPrefix",
     "DeltaMode",
     "chunk_from_poses",
+    "chunk_or_raw",
     "chunk_to_targets",
     "euler_to_matrix",
     "matrix_to_euler",

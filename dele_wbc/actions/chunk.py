@@ -5,6 +5,8 @@ and checks everything: shape, dtype, finiteness, gripper bits and, per the
 spec, the bounds (reject, or clip and report; see ``bounds``).
 ``ActionChunk.hold`` is the safe all-zero chunk. ``to_targets`` turns a chunk
 into world-frame EE targets from a ``ChunkAnchor`` (see ``targets``).
+:func:`chunk_or_raw` is what a policy returns: the validated chunk, or the raw
+array that the environment refuses (it holds and says why).
 
 Errors: everything here that reads user input raises ``ActionError`` (a
 ``ValueError``) and nothing else.
@@ -174,3 +176,13 @@ class ActionChunk:
         from .targets import chunk_to_targets
 
         return chunk_to_targets(self, anchor)
+
+
+def chunk_or_raw(actions: Any, spec: ActionSpec | None = None) -> ActionChunk | Any:
+    """``ActionChunk.from_array(actions, spec)``, or ``actions`` itself where that raises
+    ``ActionError``: a policy's return, which the environment refuses with the reason
+    (``isinstance(result, ActionChunk)`` tells a policy to count a fault)."""
+    try:
+        return ActionChunk.from_array(actions, spec)
+    except ActionError:
+        return actions

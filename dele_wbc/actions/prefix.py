@@ -9,6 +9,11 @@ re-expressed as the first ``m`` rows of a chunk anchored at that observation
 new chunk takes over. Real-time chunking freezes the new chunk's first ``d``
 steps to ``actions[:d]`` and guides the steps after them towards the rest.
 
+:meth:`ChunkPrefix.splice` writes those ``d`` rows into a policy's output,
+limited to the spec's per-step bounds (``bounds``): they are executed whatever
+the policy says, and a prefix re-anchored at a hand that lags its commanded
+path can step past a bound, which must not get the whole chunk refused.
+
 Errors: ``ActionError`` for a bad array or delay.
 """
 
@@ -20,7 +25,9 @@ import numpy as np
 
 from ..errors import ActionError
 from ._read import _as_real_array, _readonly
-from .layout import ACTION_DIM
+from .bounds import _clip
+from .layout import ACTION_DIM, ARM_DIM, DELTA_DIM
+from .spec import ActionSpec
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,3 +60,17 @@ class ChunkPrefix:
     def empty(cls) -> ChunkPrefix:
         """No prefix: the synchronous case (nothing runs while the chunk is computed)."""
         return cls(np.zeros((0, ACTION_DIM)), 0)
+
+    def splice(self, actions: np.ndarray, spec: ActionSpec) -> np.ndarray:
+        """A float64 copy of ``actions`` (H, 14) with its first ``min(delay, H)`` rows this
+        prefix's, their deltas limited to ``spec``'s per-step bounds (their gripper bits as they are).
+
+        An array of another shape is returned as a copy, unchanged, for validation to refuse.
+        """
+        out = np.array(actions, dtype=np.float64)
+        d = min(self.delay, out.shape[0]) if out.ndim == 2 and out.shape[1] == ACTION_DIM else 0
+        if d:
+            rows = np.array(self.actions[:d]).reshape(d, 2, ARM_DIM)
+            rows[..., :DELTA_DIM] = _clip(rows[..., :DELTA_DIM], spec)[0]
+            out[:d] = rows.reshape(d, ACTION_DIM)
+        return out

@@ -35,8 +35,8 @@ import numpy as np
 import websockets.exceptions
 import websockets.sync.client
 
-from ..actions import ActionChunk, ActionSpec, ChunkPrefix
-from ..errors import ActionError, ConfigError
+from ..actions import ActionChunk, ActionSpec, ChunkPrefix, chunk_or_raw
+from ..errors import ConfigError
 from .codec import packb, unpackb
 from .errors import ServerReplyError, ServerUnavailableError
 
@@ -135,15 +135,12 @@ class RemotePolicy:
         return self._validated(self.infer(self._request(obs)))
 
     def act_with_prefix(self, obs: dict, info: dict | None, prefix: ChunkPrefix) -> ActionChunk | np.ndarray:
-        """The server's chunk for ``obs``, told ``prefix``; its first ``prefix.delay`` rows are the prefix's."""
+        """The server's chunk for ``obs``, told ``prefix``; its first ``prefix.delay`` rows are the
+        prefix's, limited to the bounds (``ChunkPrefix.splice``)."""
         request = self._request(obs)
         if self.metadata.get("accepts_prefix"):
             request["prefix"] = {"actions": np.asarray(prefix.actions), "delay": prefix.delay}
-        actions = np.array(self.infer(request), dtype=np.float64)
-        if actions.shape[1] == prefix.actions.shape[1]:
-            d = min(prefix.delay, actions.shape[0])
-            actions[:d] = prefix.actions[:d]
-        return self._validated(actions)
+        return self._validated(prefix.splice(self.infer(request), self.spec))
 
     # -- the protocol --
 
@@ -193,11 +190,9 @@ class RemotePolicy:
         return request
 
     def _validated(self, actions: np.ndarray) -> ActionChunk | np.ndarray:
-        try:
-            return ActionChunk.from_array(actions, self.spec)
-        except ActionError:
-            self.faults += 1
-            return actions  # the environment rejects it, holds and says why
+        out = chunk_or_raw(actions, self.spec)
+        self.faults += not isinstance(out, ActionChunk)
+        return out
 
     # -- lifetime --
 

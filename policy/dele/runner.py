@@ -38,8 +38,16 @@ from typing import Any
 import numpy as np
 import torch
 
-from dele_wbc.actions import ACTION_DIM, ARM_DIM, ROTATION, TRANSLATION, ActionChunk, ActionSpec, ChunkPrefix
-from dele_wbc.errors import ActionError
+from dele_wbc.actions import (
+    ACTION_DIM,
+    ARM_DIM,
+    ROTATION,
+    TRANSLATION,
+    ActionChunk,
+    ActionSpec,
+    ChunkPrefix,
+    chunk_or_raw,
+)
 
 from .config import check_real
 from .inference import DelePolicy, observation_state
@@ -122,19 +130,14 @@ class DeleChunkPolicy:
         ``generator`` defaults to the one ``reset`` seeded."""
         generator = self._generator if generator is None else generator
         chunk = self.policy.predict(images, state, instruction, generator=generator, prefix=prefix, rtc=self.rtc)
-        if prefix is not None and prefix.delay:
-            d = min(prefix.delay, chunk.shape[0])
-            chunk[:d] = prefix.actions[:d]
-        # A prefix re-anchored at a hand that lags its commanded path can step past the bounds:
-        # limited like the rest, or the whole chunk would be refused (the runner replaces those rows).
+        if prefix is not None:
+            chunk = prefix.splice(chunk, self.spec)
         return limit_to_bounds(chunk, self.spec)
 
     def _validated(self, chunk: np.ndarray) -> ActionChunk | np.ndarray:
-        try:
-            return ActionChunk.from_array(chunk, self.spec)
-        except ActionError:
-            self.faults += 1
-            return chunk  # the environment rejects it, holds and says why
+        out = chunk_or_raw(chunk, self.spec)
+        self.faults += not isinstance(out, ActionChunk)
+        return out
 
 
 def limit_to_bounds(chunk: np.ndarray, spec: ActionSpec) -> np.ndarray:

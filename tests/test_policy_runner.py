@@ -1,4 +1,4 @@
-"""Tests of dele.runner: the DELE policy behind the evaluation's chunk interface, in the door."""
+"""Tests of dele.runner: the DELE policy behind the evaluation's chunk interface, in every task."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from dele.synthetic import synthetic_cache
 from policy_helpers import randomized_model
 
 from dele_wbc.actions import ActionChunk
-from dele_wbc.tasks import make_env
+from dele_wbc.tasks import make_env, task_names
 
 
 @pytest.fixture(scope="module")
@@ -51,28 +51,30 @@ def test_a_missing_checkpoint_names_the_folder(tmp_path):
 
 
 @pytest.mark.slow
-def test_the_committed_checkpoint_runs_a_closed_loop_door_trial():
-    """The committed door checkpoint loads and drives one door trial through the whole stack
-    (capped at 20 chunks, 10 s of simulation, for CI; success is measured by the evaluation,
-    not asserted here). Every chunk it emits passes strict validation."""
+@pytest.mark.parametrize("task", task_names())
+def test_the_committed_checkpoint_runs_a_closed_loop_trial_of_every_task(task):
+    """The committed checkpoint loads and drives one trial of each task through the whole
+    stack (capped for CI: 20 chunks of the door, 4 of the others; success is measured by the
+    evaluation, not asserted here). Every chunk it emits passes strict validation."""
     from dele.runner import DEFAULT_CHECKPOINT
 
     from dele_wbc.eval import EnvSpec, Factory, evaluate
 
     assert (DEFAULT_CHECKPOINT / "config.json").is_file(), f"no committed checkpoint at {DEFAULT_CHECKPOINT}"
     assert (DEFAULT_CHECKPOINT / "model.safetensors").stat().st_size < 50e6
+    chunks = 20 if task == "door" else 4
     result = evaluate(
         Factory("dele.runner:DeleChunkPolicy"),
-        EnvSpec("door", n_exec=15),
+        EnvSpec(task, n_exec=15),
         n_trials=1,
         start_seed=1000,
-        max_chunks=20,
+        max_chunks=chunks,
         progress=False,
     )
     assert result.n_trials == 1
     trial = result.trials[0]
     assert trial.error is None, trial.error
-    assert trial.n_chunks == 20 or trial.end in ("success", "unsafe")
+    assert trial.n_chunks == chunks or trial.end in ("success", "unsafe")
     assert trial.n_faults == 0, "a chunk failed strict validation"
 
 

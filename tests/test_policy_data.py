@@ -105,6 +105,24 @@ def test_concatenated_caches_keep_episodes_apart(cfg):
     assert [m["source"] for m in both.meta["sources"]] == ["synthetic", "synthetic"]
 
 
+def test_caches_of_different_tasks_mix_as_tasks_each_sample_with_its_instruction(cfg):
+    """A multi-task cache: one task per instruction, every row's task the one its cache had,
+    and the dataset serves each sample the text features of its own task."""
+    door = synthetic_cache(cfg, episodes=2, frames=16, seed=0)
+    pepsi = synthetic_cache(cfg, episodes=1, frames=24, seed=1)
+    pepsi.instructions = ("retrieve the blue can",)
+    pepsi.text = pepsi.text + 1.0  # another sentence's features
+    again = synthetic_cache(cfg, episodes=1, frames=8, seed=2)  # the door's instruction again
+    mixed = concatenate_caches([door, pepsi, again])
+    assert mixed.instructions == ("open the door", "retrieve the blue can")
+    expected = [0] * len(door) + [1] * len(pepsi) + [0] * len(again)
+    assert mixed.task_index.tolist() == expected
+    np.testing.assert_array_equal(mixed.text[1], pepsi.text[0])
+    dataset = ChunkDataset(mixed, compute_stats(mixed, cfg), cfg)
+    for row in (0, len(door), len(door) + len(pepsi)):
+        np.testing.assert_array_equal(dataset[row]["text"].numpy(), mixed.text[mixed.task_index[row]])
+
+
 def test_concatenating_mismatched_caches_names_the_field(cfg):
     a = synthetic_cache(cfg, episodes=1, frames=16, seed=0)
     b = synthetic_cache(cfg, episodes=1, frames=16, seed=1)

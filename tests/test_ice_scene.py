@@ -14,10 +14,12 @@ from dele_wbc.tasks.ice.scene import (
     BOWL_INNER,
     BOWL_SIDE,
     BOWL_WALL,
+    CUBE_CHAMFER,
     CUBE_COUNT,
     CUP_INNER,
     cube_name,
     cube_starts,
+    cube_vertices,
     ice_scene_spec,
 )
 
@@ -108,6 +110,18 @@ def _load_bowl(model, data, config, n: int = 6) -> np.ndarray:
     return _cubes(model)[:n]
 
 
+def test_a_cube_is_its_edge_with_every_edge_chamfered():
+    s = 0.025
+    v = cube_vertices(s)
+    assert v.shape == (24, 3)
+    cut = s / 2 - CUBE_CHAMFER * s
+    for vertex in np.abs(v):  # one coordinate on a face, the other two at the chamfer
+        assert sorted(vertex.tolist()) == pytest.approx([cut, cut, s / 2], abs=4 * np.finfo(float).eps)
+    model = ice_scene_spec(IceConfig()).compile()
+    geom = model.geom(cube_name(0))
+    assert geom.type == mujoco.mjtGeom.mjGEOM_MESH and model.body(cube_name(0)).mass == pytest.approx(917.0 * 0.025**3)
+
+
 def test_the_cubes_start_inside_the_bin_and_apart():
     config = IceConfig.sample(1)
     starts = cube_starts(config)
@@ -145,9 +159,9 @@ def test_a_tipped_scoop_pours_and_a_tilted_one_holds(seed):
     cubes = _load_bowl(model, data, config)
     scoop = KinematicScoop(model, data)
     scoop.move([0.0, 0.0, 0.25], 1.0)
-    scoop.move([0.0, 0.0, 0.0], 1.0, pitch=math.radians(40.0))  # nose down 40 degrees: they rest on the lip
+    scoop.move([0.0, 0.0, 0.0], 1.0, pitch=math.radians(20.0))  # nose down 20 degrees: they rest on the lip
     assert _in_bowl(model, data, cubes) == len(cubes)
-    scoop.move([0.0, 0.0, 0.0], 1.0, pitch=math.radians(40.0))  # 80 degrees: over the lip
+    scoop.move([0.0, 0.0, 0.0], 1.0, pitch=math.radians(60.0))  # 80 degrees: over the lip
     scoop.move([0.0, 0.0, 0.0], 1.0)
     assert _in_bowl(model, data, cubes) == 0
 

@@ -43,7 +43,7 @@ class IceExpertConfig:
     dip_pitch: float = 0.25  # the bowl's nose down while it enters the bin [rad]
     dip_x: float = 0.106  # the lip behind the bin's inside front face going down [m]: the bowl's back clear of it
     lip_above_floor: float = 0.004  # the lip above the bin's floor while it drags [m]: the ramp's edge 0.5 mm into it
-    drag_distance: float = 0.065  # the lip dragged this far on, the ramp's edge to 1 cm from the back wall [m]
+    drag_distance: float = 0.073  # the lip dragged this far on, the ramp's edge to 4 mm from the back wall [m]
     scoopful: int = 3  # fewer cubes than this in the raised bowl: scoop again
     # each attempt's furrow, left of the bin's middle [m]: along one column of the pile (their
     # pitch is 65 mm), so the bowl takes the column whole and brushes none beside it
@@ -53,7 +53,8 @@ class IceExpertConfig:
     tilt_pitch: float = 0.85  # nose down over the cup before the pour: the cubes slide onto the lip [rad]
     pour_pitch: float = 1.05  # nose down to pour [rad]: 60 degrees, where 22-28 mm cubes roll over the lip;
     # steeper turns the right wrist beyond where the arm keeps the lip over the cup
-    pour_clearance: float = 0.07  # the scoop's origin above the cup's rim when it tips [m]
+    pour_clearance: float = 0.06  # the scoop's origin above the cup's rim when it tips [m]
+    pour_setback: float = 0.07  # ... and behind the cup's centre: cubes leave the lip moving forward [m]
     pour_time: float = 1.5
     phase_timeout: float = 12.0  # a phase that has not ended by then moves on [s]
     reach_tolerance: float = 0.012

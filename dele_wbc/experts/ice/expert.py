@@ -213,9 +213,9 @@ class IceExpert:
             "lift": (self._near(hand, goal, 0.015) or late) and cup_held and st.lid_angle > 1.3,
             "over_bin": self._near(hand, goal, 0.015),
             "dip": self._near(hand, goal, 0.012),
-            "drag": self._near(hand, goal, 0.012),
+            "drag": self._near(hand, goal, 0.004),  # all the way: the ramp meets the back cubes near the wall
             "level": self._near(hand, goal, 0.012) or dwell >= 1.5,
-            "raise": self._near(hand, goal, 0.015),
+            "raise": self._near(hand, goal, 0.025),  # a waypoint in the air; a laden arm sags 2 cm
             "stage": (self._near(hand, goal, 0.015) or late) and cup_placed,
             "to_cup": self._near(hand, goal, 0.012),
             "tilt": self._near(hand, goal, 0.012),
@@ -378,7 +378,7 @@ class IceExpert:
             return self._hand_for_scoop(self._scoop_at([origin[0] - 0.03, y, carry_z], -0.1)), 1
         # over the cup where it is (the left hand holds it near, not at, its place)
         cup = np.asarray(st.cup_pose)[:3, 3] if phase in ("to_cup", "tilt", "pour") else self._pour_cup()[:3, 3]
-        over_cup = cup + [-0.03, 0.0, CUP_HEIGHT + cfg.pour_clearance]
+        over_cup = cup + [-cfg.pour_setback, 0.0, CUP_HEIGHT + cfg.pour_clearance]
         if phase == "stage":  # above the pouring place, while the cup comes in under it
             return self._hand_for_scoop(self._scoop_at(over_cup + [0.0, 0.0, cfg.stage_height], -0.1)), 1
         if phase == "to_cup":

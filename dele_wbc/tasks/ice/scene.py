@@ -28,11 +28,13 @@ while both hands work (one holds the cup, the other the scoop), and a hand
 closes it by pushing its top edge back past the stay. The 0 stop is the
 closed lid, 1 mm above the walls.
 
-Ice (``ice_cube_NN``, :data:`CUBE_COUNT` free boxes): edge ``cube_size``, ice's
-density (917 kg/m^3), friction ``cube_friction`` (their geoms' priority makes
-it the friction of every contact a cube has), contacts as stiff and as
-critically damped as every free object's (``FREE_OBJECT_SOLREF``: no bounce),
-condim 3. They start stacked three high on a 2 x 4 grid in the back of the bin,
+Ice (``ice_cube_NN``, :data:`CUBE_COUNT` free cubes): edge ``cube_size``, every
+edge chamfered by ``CUBE_CHAMFER`` of it (a convex mesh, :func:`cube_vertices`: a
+ramp pushed at a cube meets the chamfer and lifts it, where a sharp edge pressed
+against the next cube or the wall jams), ice's density (917 kg/m^3), friction
+``cube_friction`` (their geoms' priority makes it the friction of every contact
+a cube has), contacts as stiff and as critically damped as every free object's
+(``FREE_OBJECT_SOLREF``: no bounce), condim 3. They start stacked three high on a 2 x 4 grid in the back of the bin,
 leaving its front ``PILE_SETBACK`` of floor free for a bowl to enter by.
 
 Scoop (``ice_scoop``, a free body lying on the counter): a bowl (``BOWL_INNER``,
@@ -43,9 +45,9 @@ counter, so that a hand holding its end clears the bin's 112 mm wall while the
 bowl lies level on the bin's floor. Frame: origin under the bowl's floor
 centre, x from the handle to the lip, z up. Level, cubes lie on the floor
 inside the walls (ice's friction lets them slide to the walls); tipped forward,
-they rest on the lip until the tilt rolls them over it, ``atan(s / (s - 2
-lip))``: about 57-61 degrees for a 5 mm lip under 22-28 mm cubes; at 80 degrees
-the bowl empties. The handle's friction is the pads' grip (1.0, condim 4).
+they rest on the lip up to 20 degrees nose down (the lip, 5 mm, meets their
+chamfers, so they roll over it from about 25 degrees); at 80 degrees the bowl
+empties. The handle's friction is the pads' grip (1.0, condim 4).
 
 Cup (``ice_cup``, a free body on the counter): a square tumbler, 72 mm outside,
 4 mm walls, 100 mm tall, open top; frame origin at its bottom's centre, z up.
@@ -58,6 +60,7 @@ cubes (``OBSTACLE_PREFIXES``), the hands off all but those they work
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import mujoco
@@ -73,6 +76,7 @@ __all__ = [
     "BIN_WALL",
     "BOWL_INNER",
     "BOWL_WALL",
+    "CUBE_CHAMFER",
     "CUBE_COUNT",
     "CUP_INNER",
     "HAND_CONTACTS",
@@ -87,6 +91,7 @@ __all__ = [
     "bin_origin",
     "cube_name",
     "cube_starts",
+    "cube_vertices",
     "ice_scene_spec",
     "lid_hinge_params",
 ]
@@ -139,6 +144,9 @@ CUP_FRICTION = (0.8, 0.01, 0.0001)
 
 CUBE_COUNT = 24
 """How many ice cubes the bin holds (``docs/tasks.md``: chosen for the simulation's speed)."""
+CUBE_CHAMFER = 0.24
+"""Each cube edge's chamfer, a fraction of the cube's edge (a tray cube's rounded edges): a
+ramp pushed at a cube meets a chamfer and lifts it, where a sharp edge jams."""
 CUBE_GRID = (2, 4, 3)
 """Their start: columns along x, along y, and layers (a pile at the bin's back)."""
 PILE_SETBACK = 0.11
@@ -356,15 +364,28 @@ def _add_cup(spec: mujoco.MjSpec, c: IceConfig) -> None:
         )
 
 
+def cube_vertices(size: float) -> np.ndarray:
+    """(24, 3) vertices of a cube of edge ``size`` with every edge chamfered by
+    ``CUBE_CHAMFER * size`` (their convex hull is the cube's collision shape) [m]."""
+    h, k = size / 2, size / 2 - CUBE_CHAMFER * size
+    corners = {
+        tuple(sign * v for sign, v in zip(signs, perm, strict=True))
+        for perm in set(itertools.permutations((h, k, k)))
+        for signs in itertools.product((-1.0, 1.0), repeat=3)
+    }
+    return np.array(sorted(corners))
+
+
 def _add_cubes(spec: mujoco.MjSpec, c: IceConfig) -> None:
     s = c.cube_size
+    spec.add_mesh(name="ice_cube_mesh", uservert=cube_vertices(s).ravel().tolist())
     for i, p in enumerate(cube_starts(c)):
         body = spec.worldbody.add_body(name=cube_name(i), pos=p.tolist())
         body.add_freejoint(name=f"{cube_name(i)}_free")
         body.add_geom(
             name=cube_name(i),
-            type=mujoco.mjtGeom.mjGEOM_BOX,
-            size=[s / 2] * 3,
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname="ice_cube_mesh",
             mass=ICE_DENSITY * s**3,
             rgba=[0.85, 0.93, 1.0, 0.8],
             friction=[c.cube_friction, 0.005, 0.0001],

@@ -22,7 +22,7 @@ HOMES = {
     ],
     "euler": ["euler_to_matrix", "matrix_to_euler"],
     "spec": ["DeltaMode", "ActionSpec"],
-    "chunk": ["ActionChunk"],
+    "chunk": ["ActionChunk", "chunk_or_raw"],
     "anchor": ["ChunkAnchor"],
     "targets": ["chunk_to_targets"],
     "from_poses": ["chunk_from_poses"],
@@ -32,7 +32,7 @@ HOMES = {
 
 def test_every_public_name_is_reexported_from_its_module():
     names = [name for group in HOMES.values() for name in group]
-    assert sorted(actions.__all__) == sorted(names) and len(names) == 18
+    assert sorted(actions.__all__) == sorted(names) and len(names) == 19
     for module, group in HOMES.items():
         home = importlib.import_module(f"dele_wbc.actions.{module}")
         for name in group:

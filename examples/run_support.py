@@ -4,8 +4,8 @@ trials, and outputs written where they can be after them.
 
 Fail before the long work: :func:`writable_problem` and :func:`check_checkpoint`
 run before the first trial, and a problem is a usage error (status 2). Lose
-nothing after it: :func:`write_record` and :func:`move_videos` put what cannot
-go where asked somewhere that works and say where (status 1).
+nothing after it: :func:`write_record`, :func:`move_videos` and :func:`rerun_writer`
+put what cannot go where asked somewhere that works and say where (status 1).
 """
 
 from __future__ import annotations
@@ -16,17 +16,20 @@ import os
 import shutil
 import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
-from dele_wbc.eval import usable_cores
+from dele_wbc.eval import TrialOutcome, usable_cores
+from dele_wbc.eval.rerun_log import write_rrd
 
 EXIT_STATUSES = """exit status:
   0    the evaluation ran, whatever its success rate (or --help)
   1    an error while it ran, a record that could not be written where asked
        (it is written elsewhere and the message says where), or a success
        rate below --fail-under
-  2    a usage error: a bad option, an unwritable --json or --video path, a
-       --checkpoint that does not load; nothing has run
+  2    a usage error: a bad option, an unwritable --json, --video or --rerun
+       path, --rerun without rerun-sdk, a --checkpoint that does not load;
+       nothing has run
   130  interrupted (Ctrl-C): the finished trials' record is written first"""
 
 
@@ -158,3 +161,33 @@ def failed(exc: BaseException) -> int:
     """Say ``exc`` in one line on stderr; exit status 1."""
     print(f"error: {type(exc).__name__}: {exc}", file=sys.stderr)
     return 1
+
+
+def trial_path(path: Path, episode_ix: int) -> Path:
+    """Trial i's output: ``path`` for trial 0, ``<stem>_<i><suffix>`` beside it for i > 0."""
+    return path if episode_ix == 0 else path.with_name(f"{path.stem}_{episode_ix}{path.suffix}")
+
+
+def rerun_writer(rrd: Path, args) -> Callable[[TrialOutcome], None]:
+    """An ``on_trial`` callback that writes each trial's Rerun recording (its ``recorded``,
+    a :class:`~dele_wbc.eval.rerun_log.RerunLog`) to :func:`trial_path` ``(rrd, i)`` as it
+    finishes, and drops it from the outcome. One that cannot be written there goes to a
+    temporary file, a line on stderr says where, and ``args.problems`` counts it."""
+
+    def on_trial(outcome: TrialOutcome) -> None:
+        log, outcome.recorded = outcome.recorded, None
+        if log is None:
+            return
+        dst = trial_path(rrd, log.episode_ix)
+        try:
+            write_rrd(dst, log)
+        except OSError as exc:
+            fd, fallback = tempfile.mkstemp(prefix=f"{dst.stem}_", suffix=dst.suffix)
+            with os.fdopen(fd, "wb") as f:
+                f.write(log.rrd)
+            print(
+                f"error: --rerun {dst} cannot be written ({exc.strerror or exc}); it is in {fallback}", file=sys.stderr
+            )
+            args.problems += 1
+
+    return on_trial

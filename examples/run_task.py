@@ -18,8 +18,9 @@ DELE-w0.5 figures. A task that is not registered is not in ``all``.
 
 Trials run on local worker processes, one per usable core by default
 (``--workers``); the record is the same for any number of workers. Bad options,
-an unwritable ``--json`` or ``--video`` path and a checkpoint that does not load
-stop it before the first trial (status 2); an evaluation that ran exits 0
+an unwritable ``--json``, ``--video`` or ``--rerun`` path, ``--rerun`` without
+rerun-sdk and a checkpoint that does not load stop it before the first trial
+(status 2); an evaluation that ran exits 0
 whatever its success rate (``--fail-under`` for a gate); Ctrl-C writes the
 record of the trials that finished and exits 130 (``--help`` lists the statuses).
 
@@ -55,6 +56,7 @@ from run_support import (  # noqa: E402 (examples/: the script's own folder is o
     move_videos,
     positive_int,
     rate,
+    rerun_writer,
     seed_int,
     writable_problem,
     write_record,
@@ -62,12 +64,15 @@ from run_support import (  # noqa: E402 (examples/: the script's own folder is o
 
 from dele_wbc.errors import ConfigError, DeleWbcError, RolloutInterrupted  # noqa: E402
 from dele_wbc.eval import EnvSpec, EvalResult, Factory, evaluate, macro_summary  # noqa: E402
+from dele_wbc.eval.rerun_log import ENV_OVERRIDES as RERUN_ENV  # noqa: E402
+from dele_wbc.eval.rerun_log import require_rerun  # noqa: E402
 from dele_wbc.eval.seeds import NAMED as SEED_SETS  # noqa: E402
 from dele_wbc.tasks import expert_path, make_env, task_names  # noqa: E402
 
 POLICIES = ("expert", "dele", "remote")
 DELE_POLICY = "dele.runner:DeleChunkPolicy"
 REMOTE_POLICY = "dele_wbc.remote:RemotePolicy"
+RERUN_OBSERVER = "dele_wbc.eval.rerun_log:RerunObserver"
 DEFAULT_POLICY = {"door": "dele"}
 """A task's default policy where it is not the scripted expert: the door's committed
 DELE checkpoint (its success rate on the final set is in docs/experiments/)."""
@@ -137,15 +142,18 @@ def run_viewer(task: str, args) -> None:
     print(f"viewer trial: stage {info['stage']}, success {info['success']}")
 
 
-def run_one(task: str, args, video: Path | None) -> EvalResult:
-    """Evaluate the policy on one task; videos to ``video`` (trial i > 0: ``<stem>_<i>``).
+def run_one(task: str, args, video: Path | None, rrd: Path | None = None) -> EvalResult:
+    """Evaluate the policy on one task; videos to ``video``, Rerun recordings to ``rrd``
+    (trial i > 0: ``<stem>_<i>``).
 
     The videos of the trials that finished are moved there even when the run
     stops (Ctrl-C, an error); one that cannot be moved stays in a temporary
-    folder, which a line on stderr names (``args.problems`` counts it).
+    folder, which a line on stderr names (``args.problems`` counts it). Each
+    recording is written as its trial finishes.
     """
     env = EnvSpec(
         task,
+        overrides=RERUN_ENV if rrd else {},
         n_exec=args.n_exec,
         backend=args.backend,
         image_size=(args.image_size, args.image_size),
@@ -165,6 +173,8 @@ def run_one(task: str, args, video: Path | None) -> EvalResult:
             max_chunks=args.max_chunks,
             workers=args.workers,
             ray=args.ray,
+            observer=Factory(RERUN_OBSERVER) if rrd else None,
+            on_trial=rerun_writer(rrd, args) if rrd else None,
         )
     finally:
         if video_dir is not None:
@@ -255,6 +265,13 @@ def build_parser(task: str | None = None, description: str | None = None) -> arg
     parser.add_argument(
         "--video", type=Path, help="write trial 0's mp4 here (trial i>0: <stem>_<i>.mp4; with all: <stem>_<task>...)"
     )
+    parser.add_argument(
+        "--rerun",
+        type=Path,
+        metavar="FILE.rrd",
+        help="log trial 0 for Rerun here (trial i>0: <stem>_<i>.rrd; with all: <stem>_<task>...); "
+        "open it with: rerun FILE.rrd; needs pip install 'dele-wbc[rerun]'",
+    )
     parser.add_argument("--viewer", action="store_true", help="watch one trial in MuJoCo's viewer first")
     parser.add_argument(
         "--json", type=Path, help="write the evaluation record (eval_info.json fields; all: each task's and the macro)"
@@ -334,7 +351,16 @@ def checked_run(parser: argparse.ArgumentParser, args, task: str | None) -> int:
         args.workers = 1 if args.ray else default_workers(args.trials)
     args.workers = min(args.workers, args.trials)
     videos = {t: video_for(args.video, t, several) for t in tasks} if args.video else {}
-    for path, option in [(args.json, "--json")] + [(v, "--video") for v in videos.values()]:
+    args.rerun_files = {t: video_for(args.rerun, t, several) for t in tasks} if args.rerun else {}
+    if args.rerun:
+        if args.execution is not None:
+            parser.error("--rerun logs the steps of the synchronous execution; give it without --async")
+        try:
+            require_rerun()
+        except ImportError as exc:
+            parser.error(str(exc))
+    outputs = [(v, "--video") for v in videos.values()] + [(r, "--rerun") for r in args.rerun_files.values()]
+    for path, option in [(args.json, "--json")] + outputs:
         problem = writable_problem(path, option) if path is not None else None
         if problem:
             parser.error(problem)
@@ -352,7 +378,7 @@ def checked_run(parser: argparse.ArgumentParser, args, task: str | None) -> int:
 
 
 def video_for(video: Path, task: str, several: bool) -> Path:
-    """Trial 0's video of ``task``: ``video``, or ``<stem>_<task>`` when several tasks run."""
+    """Trial 0's video (or recording) of ``task``: ``video``, or ``<stem>_<task>`` when several tasks run."""
     return video.with_name(f"{video.stem}_{task}{video.suffix}") if several else video
 
 
@@ -366,7 +392,7 @@ def run(parser: argparse.ArgumentParser, args, tasks: tuple[str, ...], several: 
     start = time.perf_counter()
     for t in tasks:
         try:
-            result = run_one(t, args, videos.get(t))
+            result = run_one(t, args, videos.get(t), args.rerun_files.get(t))
         except RolloutInterrupted as exc:
             interrupted, result = exc, exc.result
         except Exception as exc:

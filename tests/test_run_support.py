@@ -97,3 +97,34 @@ def test_a_checkpoint_that_does_not_load_is_named(tmp_path):
         run_support.check_checkpoint(tmp_path / "none")
         == f"--checkpoint: {tmp_path / 'none'}: no such checkpoint folder"
     )
+
+
+def test_trial_paths_follow_the_videos_convention():
+    assert run_support.trial_path(Path("out/door.rrd"), 0) == Path("out/door.rrd")
+    assert run_support.trial_path(Path("out/door.rrd"), 3) == Path("out/door_3.rrd")
+
+
+def test_each_recording_is_written_as_its_trial_finishes_or_kept_where_a_line_says(tmp_path, capsys):
+    from dele_wbc.eval import TrialOutcome, TrialRecord
+    from dele_wbc.eval.rerun_log import RerunLog
+
+    def outcome(i):
+        record = TrialRecord(i, i, 0, False, None, False, None, 1.0, 1, 0.1, end="max_chunks")
+        return TrialOutcome(record=record, num_stages=4, recorded=RerunLog(episode_ix=i, seed=i, rrd=b"rrd %d" % i))
+
+    args = argparse.Namespace(problems=0)
+    write = run_support.rerun_writer(tmp_path / "out" / "door.rrd", args)
+    done = [outcome(1), outcome(0)]
+    for o in done:
+        write(o)
+    assert (tmp_path / "out" / "door.rrd").read_bytes() == b"rrd 0"
+    assert (tmp_path / "out" / "door_1.rrd").read_bytes() == b"rrd 1"
+    assert all(o.recorded is None for o in done) and args.problems == 0, "written, then dropped"
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    run_support.rerun_writer(blocker / "door.rrd", args)(outcome(0))
+    err = capsys.readouterr().err.strip()
+    assert args.problems == 1 and len(err.splitlines()) == 1 and "cannot be written" in err
+    fallback = Path(err.rpartition("it is in ")[2])
+    assert fallback.read_bytes() == b"rrd 0", "not lost"
+    fallback.unlink()

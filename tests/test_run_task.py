@@ -421,3 +421,55 @@ def test_async_records_are_the_same_serially_on_workers_and_on_ray(tmp_path, ray
     assert records["serial"] == records["workers"] == records["ray"]
     assert records["serial"] != records["sync"], "the latency moved the switches"
     assert records["zero"] == records["sync"], "a zero delay is synchronous execution"
+
+
+# -- --rerun: each trial logged for Rerun (the extra dele-wbc[rerun]) --
+
+
+def test_rerun_without_rerun_sdk_is_a_usage_error_before_any_trial(fake_evaluate, tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "rerun", None)  # import rerun raises ImportError
+    with pytest.raises(SystemExit) as info:
+        run_task.main([*EXPERT, "--rerun", str(tmp_path / "door.rrd")])
+    err = capsys.readouterr().err.splitlines()[-1]
+    assert info.value.code == 2 and "pip install 'dele-wbc[rerun]'" in err
+    assert fake_evaluate["n"] == 0 and not (tmp_path / "door.rrd").exists()
+
+
+def test_rerun_with_async_or_an_unwritable_path_is_a_usage_error(fake_evaluate, tmp_path, capsys):
+    pytest.importorskip("rerun", reason="rerun-sdk is the optional extra dele-wbc[rerun]; CI's dev install has none")
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    for argv, message in (
+        (["--async", "--latency-ms", "100", "--rerun", str(tmp_path / "a.rrd")], "without --async"),
+        (["--rerun", str(blocker / "a.rrd")], str(blocker / "a.rrd")),
+    ):
+        with pytest.raises(SystemExit) as info:
+            run_task.main([*EXPERT, *argv])
+        assert info.value.code == 2 and message in capsys.readouterr().err.splitlines()[-1]
+    assert fake_evaluate["n"] == 0
+    assert run_task.main([*EXPERT, "--rerun", str(tmp_path / "a.rrd")]) == 0
+    assert fake_evaluate["kwargs"]["observer"].target == run_task.RERUN_OBSERVER
+
+
+@pytest.mark.slow
+def test_rerun_writes_each_trial_and_leaves_the_record_unchanged(tmp_path, capsys):
+    """``--rerun FILE.rrd``: trial 0 in FILE.rrd, trial 1 in FILE_1.rrd, each a recording of
+    its own seed; the JSON record is the one without --rerun (its command line aside)."""
+    rr = pytest.importorskip(
+        "rerun", reason="rerun-sdk is the optional extra dele-wbc[rerun]; CI's dev install has none"
+    )
+    from dele_wbc.eval.report import without_timings
+
+    short = [*EXPERT, "--trials", "2", "--max-chunks", "2", "--image-size", "32"]
+    rrd = tmp_path / "door.rrd"
+    records = {}
+    for label, options in (("plain", []), ("rerun", ["--rerun", str(rrd)])):
+        path = tmp_path / f"{label}.json"
+        assert run_task.main([*short, *options, "--json", str(path)]) == 0, capsys.readouterr().err
+        records[label] = without_timings(json.loads(path.read_text()))
+        assert records[label].pop("command") == [*short, *options, "--json", str(path)]
+    assert records["plain"] == records["rerun"]
+    for i, path in enumerate((rrd, tmp_path / "door_1.rrd")):
+        assert path.stat().st_size > 0
+        (recording,) = rr.chunk.RrdReader(path).recordings()
+        assert recording.recording_id == f"door-seed-{i}"

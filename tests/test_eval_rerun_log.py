@@ -22,6 +22,7 @@ from dele_wbc.tasks import expert_path
 
 OBSERVER = "dele_wbc.eval.rerun_log:RerunObserver"
 N_EXEC, MAX_CHUNKS = 15, 2
+NO_RERUN = "rerun-sdk is the optional extra dele-wbc[rerun]; CI's dev install has none"
 
 
 def test_require_rerun_names_the_extra_when_rerun_is_missing(monkeypatch):
@@ -45,7 +46,7 @@ def test_write_rrd_creates_the_folder(tmp_path):
 
 def _read(path) -> dict[str, list[dict]]:
     """Entity path -> its rows (column name -> value), in the file's order, static rows too."""
-    rr = pytest.importorskip("rerun")
+    rr = pytest.importorskip("rerun", reason=NO_RERUN)
     rows: dict[str, list[dict]] = defaultdict(list)
     for chunk in rr.chunk.RrdReader(path).stream().to_chunks():
         batch = chunk.to_record_batch()
@@ -58,7 +59,7 @@ def _read(path) -> dict[str, list[dict]]:
 @pytest.fixture(scope="module")
 def door_log(tmp_path_factory):
     """Two chunks of the door expert logged at 32 px, and its evaluation's trial record."""
-    pytest.importorskip("rerun", reason="rerun-sdk is the optional extra dele-wbc[rerun]; CI's dev install has none")
+    pytest.importorskip("rerun", reason=NO_RERUN)
     logs: list = []
     result = evaluate(
         Factory(expert_path("door")),
@@ -120,7 +121,7 @@ def test_the_chunk_line_holds_the_executed_targets(door_log):
 
 @pytest.mark.slow
 def test_the_observer_refuses_an_environment_without_step_records():
-    pytest.importorskip("rerun", reason="rerun-sdk is the optional extra dele-wbc[rerun]; CI's dev install has none")
+    pytest.importorskip("rerun", reason=NO_RERUN)
     with pytest.raises(ValueError, match="record_steps=True"):
         evaluate(
             Factory(expert_path("door")),
@@ -130,3 +131,36 @@ def test_the_observer_refuses_an_environment_without_step_records():
             progress=False,
             observer=Factory(OBSERVER),
         )
+
+
+class NanPolicy:
+    """A learned-policy stand-in whose every chunk the environment rejects (it holds)."""
+
+    name = "nan"
+    privileged = False
+
+    def reset(self, seed: int) -> None:
+        pass
+
+    def act(self, obs, info):
+        return np.full((60, 14), np.nan)
+
+
+@pytest.mark.slow
+def test_a_rejected_chunk_is_a_fault_event_and_draws_no_chunk_line(tmp_path):
+    pytest.importorskip("rerun", reason=NO_RERUN)
+    logs: list = []
+    evaluate(
+        NanPolicy(),
+        EnvSpec("door", overrides=ENV_OVERRIDES, n_exec=N_EXEC, image_size=(16, 16)),
+        n_trials=1,
+        max_chunks=1,
+        progress=False,
+        observer=Factory(OBSERVER),
+        on_trial=lambda outcome: logs.append(outcome.recorded),
+    )
+    rows = _read(write_rrd(tmp_path / "nan.rrd", logs[0]))
+    events = [r["TextLog:text"][0] for r in rows["/events"]]
+    assert events[0].startswith("fault: rejected chunk, holding") and events[-1] == "end: max_chunks"
+    assert "/world/ee/left/chunk" not in rows
+    assert len([r for r in rows["/plots/ee/left/x/measured"] if "step" in r]) == N_EXEC, "the hold is logged"

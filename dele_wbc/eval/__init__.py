@@ -15,6 +15,7 @@ One concept per module:
 - :mod:`.records`: ``TrialRecord``, ``EvalResult`` and the metrics, ``macro_summary``;
 - :mod:`.report`: the table and the JSON record, ``without_timings``;
 - :mod:`.video`: mp4 files and bytes;
+- :mod:`.rerun_log`: a trial logged for Rerun (``RerunObserver``; rerun-sdk, the extra ``rerun``);
 - :mod:`.progress`: the one progress bar;
 - :mod:`.spec`: picklable rollout specifications (``RolloutSpec``, ``EnvSpec``, ``Factory``);
 - :mod:`.worker`: what runs trials in whichever process (``Worker``, ``TrialOutcome``);
@@ -22,7 +23,7 @@ One concept per module:
 - :mod:`.runner`: the seam between them, ``run_rollouts`` and ``evaluate``.
 
 Imports point one way: this package knows no task (stage names come from the
-environment) and never imports Ray unless trials are sent to it.
+environment) and never imports Ray unless trials are sent to it, nor rerun unless a trial is logged for it.
 """
 
 from .pool import usable_cores

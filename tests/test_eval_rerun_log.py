@@ -8,6 +8,7 @@ from collections import defaultdict
 import numpy as np
 import pytest
 
+from dele_wbc.errors import ConfigError
 from dele_wbc.eval import EnvSpec, Factory, evaluate
 from dele_wbc.eval.rerun_log import (
     CAMERAS,
@@ -35,7 +36,7 @@ def test_require_rerun_names_the_extra_when_rerun_is_missing(monkeypatch):
 
 @pytest.mark.parametrize("quality", [0, 101, 9.5, True])
 def test_a_bad_jpeg_quality_is_refused(quality):
-    with pytest.raises(ValueError, match="jpeg_quality"):
+    with pytest.raises(ConfigError, match="jpeg_quality"):
         RerunObserver(jpeg_quality=quality)
 
 
@@ -122,7 +123,7 @@ def test_the_chunk_line_holds_the_executed_targets(door_log):
 @pytest.mark.slow
 def test_the_observer_refuses_an_environment_without_step_records():
     pytest.importorskip("rerun", reason=NO_RERUN)
-    with pytest.raises(ValueError, match="record_steps=True"):
+    with pytest.raises(ConfigError, match="record_steps=True"):
         evaluate(
             Factory(expert_path("door")),
             EnvSpec("door", n_exec=N_EXEC, images=False),

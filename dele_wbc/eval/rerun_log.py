@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 
 from ..actions import ActionChunk, ChunkAnchor
-from ..errors import ActionError
+from ..errors import ActionError, ConfigError
 from .protocol import TrialContext
 from .records import TrialRecord
 
@@ -116,14 +116,15 @@ class RerunObserver:
 
     Raises:
         ImportError: rerun-sdk is not installed (at construction).
-        ValueError: a ``jpeg_quality`` outside 1-100.
+        ConfigError: a ``jpeg_quality`` outside 1-100; at the first chunk, an
+            environment without per-step records (``record_steps``).
     """
 
     def __init__(self, jpeg_quality: int | None = 90) -> None:
         if jpeg_quality is not None and (
             isinstance(jpeg_quality, bool) or not isinstance(jpeg_quality, int) or not 1 <= jpeg_quality <= 100
         ):
-            raise ValueError(f"jpeg_quality must be an int in 1-100 or None, got {jpeg_quality!r}")
+            raise ConfigError(f"jpeg_quality must be an int in 1-100 or None, got {jpeg_quality!r}")
         self.rr = require_rerun()
         self.jpeg_quality = jpeg_quality
         self._rec: Any = None
@@ -159,7 +160,7 @@ class RerunObserver:
         rr, rec = self.rr, self._rec
         steps = info.get("steps")
         if steps is None:
-            raise ValueError("RerunObserver needs the environment's per-step records: build it with record_steps=True")
+            raise ConfigError("RerunObserver needs the environment's per-step records: build it with record_steps=True")
         if steps:
             self._set_time(float(steps[0]["time"]))
             targets = self._chunk_targets(chunk, steps[0]["observation"])

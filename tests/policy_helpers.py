@@ -76,7 +76,7 @@ def model_terms(cfg: DeleConfig, future: bool = True) -> int:
     A layer of width ``d``, head size ``h_d``, ``S`` tokens and an MLP ``d -> r d -> d``: RMSNorm
     (``d``), the QKV projection (``d``), QKNorm (``h_d``), the logits (``h_d``), the softmax's sum
     and the weighted sum of values (``S`` each), the output projection (``d``), the second RMSNorm
-    (``d``) and the MLP (``d + r d``). Then ``cond_depth + depth`` such layers, plus the input
+    (``d``) and the MLP (``d + r d``). Then ``cond_depth + noise_layers + depth`` such layers, plus the input
     projections (their widest input), the timestep embedding and the layer's modulation
     (``d + r d``, then ``d``) and the head (RMSNorm ``d``, projection ``d``).
     """
@@ -85,4 +85,4 @@ def model_terms(cfg: DeleConfig, future: bool = True) -> int:
     layer = 5 * d + r * d + 2 * hd + 2 * tokens
     inputs = max(cfg.text_dim, cfg.vision_dim, cfg.state_dim, cfg.action_dim)
     time = (d + r * d) + d
-    return inputs + time + (cfg.cond_depth + cfg.depth) * layer + 2 * d
+    return inputs + time + (cfg.cond_depth + cfg.noise_layers + cfg.depth) * layer + 2 * d

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +16,8 @@ from dele.errors import CheckpointError
 from dele.flow import sample_actions
 from dele.synthetic import synthetic_cache
 from policy_helpers import condition_inputs, randomized_model, tiny_config
+
+DOOR = Path(__file__).resolve().parents[1] / "policy" / "dele" / "checkpoints" / "door"
 
 
 @pytest.fixture(scope="module")
@@ -144,3 +148,36 @@ def test_checkpoint_errors_pickle_as_themselves(saved, tmp_path):
     for cls in (DatasetLayoutError, *(getattr(dele.errors, n) for n in dir(dele.errors) if n.endswith("Error"))):
         exc = cls(tmp_path, "bad") if issubclass(cls, dele.errors.FileProblem) else cls("bad")
         assert type(pickle.loads(pickle.dumps(exc))) is cls and str(pickle.loads(pickle.dumps(exc))) == str(exc)
+
+
+def test_the_noise_layer_round_trips_and_a_config_without_it_reads_as_none(saved, tmp_path):
+    cfg, _, stats, _ = saved
+    with_layer = dataclasses.replace(cfg, noise_layers=1)
+    model = randomized_model(with_layer, seed=4)
+    path = save_checkpoint(tmp_path / "noise", model, stats)
+    assert json.loads((path / CONFIG_FILE).read_text())["model"]["noise_layers"] == 1
+    ckpt = load_checkpoint(path)
+    assert ckpt.config == with_layer and any(k.startswith("noise_layers.0.") for k in ckpt.weights)
+    cond = condition_inputs(cfg)
+    noise = torch.randn(2, cfg.horizon, cfg.action_dim, generator=torch.Generator().manual_seed(0))
+    assert torch.equal(
+        sample_actions(model, *cond, noise=noise), sample_actions(ckpt.build_model(), *cond, noise=noise)
+    )
+    # a config.json written before the field existed: the architecture without the layer
+    dst = _copy(saved, tmp_path)
+    record = json.loads((dst / CONFIG_FILE).read_text())
+    del record["model"]["noise_layers"]
+    (dst / CONFIG_FILE).write_text(json.dumps(record))
+    assert load_checkpoint(dst).config.noise_layers == 0
+    # the layer's weights under a config without it are refused, by name
+    shutil.copy(path / WEIGHTS_FILE, dst / WEIGHTS_FILE)
+    record["weights"] = json.loads((path / CONFIG_FILE).read_text())["weights"]
+    (dst / CONFIG_FILE).write_text(json.dumps(record))
+    with pytest.raises(CheckpointError, match="unexpected tensors.*noise_layers"):
+        load_checkpoint(dst)
+
+
+def test_the_committed_door_checkpoint_has_no_noise_layer():
+    ckpt = load_checkpoint(DOOR)
+    assert "noise_layers" not in json.loads((DOOR / CONFIG_FILE).read_text())["model"]
+    assert ckpt.config.noise_layers == 0 and not any(k.startswith("noise_layers.") for k in ckpt.weights)

@@ -45,6 +45,15 @@ def test_dict_round_trip_and_overrides():
     assert TrainConfig.from_dict(tcfg.to_dict()) == tcfg
 
 
+def test_a_config_written_without_noise_layers_reads_as_none():
+    assert DeleConfig().noise_layers == 0
+    old = DeleConfig().to_dict()
+    del old["noise_layers"]
+    assert DeleConfig.from_dict(old) == DeleConfig()
+    with_layer = named_config("small", **parse_overrides(["noise_layers=1"]))
+    assert with_layer.noise_layers == 1 and DeleConfig.from_dict(with_layer.to_dict()) == with_layer
+
+
 @pytest.mark.parametrize(
     "kwargs, words",
     [

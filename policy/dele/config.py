@@ -12,7 +12,8 @@ future group is dropped: ``inference_tokens = condition_tokens + horizon``.
 Named configs (``named_config``):
 
 - ``small`` (the default ``DeleConfig()``): hidden 128, 1 single-stream
-  condition layer + 4 joint blocks, 4 heads, MLP ratio 2 (2.2 M parameters),
+  condition layer + 4 joint blocks, 4 heads, MLP ratio 2 (2.65 M parameters;
+  ``noise_layers=1`` adds the noise stream's own layer, 0.20 M),
   96 px views at the encoder's native 3 x 3 grid: 1 + 27 + 1 condition, 60
   action and 27 future tokens, 116 in training, 89 at inference. Sized for
   training on a 2-core CPU and for one chunk of inference (10 Euler steps,
@@ -87,6 +88,13 @@ class DeleConfig:
         heads: attention heads; ``hidden % heads == 0``.
         cond_depth: single-stream self-attention layers over the condition
             tokens ``[l, z_t, q_t]`` (the paper's eq. "Attention(Z^c)").
+        noise_layers: single-stream self-attention layers over the noise
+            tokens ``[A^tau, z^tau]`` before the joint blocks (the paper's
+            noise stream "following the same steps" as the condition
+            stream), AdaLN-zero on ``TimestepEmbedding(tau)``, actions never
+            attending to the future tokens; 0 (the default, and what a config
+            written without the field reads as) sends the noise tokens
+            straight into the joint blocks.
         depth: dual-stream joint blocks (condition and noise streams, each
             with its own weights, joint masked attention).
         mlp_ratio: MLP width / hidden, in every layer and in the timestep FNN.
@@ -128,6 +136,7 @@ class DeleConfig:
     hidden: int = checked(COUNT, 128)
     heads: int = checked(COUNT, 4)
     cond_depth: int = checked(Integer(0), 1)
+    noise_layers: int = checked(Integer(0), 0)
     depth: int = checked(COUNT, 4)
     mlp_ratio: int = checked(COUNT, 2)
     horizon: int = checked(COUNT, 60)

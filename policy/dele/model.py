@@ -16,8 +16,14 @@ single-stream self-attention layers. In every joint block::
 
 Noise stream, over ``A^tau = tau A + (1 - tau) eps`` and
 ``z^tau = tau z^_{t+dt} + (1 - tau) eps'`` (tau ~ U[0, 1], eps ~ N(0, I)),
-projected to the hidden size: the same construction with
-``t = TimestepEmbedding(tau)`` and its own weights.
+projected to the hidden size (plus learned positions): the same
+construction with ``t = TimestepEmbedding(tau)`` and its own weights. With
+``noise_layers = n > 0``, ``Z^n = [A^tau, z^tau]`` first passes n
+single-stream self-attention layers of its own (``blocks.NoiseLayer``,
+AdaLN-zero on t), as ``Z^c`` passes its ``cond_depth`` layers; their mask
+is the block mask's rule on the noise tokens, so the actions never see the
+future tokens there either. ``noise_layers = 0`` sends ``Z^n`` straight into
+the joint blocks.
 
 Joint attention: ``Q = [Q_c, Q_n]``, ``K = [K_c, K_n]``, ``V = [V_c, V_n]``
 under the block mask of ``attention``; each stream then applies its output
@@ -44,101 +50,10 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor, nn
 
-from .attention import (
-    ACTION,
-    CONDITION,
-    FUTURE,
-    SelfAttentionLayer,
-    attend,
-    block_mask,
-    merge_heads,
-    qk_norm,
-    rms_norm,
-    split_heads,
-)
+from .attention import ACTION, CONDITION, FUTURE, SelfAttentionLayer, block_mask, rms_norm
+from .blocks import JointBlock, NoiseLayer
 from .config import DeleConfig
 from .embeddings import TimestepEmbedding
-
-
-class StreamLayer(nn.Module):
-    """One stream's half of a joint block.
-
-    ``qkv`` gives the stream's (QK-normalised) queries, keys and values from
-    ``RMSNorm(x) * gamma_1``; ``post`` adds ``g_1 * W_out(o)`` and
-    ``g_2 * MLP(RMSNorm(x) * gamma_2)``. Modulation ``[gamma_1 - 1, g_1,
-    gamma_2 - 1, g_2] = W t + b`` (zero-initialised). ``pre_only`` keeps only
-    ``qkv`` (the last block's condition half, whose output nobody reads).
-    """
-
-    def __init__(self, dim: int, heads: int, mlp_ratio: int, eps: float, pre_only: bool = False) -> None:
-        super().__init__()
-        self.heads, self.eps, self.pre_only = heads, eps, pre_only
-        self.ada = nn.Linear(dim, dim if pre_only else 4 * dim)
-        nn.init.zeros_(self.ada.weight)
-        nn.init.zeros_(self.ada.bias)
-        self.qkv_proj = nn.Linear(dim, 3 * dim)
-        if not pre_only:
-            self.out = nn.Linear(dim, dim)
-            self.mlp = nn.Sequential(nn.Linear(dim, mlp_ratio * dim), nn.GELU(), nn.Linear(mlp_ratio * dim, dim))
-
-    def modulation(self, t: Tensor) -> tuple[Tensor, ...]:
-        """(B, d) embedding -> per-token modulation vectors, each (B, 1, d)."""
-        return tuple(m[:, None, :] for m in self.ada(t).chunk(1 if self.pre_only else 4, dim=-1))
-
-    def qkv(self, x: Tensor, mod: tuple[Tensor, ...]) -> tuple[Tensor, Tensor, Tensor]:
-        h = rms_norm(x, self.eps) * (1.0 + mod[0])
-        q, k, v = (split_heads(t, self.heads) for t in self.qkv_proj(h).chunk(3, dim=-1))
-        return qk_norm(q), qk_norm(k), v
-
-    def post(self, x: Tensor, mod: tuple[Tensor, ...], o: Tensor) -> Tensor:
-        _, gate1, scale2, gate2 = mod
-        x = x + gate1 * self.out(merge_heads(o))
-        return x + gate2 * self.mlp(rms_norm(x, self.eps) * (1.0 + scale2))
-
-
-class JointBlock(nn.Module):
-    """Condition and noise halves sharing one masked attention (and its per-head temperature)."""
-
-    def __init__(self, cfg: DeleConfig, last: bool) -> None:
-        super().__init__()
-        d = cfg.hidden
-        self.cond = StreamLayer(d, cfg.heads, cfg.mlp_ratio, cfg.norm_eps, pre_only=last)
-        self.noise = StreamLayer(d, cfg.heads, cfg.mlp_ratio, cfg.norm_eps)
-        temp = cfg.qk_temperature if cfg.qk_temperature is not None else math.sqrt(cfg.head_dim)
-        self.temperature = nn.Parameter(torch.full((cfg.heads,), float(temp)))
-
-    def forward(self, x_c: Tensor, t_c: Tensor, x_n: Tensor, t_n: Tensor, mask: Tensor):
-        """Joint pass over ``[x_c, x_n]`` with the full mask; returns ``(x_c', x_n', (K_c, V_c))``."""
-        mod_c, mod_n = self.cond.modulation(t_c), self.noise.modulation(t_n)
-        qc, kc, vc = self.cond.qkv(x_c, mod_c)
-        qn, kn, vn = self.noise.qkv(x_n, mod_n)
-        o = attend(torch.cat([qc, qn], 2), torch.cat([kc, kn], 2), torch.cat([vc, vn], 2), mask, self.temperature)
-        n_c = x_c.shape[1]
-        x_c = None if self.cond.pre_only else self.cond.post(x_c, mod_c, o[:, :, :n_c])
-        return x_c, self.noise.post(x_n, mod_n, o[:, :, n_c:]), (kc, vc)
-
-    def condition(self, x_c: Tensor, t_c: Tensor | None, mask: Tensor, mod_c=None):
-        """Condition half alone (its queries see only condition keys); returns ``(x_c', (K_c, V_c))``.
-
-        ``mod_c``, when given, is ``self.cond.modulation(t_c)`` computed beforehand (``StepSchedule``).
-        """
-        mod_c = self.cond.modulation(t_c) if mod_c is None else mod_c
-        qc, kc, vc = self.cond.qkv(x_c, mod_c)
-        x_c = None if self.cond.pre_only else self.cond.post(x_c, mod_c, attend(qc, kc, vc, mask, self.temperature))
-        return x_c, (kc, vc)
-
-    def noise_step(
-        self, x_n: Tensor, t_n: Tensor | None, kv_c: tuple[Tensor, Tensor], mask: Tensor | None, mod_n=None
-    ) -> Tensor:
-        """Noise half against cached condition keys/values; mask is (.., S_n, S_c + S_n), or None (all keys).
-
-        ``mod_n``, when given, is ``self.noise.modulation(t_n)`` computed beforehand (``StepSchedule``).
-        """
-        mod_n = self.noise.modulation(t_n) if mod_n is None else mod_n
-        qn, kn, vn = self.noise.qkv(x_n, mod_n)
-        kc, vc = kv_c
-        o = attend(qn, torch.cat([kc, kn], 2), torch.cat([vc, vn], 2), mask, self.temperature)
-        return self.noise.post(x_n, mod_n, o)
 
 
 @dataclass
@@ -178,12 +93,15 @@ class StepSchedule:
         block_mods: per step, per joint block, the noise half's modulation tuple.
         final: per step, (1, 1, d) ``final_ada(t_n)``.
         condition_mods: per joint block, the condition half's modulation tuple.
+        noise_layer_mods: per step, per noise layer (``DeleConfig.noise_layers``),
+            its modulation tuple; per step an empty list without noise layers.
     """
 
     taus: Tensor
     block_mods: list[list[tuple[Tensor, ...]]]
     final: list[Tensor]
     condition_mods: list[tuple[Tensor, ...]]
+    noise_layer_mods: list[list[tuple[Tensor, ...]]]
 
     @property
     def steps(self) -> int:
@@ -236,6 +154,8 @@ class DeleModel(nn.Module):
         for layer in (self.final_ada, self.action_head, self.future_head):
             nn.init.zeros_(layer.weight)
             nn.init.zeros_(layer.bias)
+        # built last: the other weights' random initialisation is the same with or without them
+        self.noise_layers = nn.ModuleList(NoiseLayer(cfg) for _ in range(cfg.noise_layers))
 
     # -- tokens --
 
@@ -263,6 +183,13 @@ class DeleModel(nn.Module):
             x = torch.cat([x, self.future_in(future_tau) + self.future_pos], dim=1)
             groups.append(torch.full((future_tau.shape[1],), FUTURE))
         return x, torch.cat(groups).to(x.device)
+
+    def _noise_stream(self, x_n: Tensor, t_n: Tensor | None, mask: Tensor | None, mods=None) -> Tensor:
+        """The noise tokens through the noise stream's own layers (``mods``: their precomputed modulation)."""
+        mods = [None] * len(self.noise_layers) if mods is None else mods
+        for layer, mod_n in zip(self.noise_layers, mods, strict=True):
+            x_n = layer(x_n, t_n, mask, mod_n=mod_n)
+        return x_n
 
     def _heads(self, x_n: Tensor, t_n: Tensor, horizon: int) -> tuple[Tensor, Tensor | None]:
         h = rms_norm(x_n, self.cfg.norm_eps) * (1.0 + self.final_ada(t_n)[:, None, :])
@@ -301,6 +228,8 @@ class DeleModel(nn.Module):
             torch.cat([valid, torch.ones_like(groups_n, dtype=torch.bool).expand(valid.shape[0], -1)], dim=1),
         )
         t_c, t_n = self._condition_time(x_c), self.time(tau)
+        if len(self.noise_layers):
+            x_n = self._noise_stream(x_n, t_n, block_mask(groups_n, groups_n))
         kv = []
         for block in self.blocks:
             x_c, x_n, kv_c = block(x_c, t_c, x_n, t_n, mask)
@@ -335,11 +264,15 @@ class DeleModel(nn.Module):
         final = self.final_ada(t_n)[:, None, :]
         t_c = self._condition_time(ref)
         condition_mods = [block.cond.modulation(t_c) for block in self.blocks]
-        return StepSchedule(taus, block_mods, [final[k : k + 1] for k in range(steps)], condition_mods)
+        per_layer = [layer.stream.modulation(t_n) for layer in self.noise_layers]
+        layer_mods = [[tuple(m[k : k + 1] for m in mods) for mods in per_layer] for k in range(steps)]
+        return StepSchedule(taus, block_mods, [final[k : k + 1] for k in range(steps)], condition_mods, layer_mods)
 
     def scheduled_velocity(self, cache: ConditionCache, actions_tau: Tensor, schedule: StepSchedule, k: int) -> Tensor:
         """``action_velocity`` at step k of ``schedule`` (the time conditioning precomputed)."""
         x_n = self.action_in(actions_tau) + self.action_pos
+        if len(self.noise_layers):  # action tokens only: every one attends to every other
+            x_n = self._noise_stream(x_n, None, None, schedule.noise_layer_mods[k])
         for block, kv_c, mod_n in zip(self.blocks, cache.kv, schedule.block_mods[k], strict=True):
             x_n = block.noise_step(x_n, None, kv_c, cache.action_mask, mod_n=mod_n)
         return self.action_head(rms_norm(x_n, self.cfg.norm_eps) * (1.0 + schedule.final[k]))
@@ -359,6 +292,8 @@ class DeleModel(nn.Module):
         x_n, _ = self._noise_tokens(actions_tau, None)
         mask = self._action_key_mask(cache, actions_tau.shape[1])
         t_n = self.time(tau)
+        if len(self.noise_layers):
+            x_n = self._noise_stream(x_n, t_n, None)
         for block, kv_c in zip(self.blocks, cache.kv, strict=True):
             x_n = block.noise_step(x_n, t_n, kv_c, mask)
         return self._heads(x_n, t_n, actions_tau.shape[1])[0]

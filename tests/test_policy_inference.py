@@ -1,4 +1,4 @@
-"""Tests of dele.inference: checkpoint + real frozen encoders -> a strict-valid (H, 14) chunk."""
+"""Tests of dele.inference: checkpoint + real encoders -> a strict-valid (H, 14) chunk; the instruction reaches it."""
 
 from __future__ import annotations
 
@@ -11,12 +11,19 @@ from dele.checkpoint import load_checkpoint, save_checkpoint
 from dele.config import DeleConfig
 from dele.data import compute_stats
 from dele.errors import EncoderError
+from dele.flow import sample_actions
 from dele.inference import VIEWS, DelePolicy, observation_state
 from dele.synthetic import synthetic_cache
 from float_helpers import float_tol
 from policy_helpers import model_terms, randomized_model
 
 from dele_wbc.actions import ActionChunk, ActionSpec
+from dele_wbc.tasks.door.env import INSTRUCTION as DOOR
+from dele_wbc.tasks.ice.env import INSTRUCTION as ICE
+from dele_wbc.tasks.microwave.env import INSTRUCTION as MICROWAVE
+from dele_wbc.tasks.pepsi.env import INSTRUCTION as PEPSI
+
+TASK_INSTRUCTIONS = (DOOR, PEPSI, MICROWAVE, ICE)
 
 
 def chunk_tol(policy: DelePolicy, *chunks: np.ndarray) -> float:
@@ -67,7 +74,6 @@ def test_noise_scale_sets_the_sampler_s_starting_noise(policy):
         vision = policy.stats.vision.normalize(policy.vision(np.stack([images[v] for v in VIEWS])[None]))
         text, mask = policy.encode_instruction("open the door")
         q = policy.stats.state.normalize(torch.as_tensor(state, dtype=torch.float32)[None])
-        from dele.flow import sample_actions
         from dele.normalize import decode_actions
 
         direct = sample_actions(policy.model, text, mask, vision, q, generator=g(0))
@@ -107,3 +113,45 @@ def test_predict_clamps_to_the_data_range_as_the_config_says(policy, tmp_path):
     np.testing.assert_allclose(clamped[:, cont], np.clip(raw[:, cont], lo, hi), atol=chunk_tol(policy, raw), rtol=0)
     bits = list(policy.config.gripper_dims)
     np.testing.assert_array_equal(clamped[:, bits], raw[:, bits])  # the gripper bits either way
+
+
+def _views(seed: int) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    return {v: rng.integers(0, 256, size=(96, 96, 3), dtype=np.uint8) for v in VIEWS}
+
+
+@torch.no_grad()
+@pytest.mark.parametrize("text_tokens", [1, 12])
+def test_the_instruction_reaches_the_model(policy, text_tokens):
+    """The four tasks' instructions, encoded by the real frozen text encoder (pooled, the default,
+    and per token), give four different text features, condition tokens and action velocities on the
+    same views, state and noisy chunk: the model can tell the tasks apart by their instruction."""
+    cfg = dataclasses.replace(policy.config, text_tokens=text_tokens)
+    model = randomized_model(cfg, std=0.2)
+    p = DelePolicy(model, policy.stats, policy.vision, policy.text)
+    images = _views(3)
+    vision = p.stats.vision.normalize(p.vision(np.stack([images[v] for v in VIEWS])[None]))
+    state = observation_state({"q": np.zeros(23), "gripper": np.zeros(2)})
+    q = p.stats.state.normalize(torch.as_tensor(state, dtype=torch.float32)[None])
+    noisy = torch.randn(1, cfg.horizon, cfg.action_dim, generator=torch.Generator().manual_seed(0))
+    tau = torch.full((1,), 0.5)
+    texts, tokens, velocities = [], [], []
+    for instruction in TASK_INSTRUCTIONS:
+        text, mask = p.encode_instruction(instruction)
+        assert text.shape == (1, text_tokens, 384)
+        # pooled: one valid token; per token: [CLS] + word pieces + [SEP], the rest padding
+        want = 1 if text_tokens == 1 else len(p.text.tokenizer(instruction)["input_ids"])
+        assert int(mask.sum()) == want
+        texts.append(text)
+        tokens.append(model.embed_condition(text, mask, vision, q)[0])
+        velocities.append(model.action_velocity(model.encode_condition(text, mask, vision, q), noisy, tau))
+    for i in range(len(TASK_INSTRUCTIONS)):
+        for j in range(i):
+            assert (texts[i] - texts[j]).abs().max() > 1e-2, (TASK_INSTRUCTIONS[i], TASK_INSTRUCTIONS[j])
+            assert (tokens[i] - tokens[j]).abs().max() > 1e-2
+            assert (velocities[i] - velocities[j]).abs().max() > 1e-3
+    # and through the sampler: the same observation and noise, another instruction, another chunk
+    chunks = [sample_actions(model, *p.encode_instruction(s), vision, q, noise=noisy) for s in TASK_INSTRUCTIONS]
+    tol = cfg.euler_steps * float_tol(*chunks, terms=model_terms(cfg))
+    for i in range(1, len(chunks)):
+        assert not torch.allclose(chunks[i], chunks[0], atol=tol, rtol=0)

@@ -114,8 +114,11 @@ class DeleConfig:
         views: camera views per observation (head, left wrist, right wrist).
         image_size: square side of each view fed to the vision encoder [px].
         vision_grid: (h', w') tokens per view after average pooling.
-        lambda_o: weight of the future-latent loss, L = L_a + lambda L_o;
-            0 drops L_o from the objective exactly (it is still reported).
+        lambda_o: weight of the future-latent loss, L = L_a + lambda L_o, both
+            means per element (``flow``); 0 drops L_o from the objective
+            exactly (it is still reported). In the paper's convention
+            (squared norms) it is ``lambda * horizon * action_dim /
+            (vision_tokens * vision_dim)``: lambda / 76.1 in the small config.
         timestep_scale: tau is multiplied by this before the sinusoidal
             embedding (the paper's frequencies 10000^(-j/k) barely resolve
             tau in [0, 1]; docs/policy.md).

@@ -4,11 +4,15 @@ The noise stream of ``model.DeleModel`` sees the noised actions and future
 latents ``A^tau = tau A + (1 - tau) eps`` and
 ``z^tau = tau z^_{t+dt} + (1 - tau) eps'`` (tau ~ U[0, 1], eps, eps' ~ N(0, I))
 and predicts their velocities u_a (H, 14) and o_a (N_v, vision_dim).
-Loss (``flow_matching_loss``)::
+Loss (``flow_matching_loss``), m the action mask (B, H)::
 
-    L_a = mean over valid steps || u_a - (A - eps) ||^2
-    L_o = mean || o_a - (sg(z^_{t+dt}) - eps') ||^2
+    L_a = sum_{b,h,k} m_bh (u_a - (A - eps))^2_bhk / (action_dim * sum_{b,h} m_bh)
+    L_o = mean_{b,n,c} (o_a - (sg(z^_{t+dt}) - eps'))^2_bnc
     L = L_a + lambda L_o
+
+means per element over the batch, where the paper writes squared norms (sums
+over a sample's H * action_dim and N_v * vision_dim numbers): this lambda is
+the paper's times ``N_v * vision_dim / (H * action_dim)`` (docs/policy.md).
 
 Inference (``sample_actions``): ``A <- A + (1 / n) u_a(A, tau_k)``,
 ``tau_k = k / n``, k = 0..n-1, from ``A = eps`` at tau = 0 to data at tau = 1,

@@ -37,9 +37,11 @@ def test_command_line_on_synthetic_data(tmp_path, capsys):
     assert main(["--data", str(tmp_path / "empty"), "--out", str(tmp_path / "ck2")]) == 2
     assert "no feature cache" in capsys.readouterr().err
     args = ["--data", str(tmp_path / "data"), "--out", str(tmp_path / "ck3"), "--steps", "1", "--batch-size", "2"]
-    assert main([*args, "--warmup", "1", "--no-progress", "--set", "hidden=64", "--set", "euler_steps=12"]) == 0
-    wide = load_checkpoint(tmp_path / "ck3").config
-    assert (wide.hidden, wide.euler_steps) == (64, 12)
+    sets = ["--set", "hidden=64", "--set", "euler_steps=12", "--set", "noise_layers=1"]
+    assert main([*args, "--warmup", "1", "--no-progress", *sets]) == 0
+    wide = load_checkpoint(tmp_path / "ck3")
+    assert (wide.config.hidden, wide.config.euler_steps, wide.config.noise_layers) == (64, 12, 1)
+    assert any(name.startswith("noise_layers.0.") for name in wide.weights)
     assert main([*args, "--set", "width=3"]) == 2
     assert "no fields ['width']" in capsys.readouterr().err
 

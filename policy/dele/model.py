@@ -82,8 +82,8 @@ class StepSchedule:
 
     It depends on the step count only, never on the observation, so a
     policy computes it once and reuses it for every chunk: per step k,
-    ``t_n = TimestepEmbedding(tau_k)``, each joint block's noise modulation
-    ``W t_n + b`` and the output head's ``gamma_out - 1``.
+    ``t_n = TimestepEmbedding(tau_k)``, each noise layer's and each joint
+    block's noise modulation ``W t_n + b`` and the output head's ``gamma_out - 1``.
 
     The condition stream's modulation, from the constant ``t_c =
     TimestepEmbedding(1)``, is kept with it.

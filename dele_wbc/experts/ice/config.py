@@ -43,7 +43,8 @@ class IceExpertConfig:
     dip_pitch: float = 0.25  # the bowl's nose down while it enters the bin [rad]
     dip_x: float = 0.106  # the lip behind the bin's inside front face going down [m]: the bowl's back clear of it
     lip_above_floor: float = 0.004  # the lip above the bin's floor while it drags [m]: the ramp's edge 0.5 mm into it
-    drag_distance: float = 0.073  # the lip dragged this far on, the ramp's edge to 4 mm from the back wall [m]
+    drag_distance: float = 0.076  # the lip dragged this far on, the ramp's edge to 1 mm from the back wall [m]
+    drag_time: float = 2.5  # the drag's longest push [s]: a cube jammed at the wall does not give way later
     scoopful: int = 3  # fewer cubes than this in the raised bowl: scoop again
     # each attempt's furrow, left of the bin's middle [m]: along one column of the pile (their
     # pitch is 65 mm), so the bowl takes the column whole and brushes none beside it

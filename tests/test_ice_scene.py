@@ -14,12 +14,10 @@ from dele_wbc.tasks.ice.scene import (
     BOWL_INNER,
     BOWL_SIDE,
     BOWL_WALL,
-    CUBE_CHAMFER,
     CUBE_COUNT,
     CUP_INNER,
     cube_name,
     cube_starts,
-    cube_vertices,
     ice_scene_spec,
 )
 
@@ -108,18 +106,6 @@ def _load_bowl(model, data, config, n: int = 6) -> np.ndarray:
         _place(model, data, cube_name(k), o + R @ np.asarray(local))
     mujoco.mj_forward(model, data)
     return _cubes(model)[:n]
-
-
-def test_a_cube_is_its_edge_with_every_edge_chamfered():
-    s = 0.025
-    v = cube_vertices(s)
-    assert v.shape == (24, 3)
-    cut = s / 2 - CUBE_CHAMFER * s
-    for vertex in np.abs(v):  # one coordinate on a face, the other two at the chamfer
-        assert sorted(vertex.tolist()) == pytest.approx([cut, cut, s / 2], abs=4 * np.finfo(float).eps)
-    model = ice_scene_spec(IceConfig()).compile()
-    geom = model.geom(cube_name(0))
-    assert geom.type == mujoco.mjtGeom.mjGEOM_MESH and model.body(cube_name(0)).mass == pytest.approx(917.0 * 0.025**3)
 
 
 def test_the_cubes_start_inside_the_bin_and_apart():

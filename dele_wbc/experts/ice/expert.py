@@ -213,8 +213,7 @@ class IceExpert:
             "lift": (self._near(hand, goal, 0.015) or late) and cup_held and st.lid_angle > 1.3,
             "over_bin": self._near(hand, goal, 0.015),
             "dip": self._near(hand, goal, 0.012),
-            # all the way (the ramp's cubes forced over the lip by the wall), or as far as it goes
-            "drag": self._near(hand, goal, 0.004) or dwell >= cfg.drag_time,
+            "drag": self._near(hand, goal, 0.004) or dwell >= cfg.drag_time,  # to the wall, or as far as it goes
             "level": self._near(hand, goal, 0.012) or dwell >= 1.5,
             "raise": self._near(hand, goal, 0.025),  # a waypoint in the air; a laden arm sags 2 cm
             "stage": (self._near(hand, goal, 0.015) or late) and cup_placed,

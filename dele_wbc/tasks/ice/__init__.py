@@ -3,6 +3,7 @@
 - :mod:`.config`: :class:`IceConfig`, every parameter with its range, seeded sampling.
 - :mod:`.scene`: :func:`add_ice` on an ``MjSpec`` (counter, ice bin with a hinged
   lid, loose cubes, scoop, cup); :func:`ice_scene_spec` for a scene without the robot.
+- :mod:`.cubes`: the ice cubes, chamfered convex meshes, and :func:`~.cubes.add_cubes`.
 - :mod:`.state`: :func:`ice_state`, what the stages read.
 - :mod:`.monitor`: the six ordered stages and the unsafe rules on a ``StageMonitor``.
 - :mod:`.env`: :data:`ICE_TASK` and ``IceEnv`` (imported lazily: it pulls in the controller).

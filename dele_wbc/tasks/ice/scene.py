@@ -28,13 +28,8 @@ while both hands work (one holds the cup, the other the scoop), and a hand
 closes it by pushing its top edge back past the stay. The 0 stop is the
 closed lid, 1 mm above the walls.
 
-Ice (``ice_cube_NN``, :data:`CUBE_COUNT` free cubes): edge ``cube_size``, every
-edge chamfered by ``CUBE_CHAMFER`` of it (a convex mesh, :func:`cube_vertices`: a
-ramp pushed at a cube meets the chamfer and lifts it, where a sharp edge pressed
-against the next cube or the wall jams), ice's density (917 kg/m^3), friction
-``cube_friction`` (their geoms' priority makes it the friction of every contact
-a cube has), contacts as stiff and as critically damped as every free object's
-(``FREE_OBJECT_SOLREF``: no bounce), condim 3. They start stacked three high on a 2 x 4 grid in the back of the bin,
+Ice (:mod:`.cubes`: :data:`CUBE_COUNT` loose cubes with chamfered edges). They start
+stacked three high on a 2 x 4 grid in the back of the bin,
 leaving its front ``PILE_SETBACK`` of floor free for a bowl to enter by.
 
 Scoop (``ice_scoop``, a free body lying on the counter): a bowl (``BOWL_INNER``,
@@ -60,7 +55,6 @@ cubes (``OBSTACLE_PREFIXES``), the hands off all but those they work
 
 from __future__ import annotations
 
-import itertools
 import math
 
 import mujoco
@@ -70,6 +64,7 @@ from ..articulated.hinge import HingeParams, add_hinge
 from ..lighting import add_room_light
 from ..physics import FREE_OBJECT_SOLIMP, FREE_OBJECT_SOLREF, add_floor, configure_physics
 from .config import IceConfig
+from .cubes import CUBE_CHAMFER, CUBE_COUNT, CUBE_GRID, ICE_DENSITY, add_cubes, cube_name, cube_vertices
 
 __all__ = [
     "BIN_INNER",
@@ -142,17 +137,8 @@ CUP_INNER = (CUP_OUTER / 2 - CUP_WALL, CUP_BOTTOM, CUP_HEIGHT)
 """The cup's inside in its frame: half width [m], floor and rim heights [m]."""
 CUP_FRICTION = (0.8, 0.01, 0.0001)
 
-CUBE_COUNT = 24
-"""How many ice cubes the bin holds (``docs/tasks.md``: chosen for the simulation's speed)."""
-CUBE_CHAMFER = 0.24
-"""Each cube edge's chamfer, a fraction of the cube's edge (a tray cube's rounded edges): a
-ramp pushed at a cube meets a chamfer and lifts it, where a sharp edge jams."""
-CUBE_GRID = (2, 4, 3)
-"""Their start: columns along x, along y, and layers (a pile at the bin's back)."""
 PILE_SETBACK = 0.11
 """The pile's front behind the bin's inside front face [m]: the floor a bowl enters the bin by."""
-ICE_DENSITY = 917.0
-"""[kg/m^3]."""
 
 STATIC_PREFIXES = ("ice_counter", "ice_bin")
 """The static geoms: the counter and the bin."""
@@ -162,11 +148,6 @@ OBSTACLE_PREFIXES = STATIC_PREFIXES + MOVING_PREFIXES
 """What the controller keeps the robot off (the cubes are not: the scoop digs into them)."""
 HAND_CONTACTS = ("ice_lid", "ice_scoop_handle", "ice_cup")
 """What the hands may touch: the lid (lifted by its lip, pulled by its bar), the scoop's handle and the cup."""
-
-
-def cube_name(i: int) -> str:
-    """The body and geom name of cube ``i``."""
-    return f"ice_cube_{i:02d}"
 
 
 def lid_hinge_params(config: IceConfig) -> HingeParams:
@@ -230,7 +211,7 @@ def add_ice(spec: mujoco.MjSpec, config: IceConfig) -> None:
     _add_bin(spec, c)
     _add_scoop(spec, c)
     _add_cup(spec, c)
-    _add_cubes(spec, c)
+    add_cubes(spec, c, cube_starts(c))
     source, target = [c.counter_x - 1.6, -0.2, 2.4], [c.counter_x + 0.2, 0.0, h]
     add_room_light(spec, "ice_room_light", source, target, c.light_intensity)
 
@@ -359,38 +340,6 @@ def _add_cup(spec: mujoco.MjSpec, c: IceConfig) -> None:
             mass=c.cup_mass * _volume(xs, ys, zs) / total,
             friction=list(CUP_FRICTION),
             condim=4,
-            solref=FREE_OBJECT_SOLREF,
-            solimp=FREE_OBJECT_SOLIMP,
-        )
-
-
-def cube_vertices(size: float) -> np.ndarray:
-    """(24, 3) vertices of a cube of edge ``size`` with every edge chamfered by
-    ``CUBE_CHAMFER * size`` (their convex hull is the cube's collision shape) [m]."""
-    h, k = size / 2, size / 2 - CUBE_CHAMFER * size
-    corners = {
-        tuple(sign * v for sign, v in zip(signs, perm, strict=True))
-        for perm in set(itertools.permutations((h, k, k)))
-        for signs in itertools.product((-1.0, 1.0), repeat=3)
-    }
-    return np.array(sorted(corners))
-
-
-def _add_cubes(spec: mujoco.MjSpec, c: IceConfig) -> None:
-    s = c.cube_size
-    spec.add_mesh(name="ice_cube_mesh", uservert=cube_vertices(s).ravel().tolist())
-    for i, p in enumerate(cube_starts(c)):
-        body = spec.worldbody.add_body(name=cube_name(i), pos=p.tolist())
-        body.add_freejoint(name=f"{cube_name(i)}_free")
-        body.add_geom(
-            name=cube_name(i),
-            type=mujoco.mjtGeom.mjGEOM_MESH,
-            meshname="ice_cube_mesh",
-            mass=ICE_DENSITY * s**3,
-            rgba=[0.85, 0.93, 1.0, 0.8],
-            friction=[c.cube_friction, 0.005, 0.0001],
-            condim=3,
-            priority=1,  # the cube's friction is every one of its contacts'
             solref=FREE_OBJECT_SOLREF,
             solimp=FREE_OBJECT_SOLIMP,
         )

@@ -1,4 +1,4 @@
-"""Shared fixtures: the robot, the path of the manufacturer's reference description, the controllers."""
+"""Shared fixtures: the robot, the path of the manufacturer's reference description, the controllers, a local Ray."""
 
 from __future__ import annotations
 
@@ -126,3 +126,16 @@ def ctrl_c_at(monkeypatch):
 
     yield arm
     signal.signal(signal.SIGINT, previous)
+
+
+@pytest.fixture(scope="module")
+def ray_local():
+    """A local Ray instance on two CPUs that imports this checkout (skipped without ray)."""
+    ray = pytest.importorskip("ray", reason="ray is an optional extra (pip install 'dele-wbc[ray]')")
+    from eval_fakes import ray_runtime_env
+
+    if ray.is_initialized():
+        ray.shutdown()
+    ray.init(num_cpus=2, include_dashboard=False, runtime_env=ray_runtime_env(), logging_level="warning")
+    yield ray
+    ray.shutdown()

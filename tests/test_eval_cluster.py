@@ -13,7 +13,7 @@ import textwrap
 import time
 
 import pytest
-from eval_fakes import FakeFactory, Policy, broken_env, fake_env, ray_runtime_env
+from eval_fakes import FakeFactory, Policy, broken_env, fake_env
 
 from dele_wbc.errors import ConfigError
 from dele_wbc.eval import EnvSpec, Factory, evaluate, without_timings
@@ -96,16 +96,6 @@ def test_an_address_that_passes_the_probe_but_is_no_ray_node_is_a_config_error_i
     seconds, message = done.stdout.strip().split(" ", 1)
     assert "Ray address '127.0.0.1:" in message and "within 3 s" in message
     assert float(seconds) < 3.0 + 2.0, "ray.init is given up at its deadline"
-
-
-@pytest.fixture(scope="module")
-def ray_local():
-    ray = pytest.importorskip("ray")
-    if ray.is_initialized():
-        ray.shutdown()
-    ray.init(num_cpus=2, include_dashboard=False, runtime_env=ray_runtime_env(), logging_level="warning")
-    yield ray
-    ray.shutdown()
 
 
 def test_no_cluster_for_auto(monkeypatch):

@@ -385,18 +385,6 @@ def test_async_options_reach_the_environment(monkeypatch, capsys):
     assert seen["env"].execution is None
 
 
-@pytest.fixture(scope="module")
-def ray_local():
-    ray = pytest.importorskip("ray")
-    from eval_fakes import ray_runtime_env
-
-    if ray.is_initialized():
-        ray.shutdown()
-    ray.init(num_cpus=2, include_dashboard=False, runtime_env=ray_runtime_env(), logging_level="warning")
-    yield ray
-    ray.shutdown()
-
-
 @pytest.mark.slow
 def test_async_records_are_the_same_serially_on_workers_and_on_ray(tmp_path, ray_local, capsys):
     """The deterministic latency modes (a fixed part and a seeded random part); and a zero

@@ -114,7 +114,7 @@ def test_guidance_pulls_the_first_steps_towards_the_prefix(sampler, mode):
     cfg, model, inputs, noise, target = sampler
     d = 3
     plain = sample_actions(model, *inputs, noise=noise)
-    guide = prefix_guidance(target, d, cfg.horizon, RtcConfig(guidance=mode), like=noise)
+    guide = prefix_guidance(target, d, cfg.horizon, RtcConfig(beta=5.0, guidance=mode), like=noise)  # the paper's
     guided = sample_actions(model, *inputs, noise=noise, guidance=guide)
     before = torch.linalg.norm(plain[0, :d] - target[:d])
     after = torch.linalg.norm(guided[0, :d] - target[:d])

@@ -22,7 +22,7 @@ def test_the_options_and_their_defaults():
         0,
         "127.0.0.1",
         "vjp",
-        5.0,
+        1.0,
     )
 
 

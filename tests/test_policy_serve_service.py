@@ -38,7 +38,7 @@ def test_the_metadata_describes_the_checkpoint(served):
         meta = remote.metadata
     assert meta == service.metadata
     assert meta["action_horizon"] == 60 and meta["action_dim"] == 14 and meta["state_dim"] == 25
-    assert meta["views"] == ["head", "left_wrist", "right_wrist"] and meta["rtc"]["beta"] == 5.0
+    assert meta["views"] == ["head", "left_wrist", "right_wrist"] and meta["rtc"]["beta"] == 1.0
 
 
 def test_a_round_trip_returns_the_in_process_chunks(checkpoint, served):

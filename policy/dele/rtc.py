@@ -62,7 +62,8 @@ class RtcConfig:
     """Real-time chunking's settings.
 
     Attributes:
-        beta: the largest guidance weight, in [0, 1000] (0: no guidance).
+        beta: the largest guidance weight, in [0, 1000] (0: no guidance; the paper clips at
+            5, and 1 is what the door checkpoint's validation chose, ``docs/serving.md``).
         schedule: the soft mask's decay, one of ``SCHEDULES``.
         execution_horizon: ``s``, the soft region ends at ``H - s`` (and never
             past the prefix); None: it ends where the prefix ends.
@@ -72,7 +73,7 @@ class RtcConfig:
         PolicyConfigError: a field outside its range, naming it.
     """
 
-    beta: float = 5.0
+    beta: float = 1.0
     schedule: str = "exp"
     execution_horizon: int | None = None
     guidance: str = "identity"

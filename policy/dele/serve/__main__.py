@@ -22,7 +22,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--device", default="cpu", help="torch device: cpu or cuda")
     p.add_argument("--threads", type=int, default=1, help="torch CPU threads")
     p.add_argument("--steps", type=int, default=None, help="Euler steps per chunk (default: the checkpoint's)")
-    p.add_argument("--rtc-beta", type=float, default=5.0, help="real-time chunking: largest guidance weight")
+    p.add_argument("--rtc-beta", type=float, default=1.0, help="real-time chunking: largest guidance weight")
     p.add_argument("--rtc-schedule", default="exp", help="real-time chunking: soft mask (exp, linear, ones, zeros)")
     p.add_argument("--rtc-guidance", default="identity", help="real-time chunking: identity (no backward pass) or vjp")
     p.add_argument(

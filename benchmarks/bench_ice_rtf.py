@@ -5,8 +5,8 @@ scripted expert runs its trial (or its first ``--chunks`` chunks) through the wh
 (expert, controller, retimer, physics, monitor); the loop's CPU time
 (``time.process_time``, which a neighbour on another core does not inflate the way it
 does wall time) is set against the simulated time. Beside it, the baseline: the physics
-alone, ``mj_step`` on the same scene from the trial's last state, per step. The issue's
-target is the whole loop at least 3x faster than real time. Last line:
+alone, ``mj_step`` on the same scene from the trial's last state, per step (the target
+and the measured figures: ``docs/benchmarks.md``). Last line:
 ``ice_rtf loop_min=X loop_max=Y physics=Z``.
 """
 

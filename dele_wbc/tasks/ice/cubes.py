@@ -4,10 +4,11 @@ Each cube (``ice_cube_NN``, a free body) is a convex mesh: a cube of edge
 ``cube_size`` with every edge chamfered by ``CUBE_CHAMFER`` of it
 (:func:`cube_vertices`), so a ramp pushed at a cube meets a chamfer at 45 degrees
 and lifts it onto the ramp, where a sharp edge pressed against the next cube or a
-wall jams. Ice's density, the config's friction (the geoms' priority makes it the
-friction of every contact a cube has), contacts as stiff and as critically damped
-as every free object's (no bounce), condim 3 (no torsional or rolling friction to
-solve for). Where they start is the scene's (:func:`~.scene.cube_starts`).
+wall jams. The mass is the whole (unchamfered) cube's at ice's density; the
+config's friction (the geoms' priority makes it the friction of every contact a
+cube has); contacts as stiff and as critically damped as every free object's (no
+bounce); condim 3 (no torsional or rolling friction to solve for). Where they start
+is the scene's (:func:`~.scene.cube_starts`).
 """
 
 from __future__ import annotations

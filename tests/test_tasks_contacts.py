@@ -4,7 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from dele_wbc.tasks.contacts import active_contacts, contacts_with
+from dele_wbc.tasks.contacts import active_contacts, contacts_with, watched_pairs
 
 XML = """<mujoco><option timestep="0.002"/><worldbody>
   <geom name="floor" type="plane" size="1 1 0.1"/>
@@ -28,3 +28,26 @@ def test_a_resting_box_bears_its_weight_along_the_floor_normal():
         sum(f for _, _, f, _ in found)
     )
     assert np.isfinite([f for _, _, f, _ in found]).all()
+
+
+STACK = """<mujoco><option timestep="0.002"/><worldbody>
+  <geom name="floor" type="plane" size="1 1 0.1"/>
+  <body pos="0 0 0.1"><freejoint/><geom name="low" type="box" size="0.1 0.1 0.1" mass="2"/></body>
+  <body pos="0 0 0.3"><freejoint/><geom name="high" type="box" size="0.1 0.1 0.1" mass="1"/></body>
+</worldbody></mujoco>"""
+
+
+def test_watched_pairs_select_exactly_their_contacts():
+    model = mujoco.MjModel.from_xml_string(STACK)
+    data = mujoco.MjData(model)
+    for _ in range(500):
+        mujoco.mj_step(model, data)
+    floor, low, high = (model.geom(n).id for n in ("floor", "low", "high"))
+    every = list(active_contacts(model, data))
+    watched = watched_pairs(model, ([high], [low]))
+    assert watched[high, low] and watched[low, high] and not watched[floor, low]
+    chosen = list(active_contacts(model, data, watched))
+    expected = [c for c in every if {c[0], c[1]} == {high, low}]
+    assert chosen and [c[:3] for c in chosen] == [c[:3] for c in expected]
+    assert sum(f for _, _, f, _ in chosen) == pytest.approx(9.81, rel=1e-3)  # the high box's weight
+    assert list(active_contacts(model, data, watched_pairs(model, ([high], [floor])))) == []

@@ -14,7 +14,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-__all__ = ["Contact", "contacts_with", "equal_by_value", "geoms_with_prefix"]
+__all__ = ["Contact", "active_contacts", "contacts_with", "equal_by_value", "geoms_with_prefix", "watched_pairs"]
 
 
 def equal_by_value(a: Any, b: Any) -> bool:
@@ -73,17 +73,43 @@ def geoms_with_prefix(model: mujoco.MjModel, prefix: str) -> frozenset[int]:
     )
 
 
-def active_contacts(model: mujoco.MjModel, data: mujoco.MjData) -> Iterator[tuple[int, int, float, np.ndarray]]:
+def active_contacts(
+    model: mujoco.MjModel, data: mujoco.MjData, watched: np.ndarray | None = None
+) -> Iterator[tuple[int, int, float, np.ndarray]]:
     """``(geom1, geom2, normal force [N], unit normal from geom1 into geom2)`` of every
-    contact the solver acts on (not excluded, not only within the margin)."""
+    contact the solver acts on (not excluded, not only within the margin).
+
+    Args:
+        watched: ``(ngeom, ngeom)`` bool, symmetric (:func:`watched_pairs`): only the
+            contacts of a watched pair are read. The selection is one array operation
+            over every contact, so a scene of many loose bodies (a bin of ice) costs
+            its watched contacts, not all of them.
+    """
+    n = data.ncon
+    if n == 0:
+        return
+    contact = data.contact
+    geom = contact.geom
+    keep = (contact.efc_address >= 0) & (contact.exclude == 0)
+    if watched is not None:
+        keep &= watched[geom[:, 0], geom[:, 1]]
+    frame = contact.frame
     wrench = np.zeros(6)
-    for i in range(data.ncon):
-        c = data.contact[i]
-        if c.efc_address < 0 or c.exclude != 0:
-            continue
-        mujoco.mj_contactForce(model, data, i, wrench)
+    for i in np.flatnonzero(keep):
+        mujoco.mj_contactForce(model, data, int(i), wrench)
         # MuJoCo's normal (frame row 0) points from geom[0] into geom[1]
-        yield int(c.geom[0]), int(c.geom[1]), abs(float(wrench[0])), np.array(c.frame[:3])
+        yield int(geom[i, 0]), int(geom[i, 1]), abs(float(wrench[0])), frame[i, :3].copy()
+
+
+def watched_pairs(model: mujoco.MjModel, *pairs: tuple[Collection[int], Collection[int]]) -> np.ndarray:
+    """``(ngeom, ngeom)`` bool, symmetric: True for a geom of ``a`` against a geom of ``b``,
+    for each ``(a, b)`` of ``pairs`` (the ``watched`` of :func:`active_contacts`)."""
+    out = np.zeros((model.ngeom, model.ngeom), dtype=bool)
+    for a, b in pairs:
+        ia, ib = np.fromiter(a, dtype=int), np.fromiter(b, dtype=int)
+        out[np.ix_(ia, ib)] = True
+        out[np.ix_(ib, ia)] = True
+    return out
 
 
 def contacts_with(

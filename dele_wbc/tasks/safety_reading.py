@@ -19,7 +19,7 @@ import mujoco
 import numpy as np
 
 from ..robot import RobotModel
-from .contacts import active_contacts, geoms_with_prefix
+from .contacts import active_contacts, geoms_with_prefix, watched_pairs
 
 __all__ = [
     "SAFE",
@@ -59,6 +59,8 @@ class SafetyIds:
     pushable: frozenset[int]
     floor: frozenset[int]
     objects: tuple[FreeObject, ...]
+    watched: np.ndarray
+    """``(ngeom, ngeom)`` bool: the pairs a reading reads (robot on scene, object on floor)."""
 
 
 def safety_ids(model: mujoco.MjModel, robot: RobotModel, pushable: Sequence[str] = ()) -> SafetyIds:
@@ -85,6 +87,7 @@ def safety_ids(model: mujoco.MjModel, robot: RobotModel, pushable: Sequence[str]
         geoms = frozenset(g for g in scene if model.geom_bodyid[g] == body)
         z = float(model.qpos0[model.jnt_qposadr[j] + 2])
         objects.append(FreeObject(model.body(body).name, body, geoms, z))
+    object_geoms = frozenset(g for o in objects for g in o.geoms)
     return SafetyIds(
         robot=robot_geoms,
         hands=hands,
@@ -92,6 +95,7 @@ def safety_ids(model: mujoco.MjModel, robot: RobotModel, pushable: Sequence[str]
         pushable=frozenset(g for p in pushable for g in geoms_with_prefix(model, p)) & scene,
         floor=floor,
         objects=tuple(objects),
+        watched=watched_pairs(model, (robot_geoms, scene), (object_geoms, floor)),
     )
 
 
@@ -157,7 +161,7 @@ def safety_reading(model: mujoco.MjModel, data: mujoco.MjData, ids: SafetyIds) -
     pairs: dict[tuple[int, int], list] = {}  # (robot geom, scene geom) -> [force, force-weighted normal]
     touched: set[int] = set()
     on_floor: str | None = None
-    for g1, g2, force, normal in active_contacts(model, data):  # normal from g1 into g2
+    for g1, g2, force, normal in active_contacts(model, data, ids.watched):  # normal from g1 into g2
         for r, o, sign in ((g1, g2, 1.0), (g2, g1, -1.0)):
             if r in ids.robot and o in ids.scene:
                 entry = pairs.setdefault((r, o), [0.0, np.zeros(3), sign * normal])
@@ -192,10 +196,6 @@ def safety_reading(model: mujoco.MjModel, data: mujoco.MjData, ids: SafetyIds) -
     return SafetyReading(
         float(data.time), strike, tuple(hands), tuple(hand_velocities), on_floor, drop, tilt, tuple(loose), held
     )
-
-
-SAFE = SafetyReading()
-"""A reading in which nothing touches and every object stands where it was put."""
 
 
 def worst(loose) -> tuple[tuple[str, float] | None, tuple[str, float] | None]:

@@ -36,7 +36,7 @@ import numpy as np
 
 from ...errors import DeleWbcError
 from ...robot import RobotModel
-from ..contacts import equal_by_value, geoms_with_prefix
+from ..contacts import active_contacts, equal_by_value, geoms_with_prefix, watched_pairs
 from ..grasp import PadLoad, held_between_pads
 from ..safety import SAFE, SafetyIds, SafetyReading, safety_ids, safety_reading
 from .config import IceConfig
@@ -106,6 +106,8 @@ class IceIds:
     bin_inner: tuple[tuple[float, float], tuple[float, float]]
     scoop_start: np.ndarray
     safety: SafetyIds
+    watched: np.ndarray
+    """``(ngeom, ngeom)`` bool: the pairs a stage reads (robot on a part, scoop or cup on the counter)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -193,6 +195,7 @@ def ice_ids(model: mujoco.MjModel, robot: RobotModel, config: IceConfig) -> IceI
     inner_x = (float(origin[0] + BIN_WALL), float(origin[0] + BIN_WALL + BIN_INNER[0]))
     inner_y = (float(origin[1] - BIN_INNER[1] / 2), float(origin[1] + BIN_INNER[1] / 2))
     shared = safety_ids(model, robot)
+    robot_geoms, ice_geoms, counter = robot.geom_ids(model), geoms_with_prefix(model, "ice_"), find(G, "ice_counter")
     cube_set = {int(b) for b in cubes}
     start = np.eye(4)
     adr = model.jnt_qposadr[model.body_jntadr[scoop]]
@@ -215,10 +218,10 @@ def ice_ids(model: mujoco.MjModel, robot: RobotModel, config: IceConfig) -> IceI
         scoop_geoms=scoop_geoms,
         cup_geoms=cup_geoms,
         lid_geoms=geoms_with_prefix(model, "ice_lid"),
-        ice_geoms=geoms_with_prefix(model, "ice_"),
-        counter_geom=find(G, "ice_counter"),
+        ice_geoms=ice_geoms,
+        counter_geom=counter,
         pads=tuple(tuple(find(G, g) for g in robot.pad_geoms(s)) for s in SIDES),
-        robot_geoms=robot.geom_ids(model),
+        robot_geoms=robot_geoms,
         gripper_qpos=(int(gripper[0]), int(gripper[1])),
         counter_height=float(config.counter_height),
         cube_size=float(config.cube_size),
@@ -227,6 +230,7 @@ def ice_ids(model: mujoco.MjModel, robot: RobotModel, config: IceConfig) -> IceI
         scoop_start=start,
         # the cubes are the spill rule's, not the shared free-object rules'
         safety=replace(shared, objects=tuple(o for o in shared.objects if o.body not in cube_set)),
+        watched=watched_pairs(model, (robot_geoms, ice_geoms), (scoop_geoms | cup_geoms, (counter,))),
     )
 
 
@@ -267,11 +271,10 @@ def _stop_torque(data: mujoco.MjData, ids: IceIds) -> float:
     shut stop, which carries the lid's weight)."""
     if float(data.qpos[ids.lid_qpos]) < LID_STOP / 2:
         return 0.0
-    n = data.nefc
-    rows = np.flatnonzero(
-        (data.efc_type[:n] == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT) & (data.efc_id[:n] == ids.lid_joint)
-    )
-    return float(np.abs(data.efc_force[rows]).sum())
+    start = data.ne + data.nf  # MuJoCo orders the rows: equality, friction, limit, contact
+    limits = slice(start, start + data.nl)
+    rows = (data.efc_type[limits] == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT) & (data.efc_id[limits] == ids.lid_joint)
+    return float(np.abs(data.efc_force[limits][rows]).sum())
 
 
 def ice_state(model: mujoco.MjModel, data: mujoco.MjData, ids: IceIds) -> IceState:
@@ -282,15 +285,7 @@ def ice_state(model: mujoco.MjModel, data: mujoco.MjData, ids: IceIds) -> IceSta
     touched = {"scoop": False, "cup": False, "lid": False}
     on_counter = {"scoop": False, "cup": False}
     pair_force: dict[tuple[int, int], float] = {}
-    watched = ids.robot_geoms | ids.scoop_geoms | ids.cup_geoms | ids.lid_geoms
-    wrench = np.zeros(6)
-    for i in range(data.ncon):
-        c = data.contact[i]
-        if c.efc_address < 0 or c.exclude != 0:
-            continue
-        g1, g2 = int(c.geom[0]), int(c.geom[1])
-        if g1 not in watched and g2 not in watched:
-            continue  # cube on cube, cube on bin: nothing a stage reads
+    for g1, g2, force, normal in active_contacts(model, data, ids.watched):  # normal from g1 into g2
         for obj, geoms in (("scoop", ids.scoop_geoms), ("cup", ids.cup_geoms)):
             if (g1 in geoms and g2 == ids.counter_geom) or (g2 in geoms and g1 == ids.counter_geom):
                 on_counter[obj] = True
@@ -300,9 +295,7 @@ def ice_state(model: mujoco.MjModel, data: mujoco.MjData, ids: IceIds) -> IceSta
         r, o, sign = (g1, g2, 1.0) if robot_1 else (g2, g1, -1.0)
         if o not in ids.ice_geoms:
             continue
-        mujoco.mj_contactForce(model, data, i, wrench)
-        force = abs(float(wrench[0]))
-        normal = sign * np.array(c.frame[:3])  # from the robot geom into the part
+        normal = sign * normal  # from the robot geom into the part
         pair_force[(r, o)] = pair_force.get((r, o), 0.0) + force
         touched["scoop"] |= o in ids.scoop_geoms
         touched["cup"] |= o in ids.cup_geoms

@@ -76,7 +76,8 @@ def add_async_options(parser: argparse.ArgumentParser) -> None:
         type=float,
         default=None,
         metavar="BETA",
-        help="with --async and --policy dele: real-time chunking's largest guidance weight, in [0, 1000] (default 5)",
+        help="with --async and --policy dele: real-time chunking's largest guidance weight, in [0, 1000]"
+        " (default 1, chosen on validation: docs/realtime.md)",
     )
     parser.add_argument(
         "--rtc-schedule", choices=RTC_SCHEDULES, default=None, help="with --async: the soft mask's decay (default exp)"

@@ -56,25 +56,3 @@ def test_chunk_towards_moves_both_hands_on_their_paths_and_holds_the_bits():
         want = path_towards(ee[arm], goals[arm], 20, 30.0, 0.3, 0.8)
         # the deltas' round trip through the chassis frame: a few roundings of values near 1
         np.testing.assert_allclose(targets[:, arm], want, atol=64 * np.finfo(float).eps, rtol=0)
-
-
-def test_a_lookahead_plans_a_long_move_at_the_bounds_pace():
-    start, goal = np.eye(4), np.eye(4)
-    goal[:3, 3] = [1.0, 0.0, 0.0]  # 4 s at 0.25 m/s
-    goal[:3, :3] = rot_z(0.8)  # 1 s at 0.8 rad/s: the distance sets the duration
-    rate, speed, angular, run = 30.0, 0.25, 0.8, 15  # a chunk runs 15 steps, 0.5 s
-    eased = path_towards(start, goal, 60, rate, speed, angular)
-    ahead = path_towards(start, goal, 60, rate, speed, angular, lookahead=1.0)
-    # the whole move eased crawls: 3 (0.5 / 4)^2 of it in 0.5 s; a 1 s lookahead covers half its ease
-    assert np.linalg.norm(eased[run - 1, :3, 3]) == pytest.approx(1.0 * (3 * 0.125**2 - 2 * 0.125**3))
-    assert np.linalg.norm(ahead[run - 1, :3, 3]) == pytest.approx(0.5 * speed * 1.0)
-    # it rests on the point a quarter of the way, turned a quarter of the turn
-    assert ahead[-1, :3, 3] == pytest.approx([0.25, 0.0, 0.0])
-    assert ahead[-1, :3, :3] == pytest.approx(rot_z(0.2))
-
-
-def test_a_lookahead_leaves_a_short_move_alone():
-    start, goal = np.eye(4), np.eye(4)
-    goal[:3, 3] = [0.1, 0.05, 0.0]  # 0.45 s at 0.25 m/s
-    plain = path_towards(start, goal, 30, 30.0, 0.25, 0.8)
-    assert np.array_equal(path_towards(start, goal, 30, 30.0, 0.25, 0.8, lookahead=1.0), plain)

@@ -5,13 +5,6 @@ along the straight line and the orientation along the slerp, both on one cubic e
 ``s(t) = 3 u^2 - 2 u^3`` with ``u = t / T`` and
 ``T = max(|dp| / speed, angle / angular_speed)``, so neither the hand's speed nor its
 rotation rate exceeds its bound, and the path starts and stops smoothly for the retimer.
-
-An expert re-plans every chunk from where the hand is, and runs a fraction of the chunk.
-A long move eased whole then crawls: the first ``t`` seconds of the ease cover
-``D s(t / T) ~ 3 D (t / T)^2``, so the farther the goal, the slower the hand. With a
-``lookahead`` of ``L`` seconds the chunk eases towards the point ``L / T`` of the way
-(the same fraction of the turn) when ``T > L``: a chunk that runs ``L / 2`` then covers
-``speed L / 2``, the bound's pace, whatever the distance.
 """
 
 from __future__ import annotations
@@ -31,27 +24,14 @@ def rot_z(angle: float) -> np.ndarray:
 
 
 def path_towards(
-    start: np.ndarray,
-    goal: np.ndarray,
-    steps: int,
-    rate: float,
-    speed: float,
-    angular_speed: float,
-    lookahead: float | None = None,
+    start: np.ndarray, goal: np.ndarray, steps: int, rate: float, speed: float, angular_speed: float
 ) -> np.ndarray:
     """(steps, 4, 4) poses from ``start`` towards ``goal``, at most ``speed`` [m/s] and
-    ``angular_speed`` [rad/s] on average at ``rate`` steps per second, then resting on
-    ``goal`` (or, with a ``lookahead`` [s] shorter than the move, on the point that far
-    along it: the module docstring)."""
+    ``angular_speed`` [rad/s] at ``rate`` steps per second, then resting on ``goal``."""
     dp = goal[:3, 3] - start[:3, 3]
     rots = Rotation.from_matrix(np.stack([start[:3, :3], goal[:3, :3]]))
     angle = (rots[1] * rots[0].inv()).magnitude()
     duration = max(np.linalg.norm(dp) / speed, angle / angular_speed, 1e-9)
-    if lookahead is not None and duration > lookahead:
-        fraction = lookahead / duration
-        dp = fraction * dp
-        rots = Rotation.concatenate([rots[0], Slerp([0.0, 1.0], rots)([fraction])])
-        duration = lookahead
     s = np.clip(np.arange(1, steps + 1) / rate / duration, 0.0, 1.0)
     s = s * s * (3.0 - 2.0 * s)
     out = np.tile(np.eye(4), (steps, 1, 1))
@@ -60,17 +40,15 @@ def path_towards(
     return out
 
 
-def chunk_towards(ee: np.ndarray, goals, bits, base: np.ndarray, config, lookahead: float | None = None) -> ActionChunk:
+def chunk_towards(ee: np.ndarray, goals, bits, base: np.ndarray, config) -> ActionChunk:
     """The next chunk of an expert: both hands from ``ee`` (2, 4, 4) towards ``goals``
-    (left, right) on :func:`path_towards` (with its ``lookahead`` [s]), the gripper
-    ``bits`` (left, right) held, in the chassis frame ``base``; ``config`` gives the
-    ``horizon``, ``action_rate``, ``speed`` and ``angular_speed``."""
+    (left, right) on :func:`path_towards`, the gripper ``bits`` (left, right) held, in the
+    chassis frame ``base``; ``config`` gives the ``horizon``, ``action_rate``, ``speed``
+    and ``angular_speed``."""
     H = config.horizon
     poses = np.empty((H + 1, 2, 4, 4))
     poses[0] = ee
     for arm, goal in enumerate(goals):
-        poses[1:, arm] = path_towards(
-            ee[arm], goal, H, config.action_rate, config.speed, config.angular_speed, lookahead
-        )
+        poses[1:, arm] = path_towards(ee[arm], goal, H, config.action_rate, config.speed, config.angular_speed)
     gripper = np.tile(np.asarray(bits, dtype=np.int8), (H, 1))
     return chunk_from_poses(poses, base, gripper)

@@ -14,7 +14,13 @@ import pytest
 from controller_helpers import COLLISION_TOLERANCE, assert_velocity_bounded, assert_within_limits, chunk, state_at
 
 from dele_wbc.controller import ControllerConfig, WholeBodyController
-from dele_wbc.controller.collision import CollisionPairs, collision_limit, collision_pairs, solid_distance
+from dele_wbc.controller.collision import (
+    BLEND_ALLOWANCE,
+    CollisionPairs,
+    collision_limit,
+    collision_pairs,
+    solid_distance,
+)
 from dele_wbc.controller.mink_backend import controller_model
 from dele_wbc.controller.obstacles import Obstacle
 
@@ -269,3 +275,72 @@ def test_a_pair_inside_the_margin_is_asked_to_move_apart_by_the_recovery(robot):
         assert (h1[~out] < 0).all() or not (~out).any()
         inside += int((~out).sum())
     assert inside > 0  # the configurations do press pairs inside the margin
+
+
+def _wall_ahead(robot, gap: float):
+    """A wall across the chassis' path, ``gap`` [m] in front of its collision box at home."""
+    probe = controller_model(robot)
+    data = at(probe, robot, robot.home).data
+    box = probe.geom("astribot_chassis_collision").id
+    front = float(data.geom_xpos[box][0] + probe.geom_size[box][0])
+    wall = Obstacle("wall", pos=(front + gap + 0.02, 0.0, 0.5), size=(0.02, 1.5, 0.5), groups=("chassis",))
+    config = ControllerConfig(obstacles=(wall,))
+    model = controller_model(robot, (wall,))
+    return config, model, (model.geom("astribot_chassis_collision").id, model.geom("wall").id)
+
+
+def test_a_pair_closing_at_the_start_keeps_the_start_blends_reach_more(robot):
+    """``brake``: the chassis closing on a wall at v keeps ``4 T_b c / 27`` more in its row
+    (T_b = BLEND_ALLOWANCE x 4 v / a, c its closing speed), nothing when it moves away or rests."""
+    config, model, pair = _wall_ahead(robot, 0.06)
+    pairs = collision_pairs(robot, config, model)
+    i = pairs.pairs.index(pair)
+    data = at(model, robot, robot.home).data
+    a = np.full(model.nv, np.inf)
+    ix = robot.mujoco_indices_joints_only(model)
+    a[ix] = robot.limits.acceleration
+    chassis_x = ix[robot.joint_names.index("astribot_chassis_x")]
+    v = np.zeros(model.nv)
+    v[chassis_x] = 0.3
+    _, h_plain, d = pairs.rows(data)
+    pairs.brake(data, v, a)
+    blend = BLEND_ALLOWANCE * 4 * 0.3 / a[chassis_x]
+    assert pairs.braking[i] == pytest.approx(4 * blend * 0.3 / 27, rel=64 * np.finfo(float).eps)
+    assert np.count_nonzero(pairs.braking) == 1  # the only pair it closes on
+    _, h_braked, _ = pairs.rows(data)
+    row = list(np.flatnonzero(d < pairs.detection)).index(i)
+    assert h_braked[row] == pytest.approx(
+        max(pairs.gain * (d[i] - pairs.margin - pairs.braking[i]), -pairs.recovery) + pairs.relaxation
+    )
+    assert h_braked[row] < h_plain[row]
+    for velocity in (-v, np.zeros(model.nv), None):
+        pairs.brake(data, velocity, a)
+        assert not pairs.braking.any()
+        np.testing.assert_array_equal(pairs.rows(data)[1], h_plain)
+
+
+def test_a_plan_that_starts_closing_on_a_wall_stops_short_of_it_by_the_braking_margin(robot):
+    """The controller's plan from a chassis driving at a wall 10 cm ahead: at rest it may
+    come to the margin; at 0.3 m/s its waypoints keep the braking margin more."""
+    config, _, _ = _wall_ahead(robot, 0.10)
+    ctrl = WholeBodyController(robot, "mink", config)
+    step = chunk(60, left=(0.012, 0, 0, 0, 0, 0), right=(0.012, 0, 0, 0, 0, 0))  # both hands forward, 72 cm
+    rest = state_at(robot, robot.home)
+    moving = state_at(robot, robot.home)
+    moving.qd[robot.joint_names.index("astribot_chassis_x")] = 0.3
+    model = ctrl.backend.model
+    box, wall = model.geom("astribot_chassis_collision").id, model.geom("wall").id
+    data = mujoco.MjData(model)
+    fromto = np.zeros(6)
+
+    def closest(plan) -> float:
+        gaps = []
+        for q in plan.q:
+            data.qpos[robot.mujoco_indices_joints_only(model)] = q
+            mujoco.mj_kinematics(model, data)
+            gaps.append(mujoco.mj_geomDistance(model, data, box, wall, 1.0, fromto))
+        return min(gaps)
+
+    at_rest, braked = closest(ctrl.plan(step, rest)), closest(ctrl.plan(step, moving))
+    assert at_rest < config.collision_margin + 0.01  # the hands pull the chassis up to the margin
+    assert braked > at_rest + 0.02

@@ -33,8 +33,10 @@ class Backend(Protocol):
 
     name: str
 
-    def reset(self, q: np.ndarray) -> None:
-        """Set the configuration to ``q`` (controlled joints)."""
+    def reset(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
+        """Set the configuration to ``q`` (controlled joints), the start of a plan; ``qd``,
+        the robot's velocity there, sets the collision rows' braking margins
+        (``collision.CollisionPairs.brake``) where the backend's rows are this project's."""
 
     @property
     def q(self) -> np.ndarray:

@@ -36,6 +36,17 @@ far: so a pair in range before a step also keeps its side, its separating direct
 scan takes the distances only; a pair's Jacobian rows are computed once a step is
 accepted, and once per pair (a geom that no joint moves, a wall or a mocap body,
 has J = 0).
+
+**Braking.** The plan starts from the measured configuration, but the robot is
+moving: whatever part of its velocity ``v_0`` the plan does not carry, the
+retimer's start blend removes (``retiming/blend.py``), and the blend carries the
+robot on by up to ``4 T_b |dv| / 27`` with ``T_b >= 4 max_j |dv_j| / a_j``. A plan
+that stops a link at the margin in front of a wall it was closing on then puts it
+into the wall (the chassis closing on a counter at 0.24 m/s: 3.4 cm past a 2 cm
+margin). :meth:`CollisionPairs.brake` takes the worst case, the plan stopping
+(``dv = v_0``): a pair closing at ``c = G v_0 > 0`` keeps the margin plus
+``4 T_b c / 27`` (``T_b`` with :data:`BLEND_ALLOWANCE`) for the plan, in the rows
+only; the guard keeps the plain margin.
 """
 
 from __future__ import annotations
@@ -158,6 +169,15 @@ def turned_against(before_pairs, before_directions, now_pairs, now_directions, m
     return n_missing
 
 
+BLEND_ALLOWANCE = 2.0
+"""The start blend's duration taken as this times its shortest: the retimer lengthens it
+up a ladder until path and blend keep the limits together (``retiming/blend.py``); in
+the ice expert's seed 29 it took 1.7 times the shortest (2.49 s for the chassis at 0.37 m/s)."""
+BRAKE_REACH = 0.1
+"""How far beyond the detection distance a pair is looked at for braking [m]: one that
+enters the detection range during the plan keeps its braking margin too."""
+
+
 class CollisionPairs:
     """Distances and mink's collision rows for a fixed set of geom pairs.
 
@@ -206,6 +226,7 @@ class CollisionPairs:
         self.slack = slack
         self.recovery = recovery
         self.guard_reach = margin + 0.01
+        self.braking = np.zeros(len(self.pairs))  # each pair's extra margin in the rows (:meth:`brake`)
         moves = _bodies_with_dofs(model)
         # a geom on a body no joint moves (the world, a mocap body) has J = 0: skip its mj_jac
         self._moves = [(bool(moves[model.geom_bodyid[a]]), bool(moves[model.geom_bodyid[b]])) for a, b in self.pairs]
@@ -286,9 +307,30 @@ class CollisionPairs:
         # inside the margin: mink's "no closer" (h = relaxation), or with ``recovery`` "apart by
         # gain (margin - d), at most recovery a solve", so that a pair the physics pressed in
         # is moved back out instead of held where it was pushed
-        inside = np.maximum(self.gain * (d - self.margin), -self.recovery)
-        h = np.where(d > self.margin, self.gain * (d - self.margin), inside) + self.relaxation
+        margin = self.margin + self.braking[near]
+        inside = np.maximum(self.gain * (d - margin), -self.recovery)
+        h = np.where(d > margin, self.gain * (d - margin), inside) + self.relaxation
         return G, h, distance
+
+    def brake(self, data: mujoco.MjData, velocity: np.ndarray | None, acceleration: np.ndarray) -> None:
+        """Set each pair's braking margin for a plan that starts at ``data`` (kinematics as
+        for :meth:`rows`) moving at ``velocity`` (nv,), with the joints' acceleration
+        limits ``acceleration`` (nv,; inf where a dof has none): the module docstring.
+        ``None`` or a robot at rest: no braking margin."""
+        self.braking[:] = 0.0
+        if velocity is None:
+            return
+        v = np.asarray(velocity, dtype=float)
+        moving = v != 0.0
+        if not moving.any():
+            return
+        blend = BLEND_ALLOWANCE * 4.0 * float(np.max(np.abs(v[moving]) / acceleration[moving]))
+        scan = self.scan(data, self.detection + BRAKE_REACH)
+        if not scan[1]:
+            return
+        G, _, _ = self.rows(data, scan)
+        closing = G @ v
+        self.braking[scan[1]] = 4.0 * blend * np.maximum(closing, 0.0) / 27.0
 
     def sides(self, scan) -> tuple[np.ndarray, np.ndarray]:
         """The pairs in range of ``scan`` (ascending) and their separating directions ``s n``

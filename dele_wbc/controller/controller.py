@@ -123,13 +123,21 @@ class WholeBodyController:
         if scene is not None and not isinstance(scene, ScenePoses):
             raise ControllerError(f"scene must be a ScenePoses or None, got {type(scene).__name__}")
         targets = chunk.to_targets(self.anchor(state))
-        return self.plan_targets(targets, q_start, chunk.gripper, scene)
+        qd = np.asarray(state.qd, dtype=float)
+        return self.plan_targets(targets, q_start, chunk.gripper, scene, qd if np.all(np.isfinite(qd)) else None)
 
     def plan_targets(
-        self, targets: np.ndarray, q_start: np.ndarray, gripper: np.ndarray, scene: ScenePoses | None = None
+        self,
+        targets: np.ndarray,
+        q_start: np.ndarray,
+        gripper: np.ndarray,
+        scene: ScenePoses | None = None,
+        qd_start: np.ndarray | None = None,
     ) -> Plan:
         """Joint waypoints through world-frame EE ``targets`` (H, 2, 4, 4) from ``q_start``,
-        the moving obstacles where ``scene`` measured them."""
+        the moving obstacles where ``scene`` measured them; ``qd_start``, the robot's
+        velocity at the start, keeps the pairs it is closing on farther apart by what the
+        retimer's start blend may carry it (``collision.py``, "Braking")."""
         cfg = self.config
         limits = self.robot.limits
         H = targets.shape[0]
@@ -146,7 +154,7 @@ class WholeBodyController:
         backend = self.backend
         backend.set_scene(scene)
         # plan from inside the limits: a measured q may sit a hair outside them
-        backend.reset(np.clip(q, limits.lower, limits.upper))
+        backend.reset(np.clip(q, limits.lower, limits.upper), qd_start)
         if self.gaze is not None:
             # the working hands: weights w = softmax(reach / gaze_spread) of how far each
             # final target reaches forward (chassis x at chunk start), so a tucked or

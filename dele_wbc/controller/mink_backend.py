@@ -161,6 +161,8 @@ class MinkBackend:
         damping[ix[robot.group_index("chassis")]] = config.chassis_damping
         self._vmax = np.zeros(nv)  # mink's VelocityLimit, per dof
         self._vmax[ix] = robot.limits.velocity
+        self._amax = np.full(nv, np.inf)  # the braking margin's (collision.CollisionPairs.brake)
+        self._amax[ix] = robot.limits.acceleration
         # diagonal part of the objective: posture cost^2 + chassis damping^2 + LM damping
         self._posture_cost2 = cost**2
         self._diag = cost**2 + damping**2 + config.damping
@@ -208,12 +210,18 @@ class MinkBackend:
         mujoco.mj_kinematics(self.model, self.data)
         mujoco.mj_comPos(self.model, self.data)
 
-    def reset(self, q: np.ndarray) -> None:
+    def reset(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
         self.data.qpos[:] = 0.0
         self.data.qpos[self._qidx] = q
         self._forward()
         self._rows = self._scan = None
         self._start = None  # the pairs' distances here, where the guard's slack is measured from
+        if self.collision is not None:
+            velocity = None
+            if qd is not None:
+                velocity = np.zeros(self.model.nv)  # hinges and slides only: a dof per qpos
+                velocity[self._qidx] = qd
+            self.collision.brake(self.data, velocity, self._amax)
 
     @property
     def q(self) -> np.ndarray:

@@ -142,7 +142,9 @@ class PlacoBackend:
         if self.guard is not None:
             set_scene_poses(self.guard.model, self._mj_data, scene)
 
-    def reset(self, q: np.ndarray) -> None:
+    def reset(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
+        # placo's own collision constraints know no velocity, and its guard keeps the plain
+        # margin: ``qd`` (the braking margin of mink's rows) does not apply here
         self._set_q(q)
         if self.guard is not None:
             scan = self._measure(q)

@@ -57,5 +57,6 @@ class IceExpertConfig:
     pour_clearance: float = 0.06  # the scoop's origin above the cup's rim when it tips [m]
     pour_setback: float = 0.07  # ... and behind the cup's centre: cubes leave the lip moving forward [m]
     pour_time: float = 1.5
+    unpour_rise: float = 0.08  # the scoop rises this far while it levels after the pour [m]
     phase_timeout: float = 12.0  # a phase that has not ended by then moves on [s]
     reach_tolerance: float = 0.012

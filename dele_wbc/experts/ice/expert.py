@@ -215,18 +215,18 @@ class IceExpert:
             "dip": self._near(hand, goal, 0.012),
             "drag": self._near(hand, goal, 0.004) or dwell >= cfg.drag_time,  # to the wall, or as far as it goes
             "level": self._near(hand, goal, 0.012) or dwell >= 1.5,
-            "raise": self._near(hand, goal, 0.025),  # a waypoint in the air; a laden arm sags 2 cm
-            "stage": (self._near(hand, goal, 0.015) or late) and cup_placed,
+            "raise": self._near(hand, goal, 0.025),  # waypoints in the air: the laden arm sags 2 cm
+            "stage": (self._near(hand, goal, 0.025) or late) and cup_placed,
             "to_cup": self._near(hand, goal, 0.012),
             "tilt": self._near(hand, goal, 0.012),
             "pour": dwell >= cfg.pour_time and self._near(hand, goal, 0.02),
             "unpour": self._near(hand, goal, 0.015),
-            "return": self._near(hand, goal, 0.015),
+            "return": self._near(hand, goal, 0.025),
             "lower": self._near(hand, goal, 0.006) or st.scoop_on_counter,
             "release": dwell >= cfg.release_time,
             "retreat": self._near(hand, goal, 0.02),
         }.get(phase, False)
-        if phase == "grasp" and done:
+        if phase in ("grasp", "raise", "unpour") and done:  # the grip as it is: a drag or a pour turns it
             self._scoop_in_hand = np.linalg.inv(hand) @ np.asarray(st.scoop_pose)
         if phase == "raise" and done and st.cubes_in_bowl < cfg.scoopful and self._attempt + 1 < len(cfg.scoop_offsets):
             self._attempt += 1  # too few: scoop again, beside the last furrow
@@ -387,8 +387,8 @@ class IceExpert:
             return self._hand_for_scoop(self._scoop_at(over_cup, cfg.tilt_pitch)), 1
         if phase == "pour":
             return self._hand_for_scoop(self._scoop_at(over_cup, cfg.pour_pitch)), 1
-        if phase == "unpour":
-            return self._hand_for_scoop(self._scoop_at(over_cup, 0.0)), 1
+        if phase == "unpour":  # level again, rising: the bowl's floor swings down clear of the cup's hand
+            return self._hand_for_scoop(self._scoop_at(over_cup + [0.0, 0.0, cfg.unpour_rise], 0.0)), 1
         if phase == "return":
             return self._hand_for_scoop(self._scoop_rest(cfg.scoop_lift)), 1
         if phase in ("lower", "release"):

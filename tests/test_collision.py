@@ -7,6 +7,8 @@ distances from ``mujoco.mj_geomDistance`` on the controller's MuJoCo model (``di
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import mink
 import mujoco
 import numpy as np
@@ -14,13 +16,7 @@ import pytest
 from controller_helpers import COLLISION_TOLERANCE, assert_velocity_bounded, assert_within_limits, chunk, state_at
 
 from dele_wbc.controller import ControllerConfig, WholeBodyController
-from dele_wbc.controller.collision import (
-    BLEND_ALLOWANCE,
-    CollisionPairs,
-    collision_limit,
-    collision_pairs,
-    solid_distance,
-)
+from dele_wbc.controller.collision import CollisionPairs, collision_limit, collision_pairs, solid_distance
 from dele_wbc.controller.mink_backend import controller_model
 from dele_wbc.controller.obstacles import Obstacle
 
@@ -291,7 +287,8 @@ def _wall_ahead(robot, gap: float):
 
 def test_a_pair_closing_at_the_start_keeps_the_start_blends_reach_more(robot):
     """``brake``: the chassis closing on a wall at v keeps ``4 T_b c / 27`` more in its row
-    (T_b = BLEND_ALLOWANCE x 4 v / a, c its closing speed), nothing when it moves away or rests."""
+    (T_b = collision_braking x 4 v / a, c its closing speed), nothing when it moves away or
+    rests, nothing with the margin off."""
     config, model, pair = _wall_ahead(robot, 0.06)
     pairs = collision_pairs(robot, config, model)
     i = pairs.pairs.index(pair)
@@ -304,7 +301,7 @@ def test_a_pair_closing_at_the_start_keeps_the_start_blends_reach_more(robot):
     v[chassis_x] = 0.3
     _, h_plain, d = pairs.rows(data)
     pairs.brake(data, v, a)
-    blend = BLEND_ALLOWANCE * 4 * 0.3 / a[chassis_x]
+    blend = config.collision_braking * 4 * 0.3 / a[chassis_x]
     assert pairs.braking[i] == pytest.approx(4 * blend * 0.3 / 27, rel=64 * np.finfo(float).eps)
     assert np.count_nonzero(pairs.braking) == 1  # the only pair it closes on
     _, h_braked, _ = pairs.rows(data)
@@ -317,6 +314,9 @@ def test_a_pair_closing_at_the_start_keeps_the_start_blends_reach_more(robot):
         pairs.brake(data, velocity, a)
         assert not pairs.braking.any()
         np.testing.assert_array_equal(pairs.rows(data)[1], h_plain)
+    off = collision_pairs(robot, replace(config, collision_braking=0.0), model)
+    off.brake(data, v, a)
+    assert not off.braking.any()
 
 
 def test_a_plan_that_starts_closing_on_a_wall_stops_short_of_it_by_the_braking_margin(robot):

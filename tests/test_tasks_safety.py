@@ -238,14 +238,15 @@ def test_a_hand_driven_into_the_door_at_speed_slams(robot, task):
     # the 400 N rule out of the way, so that the slam rule is the one that ends it; the
     # controller holds a pair pressed inside the margin where it is (no recovery): moved
     # back out, it draws the door's pads off the leaf within the 50 ms and the arrival
-    # stays under the slam force, which is the controller's protection, not the rule's
+    # stays under the slam force, which is the controller's protection, not the rule's;
+    # the braking margin, the same protection, slows the arrival below it: off too
     env = make_env(
         task,
         seed=0,
         robot=robot,
         image_size=None,
         monitor_overrides={"max_contact_force": 5000.0},
-        controller_config=ControllerConfig(gaze=True, collision_recovery=0.0),
+        controller_config=ControllerConfig(gaze=True, collision_recovery=0.0, collision_braking=0.0),
     )
     try:
         info = drive_hand(env, Factory(expert_path(task)).build(), side, part, run_up, SLAM_SPEED)

@@ -45,8 +45,11 @@ that stops a link at the margin in front of a wall it was closing on then puts i
 into the wall (the chassis closing on a counter at 0.24 m/s: 3.4 cm past a 2 cm
 margin). :meth:`CollisionPairs.brake` takes the worst case, the plan stopping
 (``dv = v_0``): a pair closing at ``c = G v_0 > 0`` keeps the margin plus
-``4 T_b c / 27`` (``T_b`` with :data:`BLEND_ALLOWANCE`) for the plan, in the rows
-only; the guard keeps the plain margin.
+``4 T_b c / 27`` for the plan, in the rows only (the guard keeps the plain margin).
+``T_b`` is the shortest blend times an allowance (``ControllerConfig.collision_braking``,
+2): the retimer lengthens the blend up a ladder until path and blend keep the limits
+together, and in the ice expert's seed 29 it took 1.7 times the shortest (2.49 s for the
+chassis at 0.37 m/s).
 """
 
 from __future__ import annotations
@@ -169,10 +172,6 @@ def turned_against(before_pairs, before_directions, now_pairs, now_directions, m
     return n_missing
 
 
-BLEND_ALLOWANCE = 2.0
-"""The start blend's duration taken as this times its shortest: the retimer lengthens it
-up a ladder until path and blend keep the limits together (``retiming/blend.py``); in
-the ice expert's seed 29 it took 1.7 times the shortest (2.49 s for the chassis at 0.37 m/s)."""
 BRAKE_REACH = 0.1
 """How far beyond the detection distance a pair is looked at for braking [m]: one that
 enters the detection range during the plan keeps its braking margin too."""
@@ -196,6 +195,7 @@ class CollisionPairs:
         recovery: how far a pair inside the margin must move apart per solve, at most
             [m]: its row asks ``min(gain (margin - d), recovery)`` of separation; 0 is
             mink's row there (no closer).
+        braking: the braking margin's blend allowance (:meth:`brake`); 0: none.
     """
 
     def __init__(
@@ -209,6 +209,7 @@ class CollisionPairs:
         tolerance: float = 1e-3,
         slack: float = 1e-3,
         recovery: float = 0.0,
+        braking: float = 0.0,
     ):
         pairs = np.asarray(list(geom_pairs), dtype=int).reshape(-1, 2)
         self.model = model
@@ -226,6 +227,7 @@ class CollisionPairs:
         self.slack = slack
         self.recovery = recovery
         self.guard_reach = margin + 0.01
+        self.braking_allowance = braking
         self.braking = np.zeros(len(self.pairs))  # each pair's extra margin in the rows (:meth:`brake`)
         moves = _bodies_with_dofs(model)
         # a geom on a body no joint moves (the world, a mocap body) has J = 0: skip its mj_jac
@@ -318,13 +320,13 @@ class CollisionPairs:
         limits ``acceleration`` (nv,; inf where a dof has none): the module docstring.
         ``None`` or a robot at rest: no braking margin."""
         self.braking[:] = 0.0
-        if velocity is None:
+        if velocity is None or self.braking_allowance == 0.0:
             return
         v = np.asarray(velocity, dtype=float)
         moving = v != 0.0
         if not moving.any():
             return
-        blend = BLEND_ALLOWANCE * 4.0 * float(np.max(np.abs(v[moving]) / acceleration[moving]))
+        blend = self.braking_allowance * 4.0 * float(np.max(np.abs(v[moving]) / acceleration[moving]))
         scan = self.scan(data, self.detection + BRAKE_REACH)
         if not scan[1]:
             return
@@ -437,4 +439,5 @@ def collision_pairs(robot: RobotModel, config: ControllerConfig, model: mujoco.M
         gain=limit.gain,
         relaxation=limit.bound_relaxation,
         recovery=config.collision_recovery,
+        braking=config.collision_braking,
     )

@@ -51,6 +51,9 @@ class ControllerConfig:
         collision_recovery: how far a pair found inside the margin (pressed there by the
             physics) must move apart per solve, at most [m]; 0 (mink's row) holds it
             where it is.
+        collision_braking: the braking margin's allowance for the retimer's start blend,
+            its duration as a multiple of the shortest (``collision.py``, "Braking"); 0
+            turns the braking margin off.
         obstacles: the scene's geoms (``Obstacle``: a wall, a door leaf that moves)
             that the geoms of ``obstacle_groups`` keep ``collision_margin`` away from.
         obstacle_groups: robot groups checked against the obstacles (among
@@ -86,6 +89,7 @@ class ControllerConfig:
     collision_margin: float = checked(NON_NEGATIVE, 0.02)
     collision_detection: float = checked(POSITIVE, 0.08)
     collision_recovery: float = checked(NON_NEGATIVE, 5e-4)
+    collision_braking: float = checked(NON_NEGATIVE, 2.0)
     obstacles: tuple = checked(TupleOf(InstanceOf(Obstacle)), ())
     obstacle_groups: tuple[str, ...] = checked(TupleOf(Choice(CONTROLLED_GROUPS)), CONTROLLED_GROUPS)
     max_iterations: int = checked(Integer(1), 3)

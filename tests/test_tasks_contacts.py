@@ -12,11 +12,17 @@ XML = """<mujoco><option timestep="0.002"/><worldbody>
 </worldbody></mujoco>"""
 
 
-def test_a_resting_box_bears_its_weight_along_the_floor_normal():
-    model = mujoco.MjModel.from_xml_string(XML)
+def settled(xml: str) -> tuple[mujoco.MjModel, mujoco.MjData]:
+    """The scene of ``xml`` after 1 s of physics (its boxes at rest)."""
+    model = mujoco.MjModel.from_xml_string(xml)
     data = mujoco.MjData(model)
     for _ in range(500):
         mujoco.mj_step(model, data)
+    return model, data
+
+
+def test_a_resting_box_bears_its_weight_along_the_floor_normal():
+    model, data = settled(XML)
     found = list(active_contacts(model, data))
     floor, box = model.geom("floor").id, model.geom("box").id
     assert found and all({g1, g2} == {floor, box} for g1, g2, _, _ in found)
@@ -38,10 +44,7 @@ STACK = """<mujoco><option timestep="0.002"/><worldbody>
 
 
 def test_watched_pairs_select_exactly_their_contacts():
-    model = mujoco.MjModel.from_xml_string(STACK)
-    data = mujoco.MjData(model)
-    for _ in range(500):
-        mujoco.mj_step(model, data)
+    model, data = settled(STACK)
     floor, low, high = (model.geom(n).id for n in ("floor", "low", "high"))
     every = list(active_contacts(model, data))
     watched = watched_pairs(model, ([high], [low]))

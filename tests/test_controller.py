@@ -10,6 +10,8 @@ config in ``test_controller_config.py``.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from controller_helpers import (
@@ -327,6 +329,12 @@ def test_state_errors(robot, ctrl, home):
         ctrl.anchor(state_at(robot, robot.home, robot="other"))
     # the robot's own name is fine
     assert ctrl.plan(ch, state_at(robot, robot.home, robot=robot.name)).all_reached
+    rest = state_at(robot, robot.home)
+    with pytest.raises(ControllerError, match="qd"):
+        ctrl.plan(ch, replace(rest, qd=np.zeros(robot.nq - 1)))
+    blind = np.zeros(robot.nq)
+    blind[0] = np.nan  # plans as from rest
+    assert ctrl.plan(ch, replace(rest, qd=blind)).all_reached
 
 
 def test_constructor_errors(robot):

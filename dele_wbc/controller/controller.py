@@ -124,6 +124,9 @@ class WholeBodyController:
             raise ControllerError(f"scene must be a ScenePoses or None, got {type(scene).__name__}")
         targets = chunk.to_targets(self.anchor(state))
         qd = np.asarray(state.qd, dtype=float)
+        if qd.shape != q_start.shape:
+            raise ControllerError(f"state.qd has shape {qd.shape}, expected {q_start.shape}, as state.q")
+        # a non-finite velocity reading plans as from rest: no braking margin, never a failed plan
         return self.plan_targets(targets, q_start, chunk.gripper, scene, qd if np.all(np.isfinite(qd)) else None)
 
     def plan_targets(

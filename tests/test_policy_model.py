@@ -36,9 +36,10 @@ def test_perturbing_action_or_future_tokens_leaves_the_condition_unchanged(setup
     assert (model(*cond, actions + 1.0, tau, future).future_velocity - base.future_velocity).abs().max() > 1e-3
 
 
-@torch.no_grad()
-def test_perturbing_future_tokens_leaves_the_actions_unchanged(setup):
-    cfg, model, cond, actions, future, tau = setup
+def assert_actions_blind_to_the_future(cfg, model, cond, actions, future, tau):
+    """Perturbed future tokens leave the actions bit for bit and move the future's
+    velocity; the future left out (inference) gives the same actions to rounding.
+    Returns the unperturbed output."""
     base = model(*cond, actions, tau, future)
     out = model(*cond, actions, tau, future + 5.0 * torch.randn_like(future))
     assert torch.equal(out.action_velocity, base.action_velocity)  # masked keys, same kernels: bit for bit
@@ -48,6 +49,12 @@ def test_perturbing_future_tokens_leaves_the_actions_unchanged(setup):
     # fewer keys change the attention kernel's blocking, not the exact result
     tol = float_tol(dropped.action_velocity, base.action_velocity, terms=model_terms(cfg))
     assert torch.allclose(dropped.action_velocity, base.action_velocity, atol=tol, rtol=0)
+    return base
+
+
+@torch.no_grad()
+def test_perturbing_future_tokens_leaves_the_actions_unchanged(setup):
+    assert_actions_blind_to_the_future(*setup)
 
 
 @torch.no_grad()
@@ -72,13 +79,7 @@ def noise_layer_setup():
 @torch.no_grad()
 def test_the_noise_layer_keeps_the_actions_blind_to_the_future_tokens(noise_layer_setup):
     cfg, model, cond, actions, future, tau = noise_layer_setup
-    base = model(*cond, actions, tau, future)
-    out = model(*cond, actions, tau, future + 5.0 * torch.randn_like(future))
-    assert torch.equal(out.action_velocity, base.action_velocity)  # masked keys, same kernels: bit for bit
-    assert (out.future_velocity - base.future_velocity).abs().max() > 1e-3
-    dropped = model(*cond, actions, tau, None)  # inference: the future tokens left out
-    tol = float_tol(dropped.action_velocity, base.action_velocity, terms=model_terms(cfg))
-    assert torch.allclose(dropped.action_velocity, base.action_velocity, atol=tol, rtol=0)
+    base = assert_actions_blind_to_the_future(cfg, model, cond, actions, future, tau)
     # the layer is in the path: the same weights without it give other velocities
     without = DeleModel(tiny_config())
     without.load_state_dict({k: v for k, v in model.state_dict().items() if not k.startswith("noise_layers.")})
